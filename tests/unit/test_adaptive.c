@@ -1,9 +1,10 @@
 /* test_adaptive.c: the adaptive renderer (render/adaptive.h, render/cache.h, frame.h's adaptive
  * mode) on a small synthetic dataset prepped in the test: a box and two rods in front of a wall
- * (CPU ray cast, 32 views at 96x72, the scene of test_prep.c). Selection keeps every patch the
- * camera sees and drops some it cannot; the schedule is pure (a frame range renders the pixels
- * of the whole path); a tiny cache limit renders the same pixels with more loads; the cache's LRU
- * and pinning rules; from a captured view's own camera most of its surface comes back. */
+ * (synth_dataset.h's CPU ray cast, 32 views at 96x72, the scene of test_prep.c). Selection keeps
+ * every patch the camera sees and drops some it cannot; the schedule is pure (a frame range
+ * renders the pixels of the whole path); a tiny cache limit renders the same pixels with more
+ * loads; the cache's LRU and pinning rules; from a captured view's own camera most of its surface
+ * comes back. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -20,114 +21,24 @@
 #include "render/adaptive.h"
 #include "render/cache.h"
 #include "render/frame.h"
+#include "synth_dataset.h"
 
 #define NV 32
-#define W 96
-#define H 72
-#define RADIUS 2.5
-#define HEIGHT 0.4
-#define FOV 40.0
-#define WALL_Z (-0.6)
-#define ROD_R 0.04
-#define ROD_Z 0.5
-#define ROD_X 0.25
+#define W SYNTH_RODS_W
+#define H SYNTH_RODS_H
 
 static char tmpdir[256], dsdir[512];
 static dataset ds;
 
-/* Nearest hit of o + t d (test_prep.c's scene): box [-0.2, 0.2] x [0, 0.4] x [-0.2, 0.2], rods at
- * (+-ROD_X, ROD_Z) of radius ROD_R for y in [0, 1], a wall z = WALL_Z (|x| <= 1.2, y in [0, 1.2])
- * seen from +Z. Returns t or -1. */
-static double cast(v3 o, v3 d)
-{
-    double best = -1;
-    {
-        const double lo[3] = {-0.2, 0.0, -0.2}, hi[3] = {0.2, 0.4, 0.2};
-        const double oo[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z};
-        double t0 = 0, t1 = 1e30;
-        int ok = 1;
-        for (int a = 0; a < 3 && ok; a++) {
-            if (fabs(dd[a]) < 1e-15) {
-                if (oo[a] < lo[a] || oo[a] > hi[a]) ok = 0;
-                continue;
-            }
-            double ta = (lo[a] - oo[a]) / dd[a], tb = (hi[a] - oo[a]) / dd[a];
-            if (ta > tb) { double s = ta; ta = tb; tb = s; }
-            t0 = fmax(t0, ta);
-            t1 = fmin(t1, tb);
-            if (t0 > t1) ok = 0;
-        }
-        if (ok && t0 > 0) best = t0;
-    }
-    for (int k = -1; k <= 1; k += 2) {
-        const double cx = k * ROD_X, cz = ROD_Z, ox = o.x - cx, oz = o.z - cz;
-        const double a = d.x * d.x + d.z * d.z, b = 2 * (ox * d.x + oz * d.z);
-        const double c = ox * ox + oz * oz - ROD_R * ROD_R, disc = b * b - 4 * a * c;
-        if (disc < 0 || a < 1e-15) continue;
-        const double t = (-b - sqrt(disc)) / (2 * a), y = o.y + t * d.y;
-        if (t > 0 && y >= 0 && y <= 1.0 && (best < 0 || t < best)) best = t;
-    }
-    if (d.z < 0) {
-        const double t = (WALL_Z - o.z) / d.z, x = o.x + t * d.x, y = o.y + t * d.y;
-        if (t > 0 && fabs(x) <= 1.2 && y >= 0 && y <= 1.2 && (best < 0 || t < best)) best = t;
-    }
-    return best;
-}
-
-static void make_dataset(const char *dir)
-{
-    ldir_err e = {0};
-    dataset w;
-    char path[1024];
-    assert_int_equal(fs_mkdirs(dir, &e), 0);
-    assert_int_equal(dataset_alloc(&w, NV, &e), 0);
-    w.ncircles = 1;
-    w.circles[0] = (dataset_circle){RADIUS, HEIGHT, NV, 4};
-    for (int i = 0; i < NV; i++) {
-        dataset_view *v = &w.views[i];
-        v->id = i;
-        v->sparse = i % 4 == 0;
-        w.nsparse += v->sparse;
-        v->azimuth = i * 360.0 / NV;
-        assert_int_equal(cam_turntable(&v->cam, RADIUS, HEIGHT, v->azimuth, FOV, W, H, &e), 0);
-        snprintf(v->file, sizeof v->file, "dense/%04d.exr", i);
-        assert_int_equal(fs_join(v->path, sizeof v->path, dir, v->file, &e), 0);
-        dataset_pixels px;
-        assert_int_equal(dataset_pixels_alloc(&px, W, H, 0, &e), 0);
-        const v3 o = cam_center(&v->cam);
-        for (int j = 0; j < H; j++)
-            for (int q = 0; q < W; q++) {
-                const int k = j * W + q;
-                const v3 d = cam_ray_dir(&v->cam, q + 0.5, j + 0.5);
-                const double t = cast(o, d);
-                if (t < 0) continue;
-                const v3 p = v3_add(o, v3_scale(d, t));
-                double u, vv;
-                px.valid[k] = 1;
-                px.depth[k] = (float)cam_project(&v->cam, p, &u, &vv);
-                px.pos[3 * k] = (float)p.x;
-                px.pos[3 * k + 1] = (float)p.y;
-                px.pos[3 * k + 2] = (float)p.z;
-                /* smooth colours: LDI resampling by half a pixel changes them little */
-                px.rgb[3 * k] = (float)(0.5 + 0.4 * sin(3 * p.x));
-                px.rgb[3 * k + 1] = (float)(0.3 + 0.5 * p.y);
-                px.rgb[3 * k + 2] = (float)(0.5 + 0.4 * cos(3 * p.z));
-            }
-        assert_int_equal(dataset_write_view(v->path, &px, NULL, &e), 0);
-        dataset_pixels_free(&px);
-    }
-    snprintf(path, sizeof path, "%s/views.txt", dir);
-    assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &w, &e), 0);
-    dataset_close(&w);
-}
+/* synth_dataset.h's box and rods in front of a wall, in smooth colours. */
+static const synth_scene rods = {synth_rods_cast, synth_rods_rgb_smooth};
 
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/ldir_test_adaptive_XXXXXX");
-    if (!mkdtemp(tmpdir)) return -1;
-    snprintf(dsdir, sizeof dsdir, "%s/ds", tmpdir);
-    make_dataset(dsdir);
+    if (synth_tmpdir("adaptive", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir)) return -1;
+    const synth_opts so = synth_rods_capture(NV, &rods);
+    synth_dataset_write(dsdir, &so);
     prep_params p;
     params_defaults(&p);
     prep_report r;
@@ -211,7 +122,7 @@ static void test_select_visible(void **st)
                     if (z > 0) any_in_front = 1;
                     if (!(z > 0 && u >= 0 && u < c.w && v >= 0 && v < c.h)) continue;
                     v3 d = v3_sub(wpt, o);
-                    double dist = v3_len(d), hit = cast(o, v3_scale(d, 1.0 / dist));
+                    double dist = v3_len(d), hit = synth_rods_cast(o, v3_scale(d, 1.0 / dist));
                     /* 1 cm: the stored depth is float, the box's edges graze */
                     if (hit > 0 && fabs(hit - dist) < 0.01) visible = 1;
                 }

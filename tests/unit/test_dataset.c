@@ -15,6 +15,7 @@
 #include "capture/dataset.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "synth_dataset.h"
 
 #define W 6
 #define H 5
@@ -47,45 +48,27 @@ static void fill_pixels(dataset_pixels *p, int view)
         }
 }
 
+/* synth_fill_fn: fill_pixels for the view's id. */
+static void fill_view(dataset_pixels *px, const dataset_view *v, const void *ctx)
+{
+    (void)ctx;
+    fill_pixels(px, v->id);
+}
+
 /* A dataset of NV views on one circle, sparse every 2nd, awkward azimuths. */
 static void make_dataset(const char *dir, int with_normals)
 {
-    ldir_err e = {0};
-    dataset ds;
-    char path[1024];
-    fs_remove_tree(dir);
-    assert_int_equal(fs_mkdirs(dir, &e), 0);
-    assert_int_equal(dataset_alloc(&ds, NV, &e), 0);
-    ds.ncircles = 1;
-    ds.circles[0] = (dataset_circle){2.7182818284590451, 0.123456789012345678, NV, 2};
-    for (int i = 0; i < NV; i++) {
-        dataset_view *v = &ds.views[i];
-        v->id = i;
-        v->circle = 0;
-        v->sparse = i % 2 == 0;
-        v->azimuth = i * 360.0 / 7.0 + 1.0 / 3.0;
-        assert_int_equal(cam_turntable(&v->cam, 2.7182818284590451, 0.123456789012345678,
-                                       v->azimuth, 37.1, W, H, &e), 0);
-        snprintf(v->file, sizeof v->file, "dense/%04d.exr", i);
-        assert_int_equal(fs_join(v->path, sizeof v->path, dir, v->file, &e), 0);
-        dataset_pixels px;
-        assert_int_equal(dataset_pixels_alloc(&px, W, H, with_normals, &e), 0);
-        fill_pixels(&px, i);
-        assert_int_equal(dataset_write_view(v->path, &px, NULL, &e), 0);
-        dataset_pixels_free(&px);
-    }
-    snprintf(path, sizeof path, "%s/views.txt", dir);
-    assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &ds, &e), 0);
-    dataset_close(&ds);
+    const synth_opts o = {.nv = NV, .w = W, .h = H, .radius = 2.7182818284590451,
+                          .height = 0.123456789012345678, .fov = 37.1, .sparse_every = 2,
+                          .az_turn = 7.0, .az0 = 1.0 / 3.0, .normals = with_normals,
+                          .fill = fill_view};
+    synth_dataset_write(dir, &o);
 }
 
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/ldir_test_dataset_XXXXXX");
-    if (!mkdtemp(tmpdir)) return -1;
-    snprintf(dsdir, sizeof dsdir, "%s/ds", tmpdir);
-    return 0;
+    return synth_tmpdir("dataset", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir);
 }
 
 static int teardown(void **st)

@@ -1,7 +1,7 @@
 /* test_frame.c: the per-frame driver (render/frame.h): the LDI schedule is a pure function of the
  * path (a frame range alone renders the same pixels as the whole path), the regeneration
  * thresholds, and dense mode reproducing a view from its own camera. The dataset is synthetic: a
- * CPU ray-cast sphere written with dataset_write_view / dataset_write_index into a temp folder. */
+ * CPU ray-cast sphere written by synth_dataset.h into a temp folder. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -15,6 +15,7 @@
 #include "core/fsutil.h"
 #include "render/frame.h"
 #include "render/select.h"
+#include "synth_dataset.h"
 
 #define W 40
 #define H 30
@@ -25,75 +26,37 @@
 #define FOV 30.0
 #define SPH_R 0.5    /* sphere at (0, HGT, 0) */
 
-static char tmpdir[256];
+static char tmpdir[256], dsdir[512];
 static dataset ds;
 
-/* Smooth colour: a function of the world normal, so half-pixel LDI resampling changes it little. */
-static void sphere_colour(v3 n, float *rgb)
+/* The sphere of radius SPH_R at (0, HGT, 0): synth_cast_fn. */
+static double sphere_cast(v3 o, v3 d)
 {
+    v3 oc = v3_sub(o, v3_make(0, HGT, 0));
+    double b = v3_dot(oc, d), cc = v3_dot(oc, oc) - SPH_R * SPH_R, disc = b * b - cc;
+    if (disc < 0) return -1;
+    return -b - sqrt(disc);
+}
+
+/* Smooth colour: a function of the world normal, so half-pixel LDI resampling changes it little. */
+static void sphere_colour(v3 x, float *rgb)
+{
+    v3 n = v3_scale(v3_sub(x, v3_make(0, HGT, 0)), 1.0 / SPH_R);
     rgb[0] = (float)(0.5 + 0.5 * n.x);
     rgb[1] = (float)(0.5 + 0.5 * n.y);
     rgb[2] = (float)(0.5 + 0.5 * n.z);
 }
 
-static void write_view(const char *dir, dataset_view *v)
-{
-    ldir_err e = {0};
-    dataset_pixels px;
-    assert_int_equal(dataset_pixels_alloc(&px, W, H, 0, &e), 0);
-    v3 o = cam_center(&v->cam), c = v3_make(0, HGT, 0);
-    for (int j = 0; j < H; j++)
-        for (int i = 0; i < W; i++) {
-            size_t p = (size_t)j * W + (size_t)i;
-            v3 d = cam_ray_dir(&v->cam, i + 0.5, j + 0.5);
-            v3 oc = v3_sub(o, c);
-            double b = v3_dot(oc, d), cc = v3_dot(oc, oc) - SPH_R * SPH_R, disc = b * b - cc;
-            if (disc < 0) continue;
-            double t = -b - sqrt(disc);
-            v3 x = v3_add(o, v3_scale(d, t));
-            double u, vv;
-            double z = cam_project(&v->cam, x, &u, &vv);
-            px.valid[p] = 1;
-            px.depth[p] = (float)z;
-            px.pos[3 * p] = (float)x.x;
-            px.pos[3 * p + 1] = (float)x.y;
-            px.pos[3 * p + 2] = (float)x.z;
-            sphere_colour(v3_scale(v3_sub(x, c), 1.0 / SPH_R), px.rgb + 3 * p);
-        }
-    char path[2048];
-    snprintf(path, sizeof path, "%s/%s", dir, v->file);
-    assert_int_equal(dataset_write_view(path, &px, NULL, &e), 0);
-    dataset_pixels_free(&px);
-}
-
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/ldir_test_frame_XXXXXX");
-    if (!mkdtemp(tmpdir)) return -1;
+    if (synth_tmpdir("frame", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir)) return -1;
+    static const synth_scene sphere = {sphere_cast, sphere_colour};
+    const synth_opts so = {.nv = NV, .w = W, .h = H, .radius = RAD, .height = HGT, .fov = FOV,
+                           .sparse_every = SPARSE_K, .fill = synth_fill_raycast, .ctx = &sphere};
+    synth_dataset_write(dsdir, &so);
     ldir_err e = {0};
-    dataset w;
-    if (dataset_alloc(&w, NV, &e)) return -1;
-    w.ncircles = 1;
-    w.circles[0] = (dataset_circle){.radius = RAD, .height = HGT, .dense = NV, .sparse_every = SPARSE_K};
-    char sub[600];
-    snprintf(sub, sizeof sub, "%s/dense", tmpdir);
-    if (fs_mkdirs(sub, &e)) return -1;
-    for (int i = 0; i < NV; i++) {
-        dataset_view *v = &w.views[i];
-        v->id = i;
-        v->sparse = i % SPARSE_K == 0;
-        w.nsparse += v->sparse;
-        v->azimuth = i * 360.0 / NV;
-        if (cam_turntable(&v->cam, RAD, HGT, v->azimuth, FOV, W, H, &e)) return -1;
-        snprintf(v->file, sizeof v->file, "dense/%04d.exr", i);
-        write_view(tmpdir, v);
-    }
-    char idx[600];
-    snprintf(idx, sizeof idx, "%s/%s", tmpdir, DATASET_INDEX);
-    if (dataset_write_index(idx, DATASET_MAGIC, &w, &e)) return -1;
-    dataset_close(&w);
-    if (dataset_open(tmpdir, &ds, &e)) {
+    if (dataset_open(dsdir, &ds, &e)) {
         fprintf(stderr, "%s\n", e.msg);
         return -1;
     }
