@@ -9,8 +9,8 @@
  *     merge_index held;  merge_index_init(&held, voxel, &e);
  *     for each view, in capture order:
  *         rect_list kept = {0};
- *         merge_view(&view, &rects_of_view, &held, min_area, &kept, &st, &e);  // appends to kept
- *         // kept: the new parts, re-rectangularised; their surface is now in held
+ *         merge_view(&view, &rects_of_view, &held, &params, &kept, &st, &e);  // appends to kept
+ *         // kept: the new parts, grown by the overlap, re-rectangularised; now in held
  *     merge_index_free(&held);
  *
  * Redundancy test: a pixel is held if its world point's voxel is in the index. merge_view inserts
@@ -18,6 +18,15 @@
  * means "an earlier kept sample lies within about one footprint": two views sample the same surface
  * at slightly different points, and an exact-voxel test would keep a salt-and-pepper of pixels
  * that earlier samples already represent.
+ *
+ * Overlap (merge_overlap_px = k, beyond the thesis): the dilation above means a view's new part
+ * starts 1-3 voxels away from the earlier samples, which leaves 1-pixel seams between patches of
+ * different views at render time. So before re-rectangularising, the view's not-held pixels are
+ * grown by k pixels (8-neighbourhood, i.e. Chebyshev distance k measured along the surface) onto
+ * its held pixels. A step from pixel p to neighbour q at pixel distance s (1 or sqrt 2) is taken
+ * only if q is valid, lies in one of the view's rectangles, and |z_q - z_p| <= patch_dz * s * z_p
+ * (the patch stage's depth-continuity test (c), scaled by the step length): the overlap never
+ * crosses a depth jump. k = 0 is the plain 3.2.4 merge.
  *
  * The index is also a plain voxel set (merge_index_put / merge_index_find) with a 32-bit value and
  * a float score per voxel; prep uses that for the dense set's surface (completeness, coverage).
@@ -51,6 +60,7 @@ typedef struct merge_stats {
     long rects_split;   /* partly redundant: their new part was re-rectangularised */
     long rects_out;     /* rectangles appended */
     long px_in, px_redundant, px_kept;
+    long px_overlap;    /* of px_kept: held pixels kept because the overlap reached them */
 } merge_stats;
 
 int merge_index_init(merge_index *m, double voxel, ldir_err *e);
@@ -66,11 +76,16 @@ int merge_index_add_dilated(merge_index *m, const float *p, ldir_err *e);
 /* 1 if the voxel of p is in the index. */
 int merge_index_has_point(const merge_index *m, const float *p);
 
-/* Stage 4 for one view: every rectangle of rects (from rect_patches on this view) is checked pixel
- * by pixel against held. Fully held: dropped. Nothing held: kept as is. Otherwise the remaining
- * pixels are cut again (rect_cut with min_area) and the pieces kept. Then every kept pixel goes
- * into held (dilated). Appends to *kept; adds to *st (may be NULL). LDIR_ENOMEM. */
-int merge_view(const prep_view *v, const rect_list *rects, merge_index *held, int min_area,
+/* Stage 4 for one view: every rectangle of rects (from rect_patches on this view; they must not
+ * overlap) is checked pixel by pixel against held; the not-held pixels of the whole view are then
+ * grown by p->merge_overlap_px (see "Overlap" above). Per rectangle, in order: no pixel kept:
+ * dropped. Every pixel kept: kept as is. Otherwise the kept pixels are cut again (rect_cut with
+ * p->rect_min_area) and the pieces kept, with the rectangle's patch id. Then every pixel of the
+ * appended rectangles goes into held (dilated). Reads p->rect_min_area, p->merge_overlap_px and
+ * p->patch_dz (validated by the caller: params_validate). Appends to *kept; adds to *st (may be
+ * NULL): px_kept = pixels of the appended rectangles, px_overlap = those of them that were held.
+ * LDIR_ENOMEM. */
+int merge_view(const prep_view *v, const rect_list *rects, merge_index *held, const prep_params *p,
                rect_list *kept, merge_stats *st, ldir_err *e);
 
 #endif

@@ -55,6 +55,10 @@
     /* --- merging, selection, coverage, lookup (prep.h) --- */                                     \
     X(D, merge_voxel_scale, 1.0, 0.25, 16.0,                                                        \
       "surface voxel edge (merging 3.2.4, completeness) as a multiple of the pixel footprint")     \
+    X(I, merge_overlap_px, 2, 0, 8,                                                                 \
+      "merging 3.2.4: a view's kept pixels grow this many pixels (8-neighbourhood) into its "       \
+      "redundant ones on the same surface (depth steps within patch_dz), so patches of "            \
+      "neighbouring views overlap instead of leaving seams; 0 = no overlap")                        \
     X(D, select_min_visible, 0.9, 0.0, 1.0,                                                         \
       "a patch is cut from a view only if this share of its points is visible there")              \
     X(D, select_depth_tol, 0.02, 0.0, 1.0,                                                          \

@@ -312,7 +312,7 @@ static int prep_p1_done(void *ctx, int vi, void *slot, ldir_err *e)
         }
     }
     merge_stats st = {0};
-    if ((rc = merge_view(&v, &s->rl, &c->held, c->p->rect_min_area, &kept, &st, e))) goto done;
+    if ((rc = merge_view(&v, &s->rl, &c->held, c->p, &kept, &st, e))) goto done;
     r->merge_dropped += st.rects_dropped;
     r->merge_whole += st.rects_whole;
     r->merge_split += st.rects_split;
@@ -544,8 +544,6 @@ done:
 
 /* ---- cutting and storing ---- */
 
-/* Store the pixels rr of px as a patch whose rectangle in view is vr (the same as rr, or rr is
- * all of a pending copy, see prep_pending). */
 /* The lookup's points of the stored pixels rr of px (normals nrm/has_n in px's layout): every
  * valid pixel with its own normal, or those it borrows (PREP_BORROW_*), or none. The y-range is
  * the pixels' own, snapped outward to the voxel grid (fewer bands, still holding every point). */
@@ -614,6 +612,10 @@ static int prep_lookup_points(prep_ctx *c, const dataset_pixels *px, const float
     return 0;
 }
 
+/* Store the pixels rr of px as a patch whose rectangle in view is vr (the same as rr, or rr is
+ * all of a pending copy, see prep_pending). nrm/has_n are stage 1's normals in px's layout, of the
+ * same view as px: every caller takes them from prep_view_normals of that view or from the pending
+ * copy made with the pixels. */
 static int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *nrm,
                            const uint8_t *has_n, int view, int found, const rect *rr,
                            const rect *vr, unsigned flags, double y_min, double y_max, ldir_err *e)
@@ -621,9 +623,10 @@ static int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *n
     const int bw = rr->x1 - rr->x0, bh = rr->y1 - rr->y0;
     const size_t n = (size_t)bw * bh;
     float *rgb = ldir_malloc(3 * n * sizeof *rgb), *dep = ldir_malloc(n * sizeof *dep);
+    float *nw = ldir_malloc(3 * n * sizeof *nw);
     uint8_t *val = ldir_malloc(n);
     int rc = 0;
-    if (!rgb || !dep || !val) {
+    if (!rgb || !dep || !val || !nw) {
         rc = err_set(e, LDIR_ENOMEM, NULL, 0, "prep: out of memory");
         goto done;
     }
@@ -634,6 +637,10 @@ static int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *n
             val[d] = px->valid[s];
             dep[d] = px->depth[s];
             memcpy(rgb + 3 * d, px->rgb + 3 * s, 3 * sizeof *rgb);
+            /* stage 1's world normal of the same view's pixel, for the renderer's back-face cull
+             * (docs/adaptive-quality.md, fix 1); (0, 0, 0) = unknown */
+            if (px->valid[s] && has_n[s]) memcpy(nw + 3 * d, nrm + 3 * s, 3 * sizeof *nw);
+            else nw[3 * d] = nw[3 * d + 1] = nw[3 * d + 2] = 0.0f;
             if (px->valid[s]) {
                 nvalid++;
                 if ((rc = merge_index_add_dilated(&c->cover, px->pos + 3 * s, e))) goto done;
@@ -641,7 +648,7 @@ static int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *n
         }
     store_meta m = {.view = (uint32_t)view, .found_view = (uint32_t)found, .flags = flags,
                     .x0 = vr->x0, .y0 = vr->y0, .x1 = vr->x1, .y1 = vr->y1,
-                    .y_min = y_min, .y_max = y_max};
+                    .y_min = y_min, .y_max = y_max, .normal = nw};
     uint32_t id;
     if ((rc = store_writer_add(&c->sw, &m, rgb, dep, val, &id, e))) goto done;
     if ((rc = prep_grow((void **)&c->slp, &c->capstored, c->nstored + 1, sizeof *c->slp, e)))
@@ -658,6 +665,7 @@ done:
     ldir_free(rgb);
     ldir_free(dep);
     ldir_free(val);
+    ldir_free(nw);
     return rc;
 }
 

@@ -30,6 +30,12 @@ static uint32_t store_get32(const uint8_t *b)
 {
     return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
 }
+/* i16 little-endian, two's complement, without an implementation-defined cast */
+static int16_t store_get16s(const uint8_t *b)
+{
+    const int v = b[0] | b[1] << 8;
+    return (int16_t)(v >= 0x8000 ? v - 0x10000 : v);
+}
 static uint64_t store_get64(const uint8_t *b)
 {
     return (uint64_t)store_get32(b) | (uint64_t)store_get32(b + 4) << 32;
@@ -40,6 +46,55 @@ static double store_getf64(const uint8_t *b)
     double d;
     memcpy(&d, &v, 8);
     return d;
+}
+
+/* ---- normals: octahedral snorm16 (Cigolle et al. 2014, section 3.1 "oct") ---- */
+
+#define STORE_SNORM16_MAX 32767.0 /* snorm16: the code 32767 stands for 1.0, -32767 for -1.0 */
+#define STORE_NORMAL_BYTES 4u     /* per pixel: two i16 */
+
+static double store_sign(double x) { return x >= 0 ? 1.0 : -1.0; } /* sign(0) = +1: one code */
+
+void store_normal_encode(const float n[3], int16_t q[2])
+{
+    const double l1 = fabs((double)n[0]) + fabs((double)n[1]) + fabs((double)n[2]);
+    if (!(isfinite(l1) && l1 > 0)) { /* zero or not finite: unknown */
+        q[0] = q[1] = STORE_NORMAL_NONE;
+        return;
+    }
+    /* project onto the octahedron |x| + |y| + |z| = 1, fold the lower half over the diagonals */
+    const double x = n[0] / l1, y = n[1] / l1, z = n[2] / l1;
+    double uv[2] = {x, y};
+    if (z < 0) {
+        uv[0] = (1.0 - fabs(y)) * store_sign(x);
+        uv[1] = (1.0 - fabs(x)) * store_sign(y);
+    }
+    for (int k = 0; k < 2; k++) {
+        const double c = uv[k] < -1 ? -1 : uv[k] > 1 ? 1 : uv[k];
+        q[k] = (int16_t)lround(c * STORE_SNORM16_MAX);
+    }
+}
+
+void store_normal_decode(const int16_t q[2], float n[3])
+{
+    if (q[0] == STORE_NORMAL_NONE && q[1] == STORE_NORMAL_NONE) {
+        n[0] = n[1] = n[2] = 0.0f;
+        return;
+    }
+    /* -32768 alone (not the "none" pair) is a valid snorm16 code: it clamps to -1 */
+    const double u = fmax(q[0] / STORE_SNORM16_MAX, -1.0), v = fmax(q[1] / STORE_SNORM16_MAX, -1.0);
+    double x = u, y = v;
+    const double z = 1.0 - fabs(u) - fabs(v);
+    if (z < 0) {
+        x = (1.0 - fabs(v)) * store_sign(u);
+        y = (1.0 - fabs(u)) * store_sign(v);
+    }
+    /* |(x, y, z)|_1 = 1 on the whole square, so the length is at least 1/sqrt(3): no division by
+     * zero, and every code gives a finite unit vector */
+    const double l = sqrt(x * x + y * y + z * z);
+    n[0] = (float)(x / l);
+    n[1] = (float)(y / l);
+    n[2] = (float)(z / l);
 }
 
 /* ---- reading ---- */
@@ -114,10 +169,12 @@ int store_open_file(const char *path, store *s, ldir_err *e)
         rc = err_set(e, LDIR_EFORMAT, path, 0, "version %u, expected %u", version, STORE_VERSION);
         goto fail;
     }
-    if (flags != 0 || store_get64(h + 56) != 0) {
-        rc = err_set(e, LDIR_EFORMAT, path, 0, "unknown flags or reserved field set");
+    if ((flags & ~STORE_FLAG_NORMALS) != 0 || store_get64(h + 56) != 0) {
+        rc = err_set(e, LDIR_EFORMAT, path, 0, "unknown flags 0x%x or reserved field set", flags);
         goto fail;
     }
+    /* bytes per pixel: RGB 3 + depth 4 + valid 1 (+ normal 4) */
+    const uint64_t per_px = 8u + (flags & STORE_FLAG_NORMALS ? STORE_NORMAL_BYTES : 0u);
     if (fsize != real) {
         rc = err_set(e, LDIR_EFORMAT, path, 0, "size field says %llu bytes, file has %llu (truncated?)",
                      (unsigned long long)fsize, (unsigned long long)real);
@@ -193,15 +250,16 @@ int store_open_file(const char *path, store *s, ldir_err *e)
             goto fail;
         }
         const uint64_t area = (uint64_t)(en->x1 - en->x0) * (en->y1 - en->y0);
-        if (en->size != 8 * area || en->offset < off_data || en->offset > off_views ||
+        if (en->size != per_px * area || en->offset < off_data || en->offset > off_views ||
             en->size > off_views - en->offset) {
             rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: bytes [%llu, +%llu) out of range or "
-                         "size not 8 w h", i, (unsigned long long)en->offset,
-                         (unsigned long long)en->size);
+                         "size not %u w h", i, (unsigned long long)en->offset,
+                         (unsigned long long)en->size, (unsigned)per_px);
             goto fail;
         }
     }
     ldir_free(tab);
+    s->flags = flags;
     s->nview = nview;
     s->npatch = npatch;
     s->file_size = real;
@@ -218,6 +276,7 @@ void store_patch_free(store_patch *p)
     ldir_free(p->rgb);
     ldir_free(p->depth);
     ldir_free(p->valid);
+    ldir_free(p->normal);
     memset(p, 0, sizeof *p);
 }
 
@@ -232,13 +291,15 @@ int store_load_patch(const store *s, uint32_t i, store_patch *p, ldir_err *e)
     p->rgb = ldir_malloc(3 * n * sizeof *p->rgb);
     p->depth = ldir_malloc(n * sizeof *p->depth);
     p->valid = ldir_malloc(n);
+    const int has_nrm = (s->flags & STORE_FLAG_NORMALS) != 0;
+    if (has_nrm) p->normal = ldir_malloc(3 * n * sizeof *p->normal);
     int rc = 0;
-    if (!raw || !p->rgb || !p->depth || !p->valid) {
+    if (!raw || !p->rgb || !p->depth || !p->valid || (has_nrm && !p->normal)) {
         rc = err_set(e, LDIR_ENOMEM, s->path, 0, "patch %u: out of memory", i);
         goto fail;
     }
     if ((rc = store_pread(s->fd, raw, (size_t)en->size, en->offset, s->path, e))) goto fail;
-    const uint8_t *c = raw, *z = raw + 3 * n, *m = raw + 7 * n;
+    const uint8_t *c = raw, *z = raw + 3 * n, *m = raw + 7 * n, *q = raw + 8 * n;
     for (size_t k = 0; k < n; k++) {
         float d;
         uint32_t bits = store_get32(z + 4 * k);
@@ -251,6 +312,13 @@ int store_load_patch(const store *s, uint32_t i, store_patch *p, ldir_err *e)
         p->valid[k] = m[k];
         p->depth[k] = m[k] ? d : 0.0f;
         for (int ch = 0; ch < 3; ch++) p->rgb[3 * k + ch] = m[k] ? c[3 * k + ch] / 255.0f : 0.0f;
+        if (!has_nrm) continue;
+        /* a code on an invalid pixel is ignored: there is no surface to have a normal */
+        int16_t code[2] = {STORE_NORMAL_NONE, STORE_NORMAL_NONE};
+        if (m[k])
+            for (int t = 0; t < 2; t++)
+                code[t] = store_get16s(q + 4 * k + 2 * t);
+        store_normal_decode(code, p->normal + 3 * k);
     }
     ldir_free(raw);
     p->id = i;
@@ -349,13 +417,14 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
         w->cap = nc;
     }
     const size_t n = (size_t)(m->x1 - m->x0) * (size_t)(m->y1 - m->y0);
-    if (8 * n > w->buf_cap) {
-        uint8_t *nb = ldir_realloc(w->buf, 8 * n);
+    const size_t bytes = (8 + STORE_NORMAL_BYTES) * n; /* n <= 16384^2: no overflow */
+    if (bytes > w->buf_cap) {
+        uint8_t *nb = ldir_realloc(w->buf, bytes);
         if (!nb) return err_set(e, LDIR_ENOMEM, w->path, 0, "out of memory");
         w->buf = nb;
-        w->buf_cap = 8 * n;
+        w->buf_cap = bytes;
     }
-    uint8_t *c = w->buf, *z = w->buf + 3 * n, *v = w->buf + 7 * n;
+    uint8_t *c = w->buf, *z = w->buf + 3 * n, *v = w->buf + 7 * n, *q = w->buf + 8 * n;
     for (size_t k = 0; k < n; k++) {
         const int ok = valid[k] != 0;
         for (int ch = 0; ch < 3; ch++) {
@@ -368,8 +437,14 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
         memcpy(&bits, &d, 4);
         store_put32(z + 4 * k, bits);
         v[k] = (uint8_t)ok;
+        int16_t code[2] = {STORE_NORMAL_NONE, STORE_NORMAL_NONE}; /* invalid pixels: none */
+        if (ok && m->normal) store_normal_encode(m->normal + 3 * k, code);
+        for (int t = 0; t < 2; t++) {
+            q[4 * k + 2 * t] = (uint8_t)((uint16_t)code[t] & 0xffu);
+            q[4 * k + 2 * t + 1] = (uint8_t)((uint16_t)code[t] >> 8);
+        }
     }
-    if (fwrite(w->buf, 1, 8 * n, w->f) != 8 * n)
+    if (fwrite(w->buf, 1, bytes, w->f) != bytes)
         return err_set(e, LDIR_EIO, w->path, 0, "write failed: %s", strerror(errno));
     store_entry *en = &w->index[w->npatch];
     en->id = w->npatch;
@@ -383,7 +458,7 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
     en->y_min = m->y_min;
     en->y_max = m->y_max;
     en->offset = w->pos;
-    en->size = 8 * (uint64_t)n;
+    en->size = (uint64_t)bytes;
     w->pos += en->size;
     if (id) *id = w->npatch;
     w->npatch++;
@@ -421,7 +496,7 @@ int store_writer_close(store_writer *w, ldir_err *e)
     uint8_t h[STORE_HEADER_BYTES] = {0};
     memcpy(h, STORE_MAGIC, 8);
     store_put32(h + 8, STORE_VERSION);
-    store_put32(h + 12, 0);
+    store_put32(h + 12, STORE_FLAG_NORMALS);
     store_put32(h + 16, w->nview);
     store_put32(h + 20, w->npatch);
     store_put64(h + 24, fsize);

@@ -11,7 +11,8 @@
  *         // pixel (a, b) of the patch, 0 <= a < p.w, 0 <= b < p.h, is pixel (p.x0 + a, p.y0 + b)
  *         // of view p.view (camera: views.txt of the dataset). Index k = b * p.w + a:
  *         // p.valid[k] 1 = a surface; p.rgb[3k..3k+2] colour in [0, 1]; p.depth[k] camera depth
- *         // (metres, > 0 where valid; 0 and rgb 0 where not)
+ *         // (metres, > 0 where valid; 0 and rgb 0 where not); p.normal (if the file has normals,
+ *         // else NULL) p.normal[3k..3k+2] the unit world normal, (0, 0, 0) where unknown or !valid
  *         store_patch_free(&p);
  *     }
  *     store_close(&s);
@@ -19,14 +20,22 @@
  *     store_writer w;
  *     store_writer_open(&w, "tmp/patches.bin", nview, view_w, view_h, &e);  // view_w/h[nview]
  *     store_writer_add(&w, &meta, rgb, depth, valid, &id, &e);  // rgb 3 floats/pixel; returns the id
+ *                                            // meta.normal: 3 floats/pixel or NULL (all unknown)
  *     store_writer_close(&w, &e);            // writes views + index, patches header; or _abort
  *
  * File format, version 1 (integers little-endian, doubles IEEE-754 binary64 little-endian):
- *   header, 64 bytes: magic "LDIRPST\0" (8) | u32 version = 1 | u32 flags = 0 (colour RGB 8-bit) |
- *       u32 nview | u32 npatch | u64 file size | u64 off_data (= 64) | u64 off_views | u64 off_index |
+ *   header, 64 bytes: magic "LDIRPST\0" (8) | u32 version = 1 | u32 flags | u32 nview |
+ *       u32 npatch | u64 file size | u64 off_data (= 64) | u64 off_views | u64 off_index |
  *       u64 reserved = 0
+ *       flags: 0 = colour RGB 8-bit, no normals (files written before normals were stored; still
+ *       read) or STORE_FLAG_NORMALS (every file the writer makes); any other bit is refused.
  *   data: the patches' bytes, from off_data up to off_views; patch i at its record's offset:
  *       w*h*3 bytes RGB (row-major, 0..255) | w*h f32 depth | w*h bytes valid (0 or 1)
+ *       and with STORE_FLAG_NORMALS then | w*h x (i16 u, i16 v) the unit world normal, octahedral
+ *       (Cigolle et al. 2014, "A Survey of Efficient Representations for Independent Unit
+ *       Vectors", oct with snorm16: u, v in [-32767, 32767] stand for [-1, 1]; -32768 clamps to
+ *       -1). (INT16_MIN, INT16_MIN) = no normal, also written on every pixel with valid 0.
+ *       Worst-case angle between a unit vector and its decoded code: STORE_NORMAL_MAX_ERR_DEG.
  *   views, at off_views: nview x (u32 w, u32 h), the resolution of every view of the dataset
  *   index, at off_index = off_views + 8 nview: npatch records of 64 bytes:
  *       u32 id (= its position) | u32 view (the view the pixels are cut from) | u32 found_view (where
@@ -35,10 +44,12 @@
  *   and the file ends right after the index (file size = off_index + 64 npatch).
  * store_open checks, before allocating: magic, version, flags, the size field against the real
  * size, counts against STORE_MAX_*, the block layout; then every record: id, view ids < nview,
- * 0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h of that view, finite y_min <= y_max, size = 8 w h and
- * the bytes inside [off_data, off_views). store_load_patch checks valid in {0, 1} and depth finite
- * and > 0 where valid. Errors: LDIR_EFORMAT "FILE: what is wrong" (LDIR_EIO, LDIR_EMISSING,
- * LDIR_ENOMEM), never a crash.
+ * 0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h of that view, finite y_min <= y_max, size = 12 w h with
+ * normals (8 w h without) and the bytes inside [off_data, off_views). store_load_patch checks
+ * valid in {0, 1} and depth finite and > 0 where valid; every normal code decodes to a finite unit
+ * vector, and a code on a pixel with valid 0 is ignored (read as unknown). Errors: LDIR_EFORMAT
+ * "FILE: what is wrong" (LDIR_EIO, LDIR_EMISSING, LDIR_ENOMEM), never a crash.
+ * Memory: a loaded patch holds 4 floats + 1 byte a pixel, 7 floats + 1 byte with normals.
  */
 #ifndef LDIR_PREP_STORE_H
 #define LDIR_PREP_STORE_H
@@ -54,6 +65,13 @@
 #define STORE_VERSION 1u
 #define STORE_HEADER_BYTES 64u
 #define STORE_RECORD_BYTES 64u
+/* Header flags. */
+#define STORE_FLAG_NORMALS 1u /* every patch carries per-pixel octahedral normals */
+/* Worst-case angle (degrees) between a unit vector and the decoded snorm16 octahedral code of it.
+ * Rounding moves u and v by at most h = 0.5 / 32767 each; the decoded vector before normalising,
+ * p = (u, v, 1 - |u| - |v|) (folded below z = 0), has |p|_1 = 1, so |p| >= 1/sqrt(3), and moves by
+ * at most sqrt(6) h: the angle is at most 3 sqrt(2) h = 6.47e-5 rad = 0.00371 degrees. */
+#define STORE_NORMAL_MAX_ERR_DEG 0.0038
 /* Limits a file may not exceed (a hostile header cannot ask for absurd allocations). */
 #define STORE_MAX_VIEWS (1u << 16)
 #define STORE_MAX_PATCHES (1u << 24)
@@ -75,6 +93,7 @@ typedef struct store_entry {
 typedef struct store {
     char path[1024];
     int fd;
+    uint32_t flags;            /* the header's: 0 or STORE_FLAG_NORMALS */
     uint32_t nview, npatch;
     uint32_t *view_w, *view_h; /* [nview] */
     store_entry *index;        /* [npatch] */
@@ -89,7 +108,16 @@ typedef struct store_patch {
     float *rgb;                /* 3 w h */
     float *depth;              /* w h */
     uint8_t *valid;            /* w h */
+    float *normal;             /* 3 w h unit world normals, (0,0,0) where unknown or not valid;
+                                  NULL when the file has no normals (flags 0) */
 } store_patch;
+
+/* The normal code (store.h's format). encode: n finite and nonzero (need not be unit) gives its
+ * octahedral code, anything else (zero, NaN, inf) STORE_NORMAL_NONE. decode: the unit vector of
+ * a code, (0, 0, 0) for STORE_NORMAL_NONE; every other code decodes to a finite unit vector. */
+#define STORE_NORMAL_NONE INT16_MIN
+void store_normal_encode(const float n[3], int16_t q[2]);
+void store_normal_decode(const int16_t q[2], float n[3]);
 
 /* Open DIR/patches.bin. On error *s is empty (store_close is still safe). */
 int store_open(const char *dir, store *s, ldir_err *e);
@@ -114,6 +142,8 @@ typedef struct store_meta {
     uint32_t view, found_view, flags;
     int x0, y0, x1, y1;
     double y_min, y_max;
+    const float *normal; /* 3 w h unit world normals in the patch's pixel order, (0,0,0) or
+                            non-finite = unknown; NULL = all unknown */
 } store_meta;
 
 int store_writer_open(store_writer *w, const char *path, uint32_t nview, const int *view_w,

@@ -433,6 +433,8 @@ int fuzz_exr(const uint8_t *data, size_t len)
     return 0;
 }
 
+#define FUZZ_UNIT_TOL 1e-5 /* |n| - 1 of a decoded store normal (float), and a re-encoded one's drift */
+
 /* Every patch of an accepted store loads or is refused cleanly; what loads keeps store.h's
  * promises. Returns how many loaded. */
 static uint32_t fuzz_store_patches(const store *s, store_patch *keep, uint32_t nkeep)
@@ -444,9 +446,10 @@ static uint32_t fuzz_store_patches(const store *s, store_patch *keep, uint32_t n
         int rc = store_load_patch(s, i, &p, &e);
         if (rc) {
             fuzz_check_refusal(rc, &e, s->path);
-            LDIR_ASSERT(p.rgb == NULL && p.depth == NULL && p.valid == NULL);
+            LDIR_ASSERT(p.rgb == NULL && p.depth == NULL && p.valid == NULL && p.normal == NULL);
             continue;
         }
+        LDIR_ASSERT((p.normal != NULL) == ((s->flags & STORE_FLAG_NORMALS) != 0));
         ok++;
         LDIR_ASSERT(p.id == i && p.view < s->nview && p.found_view < s->nview);
         LDIR_ASSERT(p.x0 >= 0 && p.x0 < p.x1 && (uint32_t)p.x1 <= s->view_w[p.view]);
@@ -458,6 +461,10 @@ static uint32_t fuzz_store_patches(const store *s, store_patch *keep, uint32_t n
             for (int c = 0; c < 3; c++)
                 LDIR_ASSERT(p.rgb[3 * k + (size_t)c] >= 0 && p.rgb[3 * k + (size_t)c] <= 1);
             if (p.valid[k]) LDIR_ASSERT(isfinite(p.depth[k]) && p.depth[k] > 0);
+            if (!p.normal) continue;
+            const float *n = p.normal + 3 * k;
+            const double l = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
+            LDIR_ASSERT(l == 0 || (p.valid[k] && fabs(l - 1) < FUZZ_UNIT_TOL)); /* unit, or unknown */
         }
         if (keep && i < nkeep) keep[i] = p;
         else store_patch_free(&p);
@@ -487,7 +494,7 @@ static void fuzz_store_roundtrip(const store *s)
         if (!p[i].rgb) continue;
         store_meta m = {.view = p[i].view, .found_view = p[i].found_view, .flags = p[i].flags,
                         .x0 = p[i].x0, .y0 = p[i].y0, .x1 = p[i].x1, .y1 = p[i].y1,
-                        .y_min = p[i].y_min, .y_max = p[i].y_max};
+                        .y_min = p[i].y_min, .y_max = p[i].y_max, .normal = p[i].normal};
         uint32_t id;
         LDIR_ASSERT(store_writer_add(&w, &m, p[i].rgb, p[i].depth, p[i].valid, &id, &e) == 0);
         LDIR_ASSERT(id == nw);
@@ -508,6 +515,16 @@ static void fuzz_store_roundtrip(const store *s)
         LDIR_ASSERT(memcmp(a->valid, b.valid, np) == 0);
         LDIR_ASSERT(memcmp(a->rgb, b.rgb, 3 * np * sizeof *a->rgb) == 0);
         LDIR_ASSERT(memcmp(a->depth, b.depth, np * sizeof *a->depth) == 0);
+        /* normals: the writer always stores them; a decoded one encodes to the same point (on the
+         * octahedron's folded seam possibly as its mirror code), unknown stays unknown */
+        LDIR_ASSERT(b.normal != NULL);
+        for (size_t k = 0; k < np; k++) {
+            static const float none[3] = {0, 0, 0};
+            const float *an = a->normal ? a->normal + 3 * k : none, *bn = b.normal + 3 * k;
+            const int unknown = an[0] == 0 && an[1] == 0 && an[2] == 0;
+            for (int c = 0; c < 3; c++)
+                LDIR_ASSERT(unknown ? bn[c] == 0 : fabsf(an[c] - bn[c]) < FUZZ_UNIT_TOL);
+        }
         store_patch_free(&b);
     }
     store_close(&r);

@@ -186,14 +186,18 @@ static int gen_rangemap(void)
     return rc || gen_bytes("ppm", "comment.ppm", comment, sizeof comment - 1);
 }
 
-/* store: two views (8x4, 5x3) and three patches, one with an invalid pixel. */
+/* store: two views (8x4, 5x3) and three patches, one with an invalid pixel; normals on the
+ * first two (one pixel unknown, the others on both octahedron halves), none on the third. */
+static const float gen_store_nrm[3 * 6] = {0, 0, 1,  0.6f, 0, -0.8f,  0, 0, 0,
+                                          0, 1, 0,  -0.48f, 0.6f, -0.64f,  -1, 0, 0};
 static int gen_store(void)
 {
     static const int vw[2] = {8, 5}, vh[2] = {4, 3};
     static const store_meta m[3] = {
-        {.view = 0, .found_view = 0, .x0 = 0, .y0 = 0, .x1 = 2, .y1 = 2, .y_min = 0, .y_max = 0.5},
+        {.view = 0, .found_view = 0, .x0 = 0, .y0 = 0, .x1 = 2, .y1 = 2, .y_min = 0, .y_max = 0.5,
+         .normal = gen_store_nrm},
         {.view = 1, .found_view = 0, .flags = STORE_F_MOVED, .x0 = 1, .y0 = 1, .x1 = 4, .y1 = 3,
-         .y_min = -0.25, .y_max = 0.25},
+         .y_min = -0.25, .y_max = 0.25, .normal = gen_store_nrm},
         {.view = 0, .found_view = 1, .flags = STORE_F_COVERAGE, .x0 = 7, .y0 = 3, .x1 = 8, .y1 = 4,
          .y_min = 1, .y_max = 1},
     };

@@ -1,6 +1,6 @@
-/* test_prep.c: `ldir prep` end to end on a small synthetic dataset (a box and two rods in front of
- * a wall, CPU ray cast, 16 views at 96x72), the occlusion-aware view selection, and the same
- * output whatever the number of threads and whether the view cache holds the views. */
+/* test_prep.c: `ldir prep` end to end on a small synthetic dataset (synth_dataset.h's box and two
+ * rods in front of a wall, CPU ray cast, 16 views at 96x72), the occlusion-aware view selection,
+ * and the same output whatever the number of threads and whether the view cache holds the views. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -21,117 +21,30 @@
 #include "prep/prep.h"
 #include "prep/select_view.h"
 #include "prep/store.h"
+#include "synth_dataset.h"
 
 #define NV 16
-#define W 96
-#define H 72
-#define RADIUS 2.5
-#define HEIGHT 0.4
-#define FOV 40.0
-#define WALL_Z (-0.6)
-#define ROD_R 0.04
-#define ROD_Z 0.5
-#define ROD_X 0.25
+#define W SYNTH_RODS_W
+#define H SYNTH_RODS_H
+#define RADIUS SYNTH_RODS_RADIUS
+#define HEIGHT SYNTH_RODS_HEIGHT
+#define FOV SYNTH_RODS_FOV
 
 static char tmpdir[256], dsdir[512];
 
-/* Nearest hit of the ray o + t d: a box [-0.2, 0.2] x [0, 0.4] x [-0.2, 0.2], two vertical rods at
- * (+-ROD_X, ROD_Z), y in [0, 1], and a wall z = WALL_Z, |x| <= 1.2, y in [0, 1.2], seen from its
- * front (+Z) side only. Returns t or -1. */
-static double cast(v3 o, v3 d)
-{
-    double best = -1;
-    /* box: slabs */
-    {
-        const double lo[3] = {-0.2, 0.0, -0.2}, hi[3] = {0.2, 0.4, 0.2};
-        const double oo[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z};
-        double t0 = 0, t1 = 1e30;
-        int ok = 1;
-        for (int a = 0; a < 3 && ok; a++) {
-            if (fabs(dd[a]) < 1e-15) {
-                if (oo[a] < lo[a] || oo[a] > hi[a]) ok = 0;
-                continue;
-            }
-            double ta = (lo[a] - oo[a]) / dd[a], tb = (hi[a] - oo[a]) / dd[a];
-            if (ta > tb) { double s = ta; ta = tb; tb = s; }
-            t0 = fmax(t0, ta);
-            t1 = fmin(t1, tb);
-            if (t0 > t1) ok = 0;
-        }
-        if (ok && t0 > 0) best = t0;
-    }
-    for (int k = -1; k <= 1; k += 2) { /* rods */
-        const double cx = k * ROD_X, cz = ROD_Z;
-        const double ox = o.x - cx, oz = o.z - cz;
-        const double a = d.x * d.x + d.z * d.z, b = 2 * (ox * d.x + oz * d.z);
-        const double c = ox * ox + oz * oz - ROD_R * ROD_R, disc = b * b - 4 * a * c;
-        if (disc < 0 || a < 1e-15) continue;
-        const double t = (-b - sqrt(disc)) / (2 * a);
-        const double y = o.y + t * d.y;
-        if (t > 0 && y >= 0 && y <= 1.0 && (best < 0 || t < best)) best = t;
-    }
-    if (d.z < 0) { /* the wall, front side */
-        const double t = (WALL_Z - o.z) / d.z;
-        const double x = o.x + t * d.x, y = o.y + t * d.y;
-        if (t > 0 && fabs(x) <= 1.2 && y >= 0 && y <= 1.2 && (best < 0 || t < best)) best = t;
-    }
-    return best;
-}
+/* synth_dataset.h's box and rods in front of a wall, in sawtooth colour bands. */
+static const synth_scene rods = {synth_rods_cast, synth_rods_rgb_bands};
 
 static void make_dataset(const char *dir)
 {
-    ldir_err e = {0};
-    dataset ds;
-    char path[1024];
-    fs_remove_tree(dir);
-    assert_int_equal(fs_mkdirs(dir, &e), 0);
-    assert_int_equal(dataset_alloc(&ds, NV, &e), 0);
-    ds.ncircles = 1;
-    ds.circles[0] = (dataset_circle){RADIUS, HEIGHT, NV, 4};
-    for (int i = 0; i < NV; i++) {
-        dataset_view *v = &ds.views[i];
-        v->id = i;
-        v->circle = 0;
-        v->sparse = i % 4 == 0;
-        v->azimuth = i * 360.0 / NV;
-        assert_int_equal(cam_turntable(&v->cam, RADIUS, HEIGHT, v->azimuth, FOV, W, H, &e), 0);
-        snprintf(v->file, sizeof v->file, "dense/%04d.exr", i);
-        assert_int_equal(fs_join(v->path, sizeof v->path, dir, v->file, &e), 0);
-        dataset_pixels px;
-        assert_int_equal(dataset_pixels_alloc(&px, W, H, 0, &e), 0);
-        const v3 o = cam_center(&v->cam);
-        for (int j = 0; j < H; j++)
-            for (int q = 0; q < W; q++) {
-                const int k = j * W + q;
-                const v3 d = cam_ray_dir(&v->cam, q + 0.5, j + 0.5);
-                const double t = cast(o, d);
-                if (t < 0) continue;
-                const v3 p = v3_add(o, v3_scale(d, t));
-                double u, vv;
-                px.valid[k] = 1;
-                px.depth[k] = (float)cam_project(&v->cam, p, &u, &vv);
-                px.pos[3 * k] = (float)p.x;
-                px.pos[3 * k + 1] = (float)p.y;
-                px.pos[3 * k + 2] = (float)p.z;
-                px.rgb[3 * k] = (float)fmod(fabs(p.x) * 5, 1.0);
-                px.rgb[3 * k + 1] = (float)fmod(p.y * 5, 1.0);
-                px.rgb[3 * k + 2] = 0.5f;
-            }
-        assert_int_equal(dataset_write_view(v->path, &px, NULL, &e), 0);
-        dataset_pixels_free(&px);
-    }
-    snprintf(path, sizeof path, "%s/views.txt", dir);
-    assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &ds, &e), 0);
-    dataset_close(&ds);
+    const synth_opts o = synth_rods_capture(NV, &rods);
+    synth_dataset_write(dir, &o);
 }
 
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/ldir_test_prep_XXXXXX");
-    if (!mkdtemp(tmpdir)) return -1;
-    snprintf(dsdir, sizeof dsdir, "%s/ds", tmpdir);
-    return 0;
+    return synth_tmpdir("prep", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir);
 }
 
 static int teardown(void **st)
@@ -141,7 +54,7 @@ static int teardown(void **st)
     return 0;
 }
 
-/* Wall points straight behind the rod at +ROD_X as seen from azimuth 0 are hidden there and
+/* Wall points straight behind the rod at +SYNTH_ROD_X as seen from azimuth 0 are hidden there and
  * visible from azimuth 90 - 30: the share and the decision say so. */
 static void test_select_sees_behind_rods(void **st)
 {
@@ -155,28 +68,18 @@ static void test_select_sees_behind_rods(void **st)
     const cam *cs[2] = {&c0, &c1};
     float *ds[2] = {depth0, depth1};
     unsigned char *vs[2] = {valid0, valid1};
-    for (int s = 0; s < 2; s++) {
-        const v3 o = cam_center(cs[s]);
-        for (int j = 0; j < H; j++)
-            for (int i = 0; i < W; i++) {
-                const double t = cast(o, cam_ray_dir(cs[s], i + 0.5, j + 0.5));
-                if (t < 0) continue;
-                double u, v;
-                ds[s][j * W + i] = (float)cam_project(cs[s], v3_add(o, v3_scale(cam_ray_dir(cs[s], i + 0.5, j + 0.5), t)), &u, &v);
-                vs[s][j * W + i] = 1;
-            }
-    }
+    for (int s = 0; s < 2; s++) synth_depth_image(cs[s], synth_rods_cast, ds[s], vs[s]);
     /* wall points on the line from camera 0 through the rod's axis, y 0.5 .. 0.7 */
     float pts[3 * 20];
     const v3 o0 = cam_center(&c0);
     for (int k = 0; k < 20; k++) {
         const double y = 0.5 + 0.01 * k;
-        const v3 rod = v3_make(ROD_X, y, ROD_Z);
+        const v3 rod = v3_make(SYNTH_ROD_X, y, SYNTH_ROD_Z);
         const v3 d = v3_sub(rod, o0);
-        const double t = (WALL_Z - o0.z) / d.z;
+        const double t = (SYNTH_WALL_Z - o0.z) / d.z;
         pts[3 * k] = (float)(o0.x + t * d.x);
         pts[3 * k + 1] = (float)(o0.y + t * d.y);
-        pts[3 * k + 2] = (float)WALL_Z;
+        pts[3 * k + 2] = (float)SYNTH_WALL_Z;
     }
     const select_depth d0 = {W, H, depth0, valid0}, d1 = {W, H, depth1, valid1};
     const double s0 = select_visible_share(&c0, &d0, pts, 20, 0.02);
@@ -398,8 +301,9 @@ static void test_prep_end_to_end(void **st)
 
 /* The patch lookup table is conservative (issue: thin rod patches were never listed): for many
  * cameras over the walk annulus (and beyond its outer edge, where the query clamps), every stored
- * patch with a pixel that the camera sees (in its frame, and the ray cast from the camera reaches
- * that very point first) is listed by the lookup at the camera's cell, in the band that holds the
+ * patch with a pixel that the camera sees (in its frame, the ray cast from the camera reaches
+ * that very point first, and its stored normal does not face away: else the renderer culls it) is
+ * listed by the lookup at the camera's cell, in the band that holds the
  * pixel's y. Brute force over every stored pixel; the listed sets stay well below all patches. */
 #define CONS_EPS 1e-4 /* relative: the ray reaches the point within 0.1 mm at 1 m */
 static void test_lookup_conservative_brute_force(void **st)
@@ -424,6 +328,7 @@ static void test_lookup_conservative_brute_force(void **st)
     size_t np = 0, cap = 1024;
     double *pts = malloc(3 * cap * sizeof *pts);
     uint32_t *pid = malloc(cap * sizeof *pid);
+    float *nrm = malloc(3 * cap * sizeof *nrm);
     for (uint32_t i = 0; i < s.npatch; i++) {
         store_patch sp;
         assert_int_equal(store_load_patch(&s, i, &sp, &e), 0);
@@ -434,9 +339,12 @@ static void test_lookup_conservative_brute_force(void **st)
                     cap *= 2;
                     pts = realloc(pts, 3 * cap * sizeof *pts);
                     pid = realloc(pid, cap * sizeof *pid);
+                    nrm = realloc(nrm, 3 * cap * sizeof *nrm);
                 }
                 v3 w = cam_unproject(&ds.views[sp.view].cam, sp.x0 + a + 0.5, sp.y0 + b + 0.5, sp.depth[b * sp.w + a]);
                 pts[3 * np] = w.x, pts[3 * np + 1] = w.y, pts[3 * np + 2] = w.z;
+                assert_non_null(sp.normal); /* prep stores normals (store.h) */
+                memcpy(nrm + 3 * np, sp.normal + 3 * (b * sp.w + a), 3 * sizeof *nrm);
                 pid[np++] = i;
             }
         store_patch_free(&sp);
@@ -458,9 +366,15 @@ static void test_lookup_conservative_brute_force(void **st)
                     double u, v;
                     if (!(cam_project(&c, x, &u, &v) > 0) || u < 0 || v < 0 || u >= W || v >= H) continue;
                     const v3 d = v3_sub(x, o);
-                    const double len = sqrt(v3_dot(d, d)), t = cast(o, v3_scale(d, 1.0 / len));
+                    const double len = sqrt(v3_dot(d, d)), t = synth_rods_cast(o, v3_scale(d, 1.0 / len));
                     /* something else is nearer, or the point is the back of the one-sided wall */
                     if (!(fabs(t - len) <= len * CONS_EPS)) continue;
+                    /* a pixel whose stored normal faces away is culled by the renderer (ldi.h,
+                     * cull_back): it draws nothing, listed or not. Such pixels are on an edge
+                     * shared with a face this camera sees (a box corner in a view's last column,
+                     * whose one-sided normal belongs to the other face). */
+                    const float *nk = nrm + 3 * k;
+                    if (nk[0] * -d.x + nk[1] * -d.y + nk[2] * -d.z < 0) continue;
                     if (vis[pid[k]]) continue;
                     vis[pid[k]] = 1;
                     lookup_result q;
@@ -495,6 +409,7 @@ static void test_lookup_conservative_brute_force(void **st)
     free(lis);
     free(pts);
     free(pid);
+    free(nrm);
     lookup_set_free(&L);
     store_close(&s);
     dataset_close(&ds);

@@ -1,5 +1,6 @@
-/* test_store.c: the patch store (store.h): round trip, and corrupt files rejected with the right
- * code before any allocation they would ask for. */
+/* test_store.c: the patch store (store.h): round trip, the normal code's error bound, old files
+ * without normals, and corrupt files rejected with the right code before any allocation they would
+ * ask for. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -95,6 +96,7 @@ static void test_round_trip(void **st)
     fill(7, 5, 1, rgb, depth, valid);
     for (int k = 0; k < 35; k++) {
         assert_int_equal(p.valid[k], valid[k]);
+        for (int c = 0; c < 3; c++) assert_true(p.normal[3 * k + c] == 0.0f); /* none written */
         if (!valid[k]) {
             assert_true(p.depth[k] == 0.0f && p.rgb[3 * k] == 0.0f);
             continue;
@@ -135,6 +137,16 @@ static void file_write(const char *path, const uint8_t *buf, long n)
 static void put32(uint8_t *b, uint32_t v)
 {
     for (int k = 0; k < 4; k++) b[k] = (uint8_t)(v >> (8 * k));
+}
+
+static void put64(uint8_t *b, uint64_t v)
+{
+    for (int k = 0; k < 8; k++) b[k] = (uint8_t)(v >> (8 * k));
+}
+
+static uint32_t get32(const uint8_t *b)
+{
+    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
 }
 
 static uint64_t get64(const uint8_t *b)
@@ -179,6 +191,14 @@ static void test_corrupt(void **st)
     memcpy(b, orig, (size_t)n);
     put32(b + 20, 0x7fffffff); /* absurd patch count */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+    assert_int_equal(get32(orig + 12), STORE_FLAG_NORMALS); /* the writer always sets it */
+    memcpy(b, orig, (size_t)n);
+    put32(b + 12, STORE_FLAG_NORMALS | 2u); /* an unknown flag bit */
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+    put32(b + 12, 0x80000000u);
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+    put32(b + 12, 0); /* flags 0 says 8 w h per patch, the records say 12 w h */
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
 
     memcpy(b, orig, (size_t)n);
     rec1 = b + off_index + STORE_RECORD_BYTES;
@@ -186,6 +206,10 @@ static void test_corrupt(void **st)
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
     put32(rec1 + 56, 8 * 200 + 8); /* size does not match the rectangle */
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+    memcpy(b, orig, (size_t)n);
+    assert_int_equal(get64(rec1 + 56), 12 * 200);
+    put32(rec1 + 56, 8 * 200); /* the size without normals, in a file that has them */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
 
     memcpy(b, orig, (size_t)n);
@@ -212,6 +236,8 @@ static void test_corrupt(void **st)
     ldir_err e = {0};
     assert_int_equal(store_open_file(bad, &s, &e), 0);
     assert_int_equal(store_load_patch(&s, 0, &p, &e), LDIR_EFORMAT);
+    assert_null(p.rgb);
+    assert_null(p.normal);
     assert_int_equal(store_load_patch(&s, 1, &p, &e), 0);
     store_patch_free(&p);
     store_close(&s);
@@ -233,11 +259,232 @@ static void test_corrupt(void **st)
     free(orig);
 }
 
+/* Angle in degrees between the unit vector a (double) and b. */
+static double angle_deg(const double a[3], const float b[3])
+{
+    const double b0 = b[0], b1 = b[1], b2 = b[2];
+    const double cx = a[1] * b2 - a[2] * b1, cy = a[2] * b0 - a[0] * b2, cz = a[0] * b1 - a[1] * b0;
+    const double dot = a[0] * b0 + a[1] * b1 + a[2] * b2;
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), dot) * 180.0 / M_PI;
+}
+
+/* A uniformly distributed unit vector (Marsaglia's rejection from the cube). */
+static void random_unit(double n[3])
+{
+    for (;;) {
+        double l = 0;
+        for (int c = 0; c < 3; c++) {
+            n[c] = 2.0 * rand() / RAND_MAX - 1.0;
+            l += n[c] * n[c];
+        }
+        if (l > 1e-4 && l <= 1) {
+            l = sqrt(l);
+            for (int c = 0; c < 3; c++) n[c] /= l;
+            return;
+        }
+    }
+}
+
+#define UNIT_TOL 1e-6 /* |decoded| - 1: float rounding of a double unit vector */
+
+/* The octahedral code: every unit vector comes back within STORE_NORMAL_MAX_ERR_DEG, including
+ * the axes, the octahedron's edges and the folded seam z = 0; every code but "none" decodes to a
+ * finite unit vector; zero and non-finite input encode to "none". */
+static void test_normal_code(void **st)
+{
+    (void)st;
+    srand(11);
+    double worst = 0;
+    int16_t q[2];
+    float b[3];
+    for (int t = 0; t < 300000; t++) {
+        double a[3];
+        random_unit(a);
+        switch (t % 6) { /* special places: a zero component, or z tiny on either side */
+        case 1: a[2] = 0; break;
+        case 2: a[0] = 0; break;
+        case 3: a[2] = (t % 12 < 6 ? 1 : -1) * 1e-7; break;
+        default: break;
+        }
+        const double l = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+        for (int c = 0; c < 3; c++) a[c] /= l;
+        const float f[3] = {(float)a[0], (float)a[1], (float)a[2]};
+        store_normal_encode(f, q);
+        assert_false(q[0] == STORE_NORMAL_NONE && q[1] == STORE_NORMAL_NONE);
+        store_normal_decode(q, b);
+        const double err = angle_deg(a, b);
+        if (err > worst) worst = err;
+    }
+    for (int ax = 0; ax < 6; ax++) { /* the six axis directions, and a non-unit input */
+        double a[3] = {0, 0, 0};
+        a[ax % 3] = ax < 3 ? 1 : -1;
+        const float f[3] = {(float)(7 * a[0]), (float)(7 * a[1]), (float)(7 * a[2])};
+        store_normal_encode(f, q);
+        store_normal_decode(q, b);
+        assert_true(angle_deg(a, b) < 1e-9);
+    }
+    print_message("octahedral snorm16: worst angle %.5f deg (bound %.5f)\n", worst,
+                  STORE_NORMAL_MAX_ERR_DEG);
+    assert_true(worst < STORE_NORMAL_MAX_ERR_DEG);
+    assert_true(STORE_NORMAL_MAX_ERR_DEG < 0.01);
+
+    const float nogood[4][3] = {{0, 0, 0}, {NAN, 0, 1}, {0, INFINITY, 0}, {-INFINITY, 1, 1}};
+    for (int k = 0; k < 4; k++) {
+        store_normal_encode(nogood[k], q);
+        assert_true(q[0] == STORE_NORMAL_NONE && q[1] == STORE_NORMAL_NONE);
+        b[0] = b[1] = b[2] = 5;
+        store_normal_decode(q, b);
+        assert_true(b[0] == 0 && b[1] == 0 && b[2] == 0);
+    }
+    /* every other code, including -32768 in one component: a finite unit vector */
+    for (int32_t u = INT16_MIN; u <= INT16_MAX; u += (u < INT16_MIN + 4 || u > INT16_MAX - 4) ? 1 : 61)
+        for (int32_t v = INT16_MIN; v <= INT16_MAX; v += (v < INT16_MIN + 4 || v > INT16_MAX - 4) ? 1 : 61) {
+            if (u == INT16_MIN && v == INT16_MIN) continue;
+            q[0] = (int16_t)u;
+            q[1] = (int16_t)v;
+            store_normal_decode(q, b);
+            const double l = sqrt((double)b[0] * b[0] + (double)b[1] * b[1] + (double)b[2] * b[2]);
+            assert_true(isfinite(l) && fabs(l - 1) < UNIT_TOL);
+        }
+}
+
+/* Normals through the writer and the reader: known ones within the bound, unknown ones (zero,
+ * NaN) and those of invalid pixels as (0, 0, 0); a patch written with meta.normal NULL has none. */
+static void test_normals_round_trip(void **st)
+{
+    (void)st;
+    enum { PW = 9, PH = 7, N = PW * PH };
+    float rgb[3 * N], depth[N], nrm[3 * N];
+    uint8_t valid[N];
+    double want[3 * N];
+    fill(PW, PH, 3, rgb, depth, valid);
+    srand(5);
+    for (int k = 0; k < N; k++) {
+        random_unit(want + 3 * k);
+        const float scale = k % 3 == 0 ? 1.0f : 0.5f; /* the writer normalises */
+        for (int c = 0; c < 3; c++) nrm[3 * k + c] = scale * (float)want[3 * k + c];
+        if (k % 7 == 2) nrm[3 * k] = nrm[3 * k + 1] = nrm[3 * k + 2] = 0.0f; /* unknown */
+        if (k % 7 == 4) nrm[3 * k + 1] = NAN;                                /* unknown */
+    }
+    store_writer w;
+    ldir_err e = {0};
+    assert_int_equal(store_writer_open(&w, good, 3, VW, VH, &e), 0);
+    store_meta m = {.view = 0, .found_view = 0, .x0 = 30, .y0 = 10, .x1 = 30 + PW, .y1 = 10 + PH,
+                    .y_min = 0, .y_max = 1, .normal = nrm};
+    assert_int_equal(store_writer_add(&w, &m, rgb, depth, valid, NULL, &e), 0);
+    m.normal = NULL;
+    assert_int_equal(store_writer_add(&w, &m, rgb, depth, valid, NULL, &e), 0);
+    assert_int_equal(store_writer_close(&w, &e), 0);
+
+    store s;
+    store_patch p;
+    assert_int_equal(store_open_file(good, &s, &e), 0);
+    assert_int_equal(s.flags, STORE_FLAG_NORMALS);
+    assert_int_equal(s.index[0].size, 12 * N);
+    assert_int_equal(store_load_patch(&s, 0, &p, &e), 0);
+    assert_non_null(p.normal);
+    int known = 0, unknown = 0, invalid = 0;
+    for (int k = 0; k < N; k++) {
+        const float *b = p.normal + 3 * k;
+        if (!valid[k] || k % 7 == 2 || k % 7 == 4) {
+            assert_true(b[0] == 0 && b[1] == 0 && b[2] == 0);
+            if (valid[k]) unknown++;
+            else invalid++;
+            continue;
+        }
+        assert_true(angle_deg(want + 3 * k, b) < STORE_NORMAL_MAX_ERR_DEG);
+        known++;
+    }
+    assert_true(known > 20 && unknown > 5 && invalid > 5); /* each case really occurred */
+    store_patch_free(&p);
+    assert_null(p.normal);
+    assert_int_equal(store_load_patch(&s, 1, &p, &e), 0);
+    assert_non_null(p.normal);
+    for (int k = 0; k < 3 * N; k++) assert_true(p.normal[k] == 0.0f);
+    store_patch_free(&p);
+    const uint64_t off0 = s.index[0].offset;
+    store_close(&s);
+
+    /* a code on an invalid pixel (a writer other than ours) is read as unknown */
+    uint8_t *buf;
+    const long n = file_read(good, &buf);
+    int inv = 0;
+    while (valid[inv]) inv++;
+    put32(buf + off0 + 8 * N + 4 * inv, 0x12340567u);
+    file_write(bad, buf, n);
+    assert_int_equal(store_open_file(bad, &s, &e), 0);
+    assert_int_equal(store_load_patch(&s, 0, &p, &e), 0);
+    assert_true(p.normal[3 * inv] == 0 && p.normal[3 * inv + 1] == 0 && p.normal[3 * inv + 2] == 0);
+    store_patch_free(&p);
+    store_close(&s);
+    free(buf);
+}
+
+/* A file in the layout before normals (flags 0, 8 w h bytes a patch), built byte by byte: it
+ * loads, with normal NULL; the same bytes claiming normals are refused. */
+static void test_old_layout(void **st)
+{
+    (void)st;
+    enum { PW = 3, PH = 2, N = PW * PH, DATA = 64 + 8 * N, VIEWS = DATA, INDEX = VIEWS + 8,
+           SIZE = INDEX + 64 };
+    uint8_t f[SIZE] = {0};
+    memcpy(f, STORE_MAGIC, 8);
+    put32(f + 8, STORE_VERSION);
+    put32(f + 12, 0);
+    put32(f + 16, 1);    /* one view */
+    put32(f + 20, 1);    /* one patch */
+    put64(f + 24, SIZE);
+    put64(f + 32, 64);
+    put64(f + 40, VIEWS);
+    put64(f + 48, INDEX);
+    uint8_t *px = f + 64;
+    for (int k = 0; k < N; k++) {
+        for (int c = 0; c < 3; c++) px[3 * k + c] = (uint8_t)(40 * k + c);
+        const float d = 1.0f + k;
+        uint32_t bits;
+        memcpy(&bits, &d, 4);
+        put32(px + 3 * N + 4 * k, bits);
+        px[7 * N + k] = (uint8_t)(k != 4);
+    }
+    put32(f + VIEWS, 10);
+    put32(f + VIEWS + 4, 8);
+    uint8_t *r = f + INDEX; /* id 0, view 0, found 0, rectangle [2, 5) x [1, 3) */
+    put32(r + 12, 2);
+    put32(r + 16, 1);
+    put32(r + 20, 2 + PW);
+    put32(r + 24, 1 + PH);
+    put64(r + 48, 64);
+    put64(r + 56, 8 * N);
+    file_write(bad, f, SIZE);
+    store s;
+    store_patch p;
+    ldir_err e = {0};
+    assert_int_equal(store_open_file(bad, &s, &e), 0);
+    assert_int_equal(s.flags, 0);
+    assert_int_equal(store_load_patch(&s, 0, &p, &e), 0);
+    assert_null(p.normal);
+    assert_int_equal(p.w, PW);
+    assert_int_equal(p.x0, 2);
+    for (int k = 0; k < N; k++) {
+        assert_int_equal(p.valid[k], k != 4);
+        if (k == 4) continue;
+        assert_true(p.depth[k] == 1.0f + k);
+        assert_true(fabsf(p.rgb[3 * k + 2] - (40 * k + 2) / 255.0f) < 1e-6f);
+    }
+    store_patch_free(&p);
+    store_close(&s);
+    put32(f + 12, STORE_FLAG_NORMALS); /* records of 8 w h cannot hold normals */
+    assert_int_equal(open_bad(f, SIZE), LDIR_EFORMAT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_round_trip),
         cmocka_unit_test(test_corrupt),
+        cmocka_unit_test(test_normal_code),
+        cmocka_unit_test(test_normals_round_trip),
+        cmocka_unit_test(test_old_layout),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
