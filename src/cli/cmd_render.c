@@ -54,11 +54,16 @@ static void render_usage(FILE *f)
             "      --resume          skip frames whose output file exists and reads\n"
             "      --res WxH         output resolution (default: the path's)\n"
             "      --window DEG      reference window round the camera azimuth (default 30)\n"
-            "      --recon MODE      points (the point warp) or foot (crack-free footprints;\n"
-            "                        the adaptive default); not for splat and mesh\n"
+            "      --recon MODE      points (the point warp), foot (crack-free footprints; the\n"
+            "                        adaptive default) or blend (footprints of one surface\n"
+            "                        blended); not for splat and mesh\n"
             "      --dump-ldi FILE   write the LDI as deep EXR ('#' in FILE: every LDI built, by key frame)\n"
             "      --cache-mb N      reference cache limit in MiB (default %d; split over threads)\n"
             "      --threads N       render frames on N threads (default 1; same pixels)\n"
+            "      --fill on|off     depth-aware fill of 1-pixel cracks after the warp\n"
+            "                        (default: on for adaptive, off for the baselines)\n"
+            "      --cull on|off     back-face cull of samples with stored normals at LDI build\n"
+            "                        (default: on for adaptive, off for the baselines)\n"
             "      --select SEL      adaptive patches: lookup (default, thesis 3.4.1) or frustum\n"
             "                        (every patch in view: diagnostics)\n"
             "  -h, --help            this text\n",
@@ -270,11 +275,11 @@ static void render_stats_line(FILE *sf, long k, int mode, const render_rec *q, i
             "\"ms_warp\":%.3f,\"ms_total\":%.3f,\"ms_write\":%.3f,\"views\":%d,\"views_loaded\":%d,"
             "\"patches\":%d,\"listed\":%u,\"culled\":%u,\"cache_bytes\":%zu,"
             "\"samples\":%zu,\"ldi_layers_max\":%d,\"ldi_layers_mean\":%.4f,\"holes\":%zu,"
-            "\"holes_bbox\":%zu,\"regenerated\":%s,\"key\":%ld,\"thread\":%d,\"w\":%d,\"h\":%d}\n",
+            "\"holes_bbox\":%zu,\"cracks_filled\":%zu,\"cracks_replaced\":%zu,\"regenerated\":%s,\"key\":%ld,\"thread\":%d,\"w\":%d,\"h\":%d}\n",
             k, render_mode_names[mode], st->ms_select, st->ms_load, st->ms_ldi, st->ms_warp,
             st->ms_total, q->ms_write, st->refs, st->loaded, mode == FRAME_ADAPTIVE ? st->refs : 0,
             st->listed, st->culled, st->cache_bytes, st->samples, st->layers_max, st->layers_mean,
-            st->holes, st->holes_bbox, st->regenerated ? "true" : "false", st->key, q->thread, w, h);
+            st->holes, st->holes_bbox, st->filled, st->replaced, st->regenerated ? "true" : "false", st->key, q->thread, w, h);
 }
 
 int cmd_render(int argc, char **argv)
@@ -285,7 +290,7 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL
     };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
@@ -298,6 +303,8 @@ int cmd_render(int argc, char **argv)
         {"res", required_argument, NULL, OPT_RES},
         {"window", required_argument, NULL, OPT_WINDOW},
         {"recon", required_argument, NULL, OPT_RECON},
+        {"cull", required_argument, NULL, OPT_CULL},
+        {"fill", required_argument, NULL, OPT_FILL},
         {"dump-ldi", required_argument, NULL, OPT_DUMP},
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
@@ -359,6 +366,16 @@ int cmd_render(int argc, char **argv)
             break;
         }
         case OPT_RECON: recon = optarg; break;
+        case OPT_CULL:
+            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
+                return cli_usage_error("render", "--cull wants on or off, got '%s'", optarg);
+            fo.cull = strcmp(optarg, "on") == 0 ? 1 : -1;
+            break;
+        case OPT_FILL:
+            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
+                return cli_usage_error("render", "--fill wants on or off, got '%s'", optarg);
+            fo.fill = strcmp(optarg, "on") == 0 ? 1 : -1;
+            break;
         case OPT_SELECT:
             if (strcmp(optarg, "lookup") != 0 && strcmp(optarg, "frustum") != 0)
                 return cli_usage_error("render", "--select wants lookup or frustum, got '%s'", optarg);
@@ -395,7 +412,7 @@ int cmd_render(int argc, char **argv)
         int rm;
         ldir_err re = {0};
         if (recon_mode_parse(recon, &rm, &re))
-            return cli_usage_error("render", "--recon wants points or foot, got '%s'", recon);
+            return cli_usage_error("render", "--recon wants points, foot or blend, got '%s'", recon);
         fo.recon = 1 + rm;
     }
     if (dump && fo.mode == FRAME_MESH) return cli_usage_error("render", "--dump-ldi: mesh mode has no LDI");

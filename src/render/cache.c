@@ -132,11 +132,13 @@ int cache_patch(cache *c, const store *s, uint32_t id, const store_patch **p, in
     }
     const store_entry *en = &s->index[id];
     size_t npx = (size_t)(en->x1 - en->x0) * (size_t)(en->y1 - en->y0);
-    cache_make_room(c, npx * CACHE_PIXEL_BYTES);
+    /* a file with normals (store.h) decodes them to 3 floats per pixel */
+    const size_t per = CACHE_PIXEL_BYTES + (s->flags & STORE_FLAG_NORMALS ? 3 * sizeof(float) : 0);
+    cache_make_room(c, npx * per);
     store_patch sp;
     if (store_load_patch(s, id, &sp, e)) return e ? e->code : 1;
     c->ent[i].u.patch = sp;
-    cache_insert(c, i, npx * CACHE_PIXEL_BYTES);
+    cache_insert(c, i, npx * per);
     if (loaded) (*loaded)++;
     *p = &c->ent[i].u.patch;
     return 0;

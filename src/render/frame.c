@@ -226,14 +226,20 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
         pcams[i].h = p->h;
         pcams[i].cx -= p->x0;
         pcams[i].cy -= p->y0;
-        views[i] = (ldi_view){.c = &pcams[i], .rgb = p->rgb, .depth = p->depth, .valid = p->valid};
+        views[i] = (ldi_view){.c = &pcams[i], .rgb = p->rgb, .depth = p->depth, .valid = p->valid,
+                              .normal = p->normal};
     }
     double t2 = now_seconds();
     if (!rc) {
         int g = r->o.guard;
         rc = g > 0 ? ldi_cam_guard(&kc, g, &lc, e) : (lc = kc, 0);
     }
-    if (!rc) rc = ldi_build(&r->L, &lc, views, n, &r->o.ldi, e);
+    ldi_opts lo = r->o.ldi;
+    lo.cull_back = r->cull;
+    lo.eye[0] = kc.c2w.m[0][3]; /* the key camera's centre */
+    lo.eye[1] = kc.c2w.m[1][3];
+    lo.eye[2] = kc.c2w.m[2][3];
+    if (!rc) rc = ldi_build(&r->L, &lc, views, n, &lo, e);
     ldir_free(views);
     ldir_free(pcams);
     double t3 = now_seconds();
@@ -337,11 +343,17 @@ int frame_render(frame_renderer *r, long k, warp_out *f, frame_stats *stp, ldir_
             return rc;
     } else if (r->recon == RECON_POINTS) {
         if ((rc = warp_frame(&r->L, &c, f, NULL, e))) return rc;
-    } else if ((rc = warp_frame_recon(&r->L, &c, r->recon, f, e))) {
+    } else if ((rc = warp_frame_recon_buf(&r->L, &c, r->recon, f, &r->rb, e))) {
         return rc;
     }
+    if (r->fill) {
+        crack_stats cs;
+        crack_fill(f, &r->crack, 0, &cs);
+        st->filled = cs.filled;
+        st->replaced = cs.replaced;
+    }
     double t2 = now_seconds();
-    st->ms_warp = (t2 - t1) * 1e3;
+    st->ms_warp = (t2 - t1) * 1e3; /* the crack fill counts as part of the warp */
     st->key = key;
     st->refs = r->ldi_nrefs;
     st->cache_bytes = r->cache.bytes;
@@ -362,6 +374,8 @@ void frame_free(frame_renderer *r)
     if (r->mesh) meshmode_destroy(r->mesh);
     splat_lut_free(&r->lut);
     ldi_free(&r->L);
+    crack_buf_free(&r->crack);
+    recon_buf_free(&r->rb);
     memset(r, 0, sizeof *r);
 }
 
@@ -380,9 +394,15 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     if (r->o.regen_dist_ratio == 0.0) r->o.regen_dist_ratio = FRAME_REGEN_DIST_RATIO;
     if (!(r->o.regen_dist_ratio >= 1.0) || isnan(r->o.regen_angle_deg))
         return err_set(e, LDIR_EUSAGE, NULL, 0, "bad regeneration thresholds");
-    if (o->recon < 0 || o->recon > 1 + RECON_FOOT)
+    if (o->recon < 0 || o->recon > RECON_NMODES)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: unknown reconstruction %d", o->recon);
     r->recon = o->recon ? o->recon - 1 : o->mode == FRAME_ADAPTIVE ? RECON_FOOT : RECON_POINTS;
+    if (o->cull < -1 || o->cull > 1)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: cull %d is not -1, 0 or 1", o->cull);
+    r->cull = o->cull ? o->cull > 0 : o->mode == FRAME_ADAPTIVE;
+    if (o->fill < -1 || o->fill > 1)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: fill %d is not -1, 0 or 1", o->fill);
+    r->fill = o->fill ? o->fill > 0 : o->mode == FRAME_ADAPTIVE;
     r->ds = ds;
     r->path = p;
     r->scan_j = -1;
@@ -419,6 +439,8 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
         return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory setting up the renderer");
     }
     rc = cache_init(&r->cache, ds->nviews, npatch, r->o.cache_bytes, e);
+    if (!rc && r->fill && r->o.mode != FRAME_MESH) rc = crack_buf_init(&r->crack, r->w, e);
+    if (r->o.mode == FRAME_MESH) r->fill = 0;
     r->cache.keep_normals = r->o.mode == FRAME_SPLAT;
     if (rc ||
         (r->o.mode == FRAME_MESH && (rc = meshmode_create(&r->mesh, NULL, e)))) {

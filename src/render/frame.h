@@ -56,6 +56,7 @@
 #include "core/err.h"
 #include "render/adaptive.h"
 #include "render/cache.h"
+#include "render/crack.h"
 #include "render/ldi.h"
 #include "render/meshmode.h"
 #include "render/recon.h"
@@ -99,7 +100,16 @@ typedef struct frame_opts {
     int adaptive_frustum;    /* 1: the own patch set selects by the frustum alone (frustum_only) */
     int recon;               /* 0 = the mode's default (adaptive: RECON_FOOT, others RECON_POINTS),
                                 else 1 + RECON_* (render/recon.h); splat and mesh ignore it */
-    ldi_opts ldi;            /* merging options (0 = ldi.h defaults) */
+    ldi_opts ldi;            /* merging options (0 = ldi.h defaults); cull_back and eye are set by
+                                the renderer from `cull` below */
+    int cull;                /* back-face cull at LDI build (ldi.h): 0 = the mode's default (on for
+                                adaptive, whose patches carry normals; off for the thesis's
+                                baselines), 1 = on, -1 = off. Only pixels with a stored normal are
+                                ever culled, so it is a no-op on views without normals. */
+    int fill;                /* depth-aware crack fill after the warp (render/crack.h): 0 = the
+                                mode's default (on for adaptive; off for the thesis's baselines
+                                and mesh, so they stay what they were), 1 = on, -1 = off (mesh
+                                ignores it) */
 } frame_opts;
 
 typedef struct frame_stats {
@@ -111,7 +121,8 @@ typedef struct frame_stats {
     size_t samples;        /* LDI samples warped */
     int layers_max;        /* most layers in one LDI pixel */
     double layers_mean;    /* mean layers over non-empty LDI pixels */
-    size_t holes;          /* output pixels with a = 0 */
+    size_t holes;          /* output pixels with a = 0 (after the crack fill) */
+    size_t filled, replaced; /* crack fill: holes closed, far pixels replaced (render/crack.h) */
     size_t holes_bbox;     /* holes inside the bounding box of the covered pixels */
     int regenerated;       /* 1 = the LDI was (re)built for this frame */
     long key;              /* the key frame whose LDI drew this frame */
@@ -142,6 +153,10 @@ typedef struct frame_renderer {
     meshmode *mesh;        /* FRAME_MESH */
     splat_lut lut;         /* FRAME_SPLAT */
     int recon;             /* RECON_* resolved */
+    int cull;              /* 1: back-face cull at LDI build (resolved frame_opts.cull) */
+    int fill;              /* 1: crack fill after the warp (resolved frame_opts.fill) */
+    crack_buf crack;       /* its scratch (fill) */
+    recon_buf rb;          /* RECON_BLEND's scratch */
     adaptive_stats ad_last; /* of the last adaptive_select in frame_refs */
 } frame_renderer;
 

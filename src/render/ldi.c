@@ -330,7 +330,19 @@ static int ldi_count_inputs(const ldi_view *views, int n, size_t *total, ldir_er
 
 /* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->cnt, one ldi_in
  * record per landed pixel (*nin of them), drop statistics. Validation happens here, once. */
-static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, size_t *nin, ldir_err *e)
+/* The back-face test of ldi.h in source camera space: E is the eye there, R the world -> camera
+ * rotation. n . (E - P) < 0 with P = d K^-1 (u, v, 1); a zero or non-finite normal never culls. */
+static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, int i, int j, size_t p, double d)
+{
+    const float *nw = v->normal + 3 * p;
+    v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
+    const cam *c = v->c;
+    v3 P = v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d);
+    return v3_dot(n, v3_sub(E, P)) < 0; /* NaN compares false: kept */
+}
+
+static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
+                        size_t *nin, ldir_err *e)
 {
     m4 CL = cam_proj_matrix(lcam);
     ldi_in *in = L->in;
@@ -344,15 +356,22 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, s
         if (m4_inverse(Ci, &Cinv))
             return err_set(e, LDIR_EDEGENERATE, NULL, 0, "ldi_build: view %d: singular camera", vi);
         m4 T = m4_mul(CL, Cinv); /* eq. 3.4: T = C_L * C_i^-1 */
+        const int cull = o && o->cull_back && v->normal;
+        const v3 E = ldi_mpoint(&v->c->w2c, v3_make(o ? o->eye[0] : 0, o ? o->eye[1] : 0,
+                                                    o ? o->eye[2] : 0));
         for (int j = r[1]; j < r[3]; j++) {
             for (int i = r[0]; i < r[2]; i++) {
                 int ok;
                 if ((rc = ldi_pixel_valid(v, vi, i, j, &ok, e))) return rc;
                 if (!ok) continue;
                 size_t p = (size_t)j * (size_t)v->c->w + (size_t)i;
+                L->stats.in_valid++;
+                if (cull && ldi_is_back(v, &v->c->w2c, E, i, j, p, v->depth[p])) {
+                    L->stats.dropped_back++;
+                    continue;
+                }
                 double dl;
                 long q = ldi_land(&T, L, i, j, v->depth[p], &dl);
-                L->stats.in_valid++;
                 if (q == -1) L->stats.dropped_outside++;
                 if (q == -2) L->stats.dropped_behind++;
                 if (q < 0) continue;
@@ -495,6 +514,10 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
                      merge_rel, max_layers);
         goto cleanup;
     }
+    if (o && o->cull_back && !(isfinite(o->eye[0]) && isfinite(o->eye[1]) && isfinite(o->eye[2]))) {
+        rc = err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: back-face cull eye is not finite");
+        goto cleanup;
+    }
     if (lcam->w <= 0 || lcam->h <= 0 || lcam->w > CAM_MAX_RES || lcam->h > CAM_MAX_RES) {
         rc = err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: LDI resolution %dx%d out of range", lcam->w,
                      lcam->h);
@@ -523,7 +546,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     }
     memset(L->cnt, 0, (np + 1) * sizeof *L->cnt);
     /* pass 1: land and count */
-    if ((rc = ldi_land_all(L, lcam, views, n, &nin, e))) goto cleanup;
+    if ((rc = ldi_land_all(L, lcam, views, n, o, &nin, e))) goto cleanup;
     size_t total = 0;
     for (size_t p = 0; p < np; p++) {
         uint32_t c = L->cnt[p];

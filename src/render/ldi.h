@@ -33,6 +33,16 @@
  * sample), otherwise it starts a new layer behind. Sorting first makes the result independent of the
  * order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
+ *
+ * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
+ * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
+ * away from eye. Patches of a closed surface seen from the far side would otherwise show through
+ * the 1-pixel seams between front-facing patches (79% of adaptive's wrong-surface pixels were such
+ * back faces). Pixels without a normal are never culled (the normal ldi.c estimates from a patch's
+ * neighbours falls back to "facing the source camera" for isolated pixels, which says nothing).
+ * The test runs in the landing pass, so culled pixels cost no footprint work. eye is the LDI
+ * camera's centre; output frames that reuse the LDI see from up to the regeneration threshold away,
+ * and culling against an eye 6 degrees off was measured to cost nothing (same doc).
  */
 #ifndef LDIR_LDI_H
 #define LDIR_LDI_H
@@ -71,6 +81,8 @@ typedef struct ldi_view {
 typedef struct ldi_opts {
     double merge_rel; /* 0 = LDI_MERGE_REL; < 0 = never merge */
     int max_layers;   /* 0 = LDI_MAX_LAYERS; at most LDI_MAX_LAYERS_LIMIT */
+    int cull_back;    /* 1: back-face cull against eye (below) */
+    double eye[3];    /* world point the cull tests against (the LDI camera's centre, usually) */
 } ldi_opts;
 
 typedef struct ldi_stats {
@@ -79,6 +91,7 @@ typedef struct ldi_stats {
     size_t dropped_behind;  /* behind the LDI camera (LDI depth <= 0) */
     size_t merged;          /* input samples averaged into an existing layer */
     size_t dropped_cap;     /* input samples lost to the layer cap */
+    size_t dropped_back;    /* back-facing input samples removed by the cull (cull_back) */
     int max_layers_seen;    /* most layers in one pixel (after the cap) */
     size_t pixels_used;     /* LDI pixels holding at least one layer */
 } ldi_stats;

@@ -23,11 +23,11 @@ static inline long recon_floor(double x)
 }
 
 /* The output pixel box [b[0], b[1]) x [b[2], b[3]) of a sample at (u, v) with 1 / h2 = inv and
- * footprint f (ldi.h); unclipped. Returns 0 when the box misses [lo, ow) x [lo, oh) or u, v are not
- * finite (lo = 0 for a frame). */
+ * footprint f (ldi.h); unclipped; h = its half-extents (hu, hv), capped. Returns 0 when the box
+ * misses [lo, ow) x [lo, oh) or u, v are not finite (lo = 0 for a frame). */
 static inline __attribute__((always_inline)) int recon_box(const double T[3][4], double u, double v, double inv,
                                                            const float *f, double lo, double ow, double oh,
-                                                           long b[4])
+                                                           long b[4], double h[2])
 {
     const double maxh = 0.5 * RECON_MAX_FOOT;
     double gx = f[2], gy = f[3];
@@ -50,13 +50,74 @@ static inline __attribute__((always_inline)) int recon_box(const double T[3][4],
     if (fu + 1 > b[1]) b[1] = fu + 1;
     if (fv < b[2]) b[2] = fv;
     if (fv + 1 > b[3]) b[3] = fv + 1;
+    h[0] = hu;
+    h[1] = hv;
     return 1;
 }
 
-/* One sample of the footprint kernel: eq. 3.6, the divide, the box, the writes. */
+/* RECON_BLEND's frame during the pass (recon.h): rgb = sum w c, a = W = sum w (0: empty), z = sum w Z
+ * (Z the output camera depth), src = the contribution of largest weight, wmax its weight, cov = 1
+ * when a footprint box (not only a fringe) reached the pixel. Reusing the frame's own arrays for
+ * the sums leaves only wmax and cov as scratch. */
+typedef struct recon_acc {
+    float *rgb, *a, *z;
+    uint32_t *src;
+    float *wmax;
+    unsigned char *cov;
+} recon_acc;
+
+/* One weighted contribution of sample k (colour c, output depth Z) to pixel p; box = 1 when p is in
+ * the sample's footprint box. McMillan's order is the visibility rule (recon.h). */
+static inline __attribute__((always_inline)) void recon_blend_add(const recon_acc *A, size_t p, uint32_t k,
+                                                                  float w, float Z, const float *c, int box)
+{
+    float W = A->a[p];
+    if (W > 0) {
+        float ZW = A->z[p];
+        /* |Z - ZW / W| <= rel * ZW / W, without the divide */
+        if (fabsf(Z * W - ZW) <= (float)RECON_BLEND_REL * ZW) {
+            A->rgb[3 * p] += w * c[0];
+            A->rgb[3 * p + 1] += w * c[1];
+            A->rgb[3 * p + 2] += w * c[2];
+            A->a[p] = W + w;
+            A->z[p] = ZW + w * Z;
+            A->cov[p] |= (unsigned char)box;
+            if (w >= A->wmax[p]) { /* ties: the later, as RECON_FOOT */
+                A->wmax[p] = w;
+                A->src[p] = k;
+            }
+            return;
+        }
+        if (!box && A->cov[p]) return; /* a fringe never hides a covered pixel */
+    }
+    /* empty, or another surface: later in McMillan's order, so in front */
+    A->rgb[3 * p] = w * c[0];
+    A->rgb[3 * p + 1] = w * c[1];
+    A->rgb[3 * p + 2] = w * c[2];
+    A->a[p] = w;
+    A->z[p] = w * Z;
+    A->cov[p] = (unsigned char)box;
+    A->wmax[p] = w;
+    A->src[p] = k;
+}
+
+/* The tent radius on one axis for half-extent h (recon.h): the footprint's reach on a magnified
+ * axis, else just past the box so that every box pixel keeps a positive weight. */
+static inline double recon_blend_radius(double h)
+{
+    return h > RECON_BLEND_MAG_HALF ? RECON_BLEND_SPREAD * h : h + 0.5;
+}
+
+double recon_blend_weight(double du, double dv, double hu, double hv)
+{
+    return (1.0 - fabs(du) / recon_blend_radius(hu)) * (1.0 - fabs(dv) / recon_blend_radius(hv));
+}
+
+/* One sample of the footprint kernel: eq. 3.6, the divide, the box, the writes. RECON_FOOT writes
+ * src and h2 (the resolve finishes); RECON_BLEND adds weighted contributions over its support. */
 static inline __attribute__((always_inline)) void recon_sample(const warp_plan *P, const ldi *L, uint32_t k,
-                                                               double s0, double s1, double s2, uint32_t *src,
-                                                               float *zb)
+                                                               double s0, double s1, double s2,
+                                                               const recon_acc *A, int blend)
 {
     double dl = L->disp[k];
     double h2 = s2 + dl * P->T[2][3];
@@ -64,28 +125,80 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     double inv = 1.0 / h2;
     double u = (s0 + dl * P->T[0][3]) * inv, v = (s1 + dl * P->T[1][3]) * inv;
     long b[4];
-    if (!recon_box(P->T, u, v, inv, L->foot + 4 * (size_t)k, 0, P->ow, P->oh, b)) return;
-    if (b[1] - b[0] == 1 && b[3] - b[2] == 1) { /* the point warp's case */
+    double hh[2];
+    if (!recon_box(P->T, u, v, inv, L->foot + 4 * (size_t)k, 0, P->ow, P->oh, b, hh)) return;
+    float Z = 0;
+    const float *c = NULL;
+    if (blend) {
+        Z = (float)(h2 * L->depth[k]);
+        c = L->rgb + 3 * (size_t)k;
+    }
+    if (b[1] - b[0] == 1 && b[3] - b[2] == 1) { /* the point warp's case (blend: weight 1, no fringe) */
         if (b[0] >= 0 && b[0] < P->ow && b[2] >= 0 && b[2] < P->oh) {
             size_t p = (size_t)b[2] * (size_t)P->ow + (size_t)b[0];
-            src[p] = k;
-            zb[p] = (float)h2;
+            if (blend) {
+                recon_blend_add(A, p, k, 1.0f, Z, c, 1);
+            } else {
+                A->src[p] = k;
+                A->z[p] = (float)h2;
+            }
         }
         return;
     }
-    long x0 = b[0] < 0 ? 0 : b[0], x1 = b[1] > P->ow ? P->ow : b[1];
-    long y0 = b[2] < 0 ? 0 : b[2], y1 = b[3] > P->oh ? P->oh : b[3];
+    if (!blend) {
+        long x0 = b[0] < 0 ? 0 : b[0], x1 = b[1] > P->ow ? P->ow : b[1];
+        long y0 = b[2] < 0 ? 0 : b[2], y1 = b[3] > P->oh ? P->oh : b[3];
+        for (long y = y0; y < y1; y++) {
+            size_t row = (size_t)y * (size_t)P->ow;
+            for (long x = x0; x < x1; x++) {
+                A->src[row + (size_t)x] = k;
+                A->z[row + (size_t)x] = (float)h2;
+            }
+        }
+        return;
+    }
+    /* the support: the box, and on a magnified axis the pixel centres with |du| < ru (the box lies
+     * inside: ru > max(hu, 1/2)); |u| is bounded by recon_box's test and ru <= RECON_BLEND_SPREAD *
+     * RECON_MAX_FOOT / 2, so the conversions stay in range */
+    double ru = recon_blend_radius(hh[0]), rv = recon_blend_radius(hh[1]);
+    long x0 = b[0], x1 = b[1], y0 = b[2], y1 = b[3];
+    if (hh[0] > RECON_BLEND_MAG_HALF) {
+        x0 = recon_floor(u - ru - 0.5) + 1;
+        x1 = -recon_floor(-(u + ru - 0.5));
+    }
+    if (hh[1] > RECON_BLEND_MAG_HALF) {
+        y0 = recon_floor(v - rv - 0.5) + 1;
+        y1 = -recon_floor(-(v + rv - 0.5));
+    }
+    if (x0 > b[0]) x0 = b[0];
+    if (x1 < b[1]) x1 = b[1];
+    if (y0 > b[2]) y0 = b[2];
+    if (y1 < b[3]) y1 = b[3];
+    if (x0 < 0) x0 = 0;
+    if (x1 > P->ow) x1 = P->ow;
+    if (y0 < 0) y0 = 0;
+    if (y1 > P->oh) y1 = P->oh;
+    double iru = 1.0 / ru, irv = 1.0 / rv;
     for (long y = y0; y < y1; y++) {
+        double wv = 1.0 - fabs(y + 0.5 - v) * irv;
+        int iny = y >= b[2] && y < b[3];
         size_t row = (size_t)y * (size_t)P->ow;
         for (long x = x0; x < x1; x++) {
-            src[row + (size_t)x] = k;
-            zb[row + (size_t)x] = (float)h2;
+            int box = iny && x >= b[0] && x < b[1];
+            float w = (float)((1.0 - fabs(x + 0.5 - u) * iru) * wv);
+            if (!(w > 0)) { /* a fringe centre on the tent's rim after rounding */
+                LDIR_ASSERT(!box);
+                continue;
+            }
+            recon_blend_add(A, row + (size_t)x, k, w, Z, c, box);
         }
     }
 }
 
-/* One sheet in McMillan's order (warp.h's warp_plan comment). */
-static void recon_sheet(const warp_plan *P, const ldi *L, const warp_sheet_range *r, uint32_t *src, float *zb)
+/* One sheet in McMillan's order (warp.h's warp_plan comment); blend is a constant per kernel. */
+static inline __attribute__((always_inline)) void recon_walk(const warp_plan *P, const ldi *L,
+                                                             const warp_sheet_range *r, const recon_acc *A,
+                                                             int blend)
 {
     const double(*T)[4] = P->T;
     double i0 = r->xs * T[0][0], i1 = r->xs * T[1][0], i2 = r->xs * T[2][0]; /* eq. 3.7 */
@@ -101,12 +214,68 @@ static void recon_sheet(const warp_plan *P, const ldi *L, const warp_sheet_range
             uint32_t k0 = off[x], k1 = off[x + 1];
             if (k0 == k1) continue;
             if (s2 > 0) {
-                for (uint32_t k = k1; k-- > k0;) recon_sample(P, L, k, s0, s1, s2, src, zb);
+                for (uint32_t k = k1; k-- > k0;) recon_sample(P, L, k, s0, s1, s2, A, blend);
             } else {
-                for (uint32_t k = k0; k < k1; k++) recon_sample(P, L, k, s0, s1, s2, src, zb);
+                for (uint32_t k = k0; k < k1; k++) recon_sample(P, L, k, s0, s1, s2, A, blend);
             }
         }
     }
+}
+
+static void recon_sheet_foot(const warp_plan *P, const ldi *L, const warp_sheet_range *r, const recon_acc *A)
+{
+    recon_walk(P, L, r, A, 0);
+}
+
+static void recon_sheet_blend(const warp_plan *P, const ldi *L, const warp_sheet_range *r, const recon_acc *A)
+{
+    recon_walk(P, L, r, A, 1);
+}
+
+/* RECON_BLEND's end: weighted means where a box covers the accumulation, holes elsewhere. */
+static void recon_blend_resolve(const recon_acc *A, size_t np)
+{
+    for (size_t p = 0; p < np; p++) {
+        float W = A->a[p];
+        if (W > 0 && A->cov[p]) {
+            float iw = 1.0f / W;
+            A->rgb[3 * p] *= iw;
+            A->rgb[3 * p + 1] *= iw;
+            A->rgb[3 * p + 2] *= iw;
+            A->z[p] *= iw;
+            A->a[p] = 1;
+        } else {
+            A->rgb[3 * p] = A->rgb[3 * p + 1] = A->rgb[3 * p + 2] = 0;
+            A->a[p] = 0;
+            A->z[p] = 0;
+            A->src[p] = WARP_NONE;
+        }
+    }
+}
+
+static int recon_buf_reserve(recon_buf *b, size_t np, ldir_err *e)
+{
+    if (b->cap >= np) return 0;
+    size_t nw;
+    if (alloc_size3(np, 1, sizeof(float), &nw))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "recon: scratch for %zu pixels too large", np);
+    recon_buf_free(b);
+    b->wmax = ldir_malloc(nw);
+    b->cov = ldir_malloc(np);
+    if (!b->wmax || !b->cov) {
+        recon_buf_free(b);
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "recon: out of memory for %zu pixels of scratch", np);
+    }
+    b->cap = np;
+    return 0;
+}
+
+void recon_buf_free(recon_buf *b)
+{
+    if (!b) return;
+    ldir_free(b->wmax);
+    ldir_free(b->cov);
+    memset(b, 0, sizeof *b);
 }
 
 int recon_mode_parse(const char *name, int *mode, ldir_err *e)
@@ -114,13 +283,16 @@ int recon_mode_parse(const char *name, int *mode, ldir_err *e)
     if (!name || !mode) return err_set(e, LDIR_EUSAGE, NULL, 0, "recon: NULL mode name");
     if (strcmp(name, "points") == 0) *mode = RECON_POINTS;
     else if (strcmp(name, "foot") == 0) *mode = RECON_FOOT;
-    else return err_set(e, LDIR_EUSAGE, NULL, 0, "recon: unknown reconstruction '%s' (expected points or foot)", name);
+    else if (strcmp(name, "blend") == 0) *mode = RECON_BLEND;
+    else
+        return err_set(e, LDIR_EUSAGE, NULL, 0,
+                       "recon: unknown reconstruction '%s' (expected points, foot or blend)", name);
     return 0;
 }
 
 const char *recon_mode_name(int mode)
 {
-    return mode == RECON_POINTS ? "points" : mode == RECON_FOOT ? "foot" : "?";
+    return mode == RECON_POINTS ? "points" : mode == RECON_FOOT ? "foot" : mode == RECON_BLEND ? "blend" : "?";
 }
 
 static int recon_check(const ldi *L, const cam *oc, const warp_out *f, const char *who, ldir_err *e)
@@ -130,18 +302,39 @@ static int recon_check(const ldi *L, const cam *oc, const warp_out *f, const cha
     return warp_out_check(f, oc, who, e);
 }
 
-int warp_frame_recon(const ldi *L, const cam *oc, int mode, warp_out *f, ldir_err *e)
+int warp_frame_recon_buf(const ldi *L, const cam *oc, int mode, warp_out *f, recon_buf *b, ldir_err *e)
 {
     if (mode == RECON_POINTS) return warp_frame(L, oc, f, NULL, e);
-    if (mode != RECON_FOOT) return err_set(e, LDIR_EUSAGE, NULL, 0, "warp_frame_recon: unknown mode %d", mode);
+    if (mode != RECON_FOOT && mode != RECON_BLEND)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "warp_frame_recon: unknown mode %d", mode);
     int rc = recon_check(L, oc, f, "warp_frame_recon", e);
     if (rc) return rc;
+    if (mode == RECON_BLEND && !b) return err_set(e, LDIR_EUSAGE, NULL, 0, "warp_frame_recon: NULL scratch");
     warp_plan P;
     if ((rc = warp_plan_make(L, oc, &P, e))) return rc;
-    memset(f->src, 0xff, (size_t)f->w * (size_t)f->h * sizeof *f->src);
-    for (int s = 0; s < P.nsheets; s++) recon_sheet(&P, L, &P.sheet[s], f->src, f->z);
-    warp_resolve(L, f);
+    size_t np = (size_t)f->w * (size_t)f->h;
+    recon_acc A = {.rgb = f->rgb, .a = f->a, .z = f->z, .src = f->src};
+    if (mode == RECON_FOOT) {
+        memset(f->src, 0xff, np * sizeof *f->src);
+        for (int s = 0; s < P.nsheets; s++) recon_sheet_foot(&P, L, &P.sheet[s], &A);
+        warp_resolve(L, f);
+        return 0;
+    }
+    if ((rc = recon_buf_reserve(b, np, e))) return rc;
+    A.wmax = b->wmax;
+    A.cov = b->cov;
+    memset(f->a, 0, np * sizeof *f->a); /* W = 0: empty; the other arrays are written before read */
+    for (int s = 0; s < P.nsheets; s++) recon_sheet_blend(&P, L, &P.sheet[s], &A);
+    recon_blend_resolve(&A, np);
     return 0;
+}
+
+int warp_frame_recon(const ldi *L, const cam *oc, int mode, warp_out *f, ldir_err *e)
+{
+    recon_buf b = {0};
+    int rc = warp_frame_recon_buf(L, oc, mode, f, &b, e);
+    recon_buf_free(&b);
+    return rc;
 }
 
 /* Full re-projection of sample k at LDI pixel (x, y): u, v and inv = 1 / h2 = depth / Z (h2 of
@@ -192,8 +385,9 @@ int recon_zref_frame(const ldi *L, const cam *oc, warp_out *f, ldir_err *e)
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
                 double u, v, inv, Z;
                 long b[4];
+                double hh[2];
                 if (!recon_full(&R.Linv, &R.Co, x, y, L->depth[k], &u, &v, &inv, &Z)) continue;
-                if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, 0, f->w, f->h, b)) continue;
+                if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, 0, f->w, f->h, b, hh)) continue;
                 for (long j = b[2] < 0 ? 0 : b[2]; j < b[3] && j < f->h; j++)
                     for (long i = b[0] < 0 ? 0 : b[0]; i < b[1] && i < f->w; i++) {
                         size_t q = (size_t)j * (size_t)f->w + (size_t)i;
@@ -229,7 +423,8 @@ int recon_footprint(const ldi *L, const cam *oc, uint32_t k, long box[4], ldir_e
         return 1;
     /* unclipped: a frame so large that nothing in front of the camera near the view is rejected */
     const double big = 4.0 * CAM_MAX_RES;
-    if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, -big, big, big, box)) {
+    double hh[2];
+    if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, -big, big, big, box, hh)) {
         box[0] = box[1] = box[2] = box[3] = 0;
     }
     return 0;

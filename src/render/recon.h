@@ -1,12 +1,20 @@
 /* recon.h: crack-free reconstruction of a warped LDI (issue 4): every sample is drawn as the
  * footprint of its source pixel, projected through the local Jacobian of the LDI -> output warp, in
- * McMillan's order (no z-buffer, later samples overwrite). RECON_POINTS is the thesis's point warp.
+ * McMillan's order (no z-buffer, later samples overwrite). RECON_POINTS is the thesis's point warp;
+ * RECON_BLEND (issue 4, fix 4) blends the footprints of one surface instead of overwriting.
  *
  * Usage (L built by ldi_build, which always fills the footprints L->foot; f from warp_out_init):
  *     int mode;
- *     if (recon_mode_parse("foot", &mode)) ...               // "points" | "foot"
+ *     if (recon_mode_parse("foot", &mode, &e)) ...           // "points" | "foot" | "blend"
  *     if (warp_frame_recon(&L, &out_cam, mode, &f, &e)) ...  // f: rgb, a, z, src as warp_frame
  *     recon_zref_frame(&L, &out_cam, &f, &e);                // the same footprints, z-buffered (tests)
+ * RECON_BLEND needs per-pixel scratch (w * h * 5 bytes). warp_frame_recon allocates and frees it
+ * on every call; a renderer that warps frame after frame keeps one recon_buf instead:
+ *     recon_buf b = {0};
+ *     warp_frame_recon_buf(&L, &out_cam, RECON_BLEND, &f, &b, &e);  // per frame: grows b if needed
+ *     recon_buf_free(&b);                                           // b owns its two arrays
+ * A recon_buf serves frames of any size (it only grows), one frame at a time (not shared between
+ * threads). The other modes do not touch it.
  *
  * The footprint (docs/render.md, "Crack-free reconstruction"): sample k at LDI pixel centre
  * (x, y), disparity delta, footprint (ex, ey, gx, gy) (render/ldi.h) lies on the plane
@@ -18,6 +26,22 @@
  * [u - hu, u + hu) x [v - hv, v + hv), and always to the pixel containing (u, v) (so RECON_FOOT
  * covers a superset of RECON_POINTS). All pixels of a footprint take the sample's own output depth.
  * A footprint of one pixel takes the point kernel's path.
+ *
+ * RECON_BLEND (docs/render.md, "Blended reconstruction"): the same footprint boxes decide coverage,
+ * but sample k adds its colour and output depth with a weight to every pixel (i, j) of its support:
+ *     w = (1 - |du| / ru) (1 - |dv| / rv),   du = i + 0.5 - u, dv = j + 0.5 - v     (a tent, > 0)
+ *     ru = RECON_BLEND_SPREAD * hu  when hu > RECON_BLEND_MAG_HALF (a magnified axis), else hu + 0.5
+ * (rv likewise). The support is the footprint box plus, on a magnified axis, every pixel centre with
+ * |du| < ru (the "fringe", which reaches the neighbouring samples' centres so that normalised tents
+ * interpolate between them). A footprint of one pixel adds weight 1 to that pixel only. McMillan's
+ * order stays the visibility rule: a contribution whose depth is within RECON_BLEND_REL of the
+ * pixel's accumulated mean depth is added to it; otherwise the later one replaces the accumulation
+ * (it is in front), except that a fringe contribution never replaces a pixel some footprint box
+ * covers (a fringe is interpolation support, not coverage). At the end a pixel is covered iff a
+ * footprint box (not only a fringe) of its final accumulation reached it: rgb and z are the
+ * weighted means, a = 1, src the contributing sample of largest weight (ties: the later). So the
+ * covered pixels are those of RECON_FOOT (up to depth ties), and on an unmagnified warp every pixel
+ * one box covers is RECON_FOOT's pixel exactly; pixels two or more boxes cover are averaged.
  */
 #ifndef LDIR_RECON_H
 #define LDIR_RECON_H
@@ -27,7 +51,7 @@
 #include "render/ldi.h"
 #include "render/warp.h"
 
-enum { RECON_POINTS = 0, RECON_FOOT = 1 };
+enum { RECON_POINTS = 0, RECON_FOOT = 1, RECON_BLEND = 2, RECON_NMODES = 3 };
 
 /* Widest footprint side in output pixels (4 x 4): a sample magnified further is a gross
  * mis-sampling (a grazing source surface), better left as a hole than smeared. */
@@ -35,13 +59,43 @@ enum { RECON_POINTS = 0, RECON_FOOT = 1 };
 /* Margin added to each half-extent (px): the warp's second-order terms over one cell and float
  * rounding must not open hairline cracks between neighbouring footprints that touch exactly. */
 #define RECON_PAD 0.02
+/* RECON_BLEND: two contributions are one surface when their output depths differ by at most this
+ * (relative to the accumulated mean): the tight wrong-surface test of `ldir eval` (1.8 cm at 3.6 m),
+ * which separates the front and the back of a thin part. Measured on the mannequin orbit
+ * (docs/render.md): 2 % (eval's loose test) blends the back sides of limbs and rods into the front
+ * (-0.3 dB, tight wrong surface 12 -> 26 %); 1 % and 0.5 % gain +0.13 dB; 0.25 % gains less. */
+#define RECON_BLEND_REL 0.005
+/* An axis is magnified when the footprint's half-extent exceeds this (px): a box at least 1.5 px
+ * wide. Unmagnified footprints (hu = 0.5 |J| + RECON_PAD, about 0.52) get no fringe, so RECON_BLEND
+ * on an unmagnified warp differs from RECON_FOOT only where boxes overlap. */
+#define RECON_BLEND_MAG_HALF 0.75
+/* Tent radius on a magnified axis, in half-extents: 2 hu is the distance to the neighbouring
+ * sample's centre when footprints tile (ex = 1/2), and tents whose radius is the sample spacing sum
+ * to a linear interpolation (bilinear over the two axes) once normalised. */
+#define RECON_BLEND_SPREAD 2.0
 
-/* "points" -> RECON_POINTS, "foot" -> RECON_FOOT; LDIR_EUSAGE for anything else. */
+/* Per-pixel scratch of RECON_BLEND (see Usage). */
+typedef struct recon_buf {
+    size_t cap;         /* pixels wmax and cov hold */
+    float *wmax;        /* the largest weight of the pixel's accumulation */
+    unsigned char *cov; /* 1: a footprint box of the accumulation covers the pixel */
+} recon_buf;
+
+/* "points" -> RECON_POINTS, "foot" -> RECON_FOOT, "blend" -> RECON_BLEND; LDIR_EUSAGE for anything
+ * else. recon_mode_name is the inverse ("?" for an unknown mode). */
 int recon_mode_parse(const char *name, int *mode, ldir_err *e);
 const char *recon_mode_name(int mode);
 
-/* Warp L into out_cam with reconstruction `mode`. f must be out_cam->w x out_cam->h. */
+/* Warp L into out_cam with reconstruction `mode`. f must be out_cam->w x out_cam->h. Errors:
+ * LDIR_EUSAGE (bad arguments or mode), LDIR_EDEGENERATE, LDIR_ENOMEM (RECON_BLEND's scratch). */
 int warp_frame_recon(const ldi *L, const cam *out_cam, int mode, warp_out *f, ldir_err *e);
+/* The same with caller-owned scratch b (zeroed or used before; may be NULL for the other modes). */
+int warp_frame_recon_buf(const ldi *L, const cam *out_cam, int mode, warp_out *f, recon_buf *b, ldir_err *e);
+void recon_buf_free(recon_buf *b);
+
+/* RECON_BLEND's weight of a pixel at offset (du, dv) from a sample's projection with half-extents
+ * (hu, hv) (the formula above; 1 is not special-cased). For tests. */
+double recon_blend_weight(double du, double dv, double hu, double hv);
 
 /* The oracle: each sample re-projected in full (double 4x4s), the same footprint rule, drawn with a
  * z-buffer on the sample's output depth (strictly nearer wins). */

@@ -347,13 +347,68 @@ static void test_reuse(void **st)
     ldi_free(&G);
 }
 
+/* Back-face cull (ldi.h): a pixel is dropped exactly when its normal faces away from the eye,
+ * n . (eye - P) < 0, checked against the world-space definition with random normals and eyes;
+ * pixels without a normal are kept; a non-finite eye is an error. */
+static void test_backface_cull(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    cam c = cam_front(W, H);
+    static flat f;
+    static float nrm[3 * N];
+    flat_fill(&f, 2.0f, 0.5f);
+    for (int round = 0; round < 20; round++) {
+        size_t want = 0;
+        v3 eye = v3_make(8 * rnd() - 4, 8 * rnd() - 4, 8 * rnd() - 4);
+        for (int p = 0; p < N; p++) {
+            v3 n = v3_norm(v3_make(2 * rnd() - 1, 2 * rnd() - 1, 2 * rnd() - 1));
+            if (p % 7 == 3) n = v3_make(0, 0, 0); /* unknown normal: never culled */
+            nrm[3 * p] = (float)n.x;
+            nrm[3 * p + 1] = (float)n.y;
+            nrm[3 * p + 2] = (float)n.z;
+            v3 P = cam_unproject(&c, p % W + 0.5, p / W + 0.5, f.depth[p]);
+            v3 nf = v3_make(nrm[3 * p], nrm[3 * p + 1], nrm[3 * p + 2]);
+            if (v3_dot(nf, v3_sub(eye, P)) < 0) want++;
+        }
+        ldi_view v = {.c = &c, .rgb = f.rgb, .depth = f.depth, .normal = nrm};
+        ldi_opts o = {.cull_back = 1, .eye = {eye.x, eye.y, eye.z}};
+        ldi L = {0};
+        assert_int_equal(ldi_build(&L, &c, &v, 1, &o, &e), 0);
+        assert_int_equal(L.stats.in_valid, N);
+        assert_int_equal(L.stats.dropped_back, want);
+        assert_int_equal(L.n + L.stats.merged, N - want); /* every kept pixel lands (same camera) */
+        ldi_opts off = {.eye = {eye.x, eye.y, eye.z}};
+        assert_int_equal(ldi_build(&L, &c, &v, 1, &off, &e), 0);
+        assert_int_equal(L.stats.dropped_back, 0);
+        v.normal = NULL; /* no normals: nothing to cull */
+        assert_int_equal(ldi_build(&L, &c, &v, 1, &o, &e), 0);
+        assert_int_equal(L.stats.dropped_back, 0);
+        ldi_free(&L);
+    }
+    /* the plane faces the camera at (0, 0, 5): seen from the front nothing goes, from behind all */
+    for (int p = 0; p < N; p++) nrm[3 * p] = 0, nrm[3 * p + 1] = 0, nrm[3 * p + 2] = 1;
+    ldi_view v = {.c = &c, .rgb = f.rgb, .depth = f.depth, .normal = nrm};
+    ldi L = {0};
+    ldi_opts front = {.cull_back = 1, .eye = {0, 0, 5}}, back = {.cull_back = 1, .eye = {0, 0, -1}};
+    assert_int_equal(ldi_build(&L, &c, &v, 1, &front, &e), 0);
+    assert_int_equal(L.stats.dropped_back, 0);
+    assert_int_equal(ldi_build(&L, &c, &v, 1, &back, &e), 0);
+    assert_int_equal(L.stats.dropped_back, N);
+    assert_int_equal(L.n, 0);
+    ldi_opts bad = {.cull_back = 1, .eye = {0, NAN, 0}};
+    assert_int_equal(ldi_build(&L, &c, &v, 1, &bad, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "eye"));
+    ldi_free(&L);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_merge_example), cmocka_unit_test(test_layer_cap),
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
-        cmocka_unit_test(test_reuse),
+        cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

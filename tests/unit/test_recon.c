@@ -1,7 +1,10 @@
 /* test_recon.c: crack-free reconstruction (render/recon.h): a tilted textured square sampled at a
  * grazing angle and seen frontally (magnified up to ~2x) has no interior holes with footprints and
  * some with points; edges grow by at most one pixel; footprints agree with their z-buffered
- * reference on random sphere scenes; boxes are well formed. */
+ * reference on random sphere scenes; boxes are well formed. RECON_BLEND: equal to RECON_FOOT on an
+ * unmagnified warp wherever one box covers a pixel; a magnified constant plane stays constant
+ * without holes; a magnified colour ramp is closer to the analytic ramp than RECON_FOOT's blocks;
+ * occlusion agrees with the z-buffered footprints; weights are positive on the support. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -221,6 +224,344 @@ static void test_footprint_boxes(void **state)
     ldi_free(&L);
 }
 
+/* ---- RECON_BLEND ---- */
+
+/* The ramp: colour = affine in the world point on the square (plane z = 0), so the analytic value
+ * of any output pixel is known exactly. `flat` gives a constant colour instead. */
+static void plane_colour(v3 p, int flat, float c[3])
+{
+    if (flat) {
+        c[0] = 0.25f, c[1] = 0.5f, c[2] = 0.75f;
+        return;
+    }
+    c[0] = (float)(0.5 + 0.4 * p.x / SQ);
+    c[1] = (float)(0.5 + 0.4 * p.y / SQ);
+    c[2] = (float)(0.5 + 0.2 * (p.x - p.y) / SQ);
+}
+
+/* The world point of pixel (i, j) of c on the square, 0 if it misses. */
+static int plane_point(const cam *c, int i, int j, v3 *p)
+{
+    v3 o = cam_center(c), dir = cam_ray_dir(c, i + 0.5, j + 0.5);
+    if (fabs(dir.z) < 1e-12) return 0;
+    double t = -o.z / dir.z;
+    *p = v3_add(o, v3_scale(dir, t));
+    return t > 0 && fabs(p->x) < SQ && fabs(p->y) < SQ;
+}
+
+/* The square seen from turntable azimuth src_az, coloured by plane_colour, in an LDI at lc. */
+static void plane_ldi(ldi *L, double src_az, const cam *lc, int flat)
+{
+    ldir_err e = {0};
+    scene S = {.square = 1};
+    cam sc;
+    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, src_az, 40, W, H, &e), 0);
+    dimg d;
+    dimg_render(&d, &S, &sc);
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            size_t q = (size_t)j * W + i;
+            v3 p;
+            if (d.valid[q] && plane_point(&sc, i, j, &p)) plane_colour(p, flat, d.rgb + 3 * q);
+        }
+    ldi_view v = {.c = &d.c, .rgb = d.rgb, .depth = d.depth, .valid = d.valid};
+    assert_int_equal(ldi_build(L, lc, &v, 1, NULL, &e), 0);
+    dimg_free(&d);
+}
+
+/* Every pixel of a RECON_BLEND frame is finite, a is 0 or 1, and covered pixels name a sample and
+ * have a positive depth (a zero weight sum on a covered pixel would show as NaN here). */
+static void check_blend_frame(const warp_out *f, const ldi *L)
+{
+    for (size_t p = 0; p < (size_t)f->w * f->h; p++) {
+        assert_true(isfinite(f->rgb[3 * p]) && isfinite(f->rgb[3 * p + 1]) && isfinite(f->rgb[3 * p + 2]));
+        assert_true(isfinite(f->z[p]));
+        assert_true(f->a[p] == 0 || f->a[p] == 1);
+        if (f->a[p] != 0) assert_true(f->src[p] < L->n && f->z[p] > 0);
+        else assert_true(f->src[p] == WARP_NONE && f->z[p] == 0);
+    }
+}
+
+/* A value and the same value multiplied and divided by a weight in float: a few ulps apart. */
+#define SAME_FLOAT_REL 1e-6f
+
+/* Unmagnified warps (the LDI camera itself, and 1-3 degrees and 2 % nearer away): a pixel that
+ * exactly one footprint box covers (boxes from recon_footprint) is RECON_FOOT's pixel: same src,
+ * same colour and depth (up to float rounding of w c / w). Pixels no box covers are holes in both. Pixels several boxes cover are
+ * averaged (the documented difference), and are few. */
+static void test_blend_unmagnified_equals_foot(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    const double out_az[] = {0, 2, -3}, out_r[] = {3.0, 3.0, 2.94};
+    cam lc;
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+    ldi L = {0};
+    square_ldi(&L, 0, &lc);
+    unsigned char *cnt = malloc((size_t)W * H);
+    assert_non_null(cnt);
+    warp_out ff, fb;
+    assert_int_equal(warp_out_init(&ff, W, H, &e), 0);
+    assert_int_equal(warp_out_init(&fb, W, H, &e), 0);
+    for (int t = 0; t < 3; t++) {
+        cam oc;
+        assert_int_equal(cam_turntable(&oc, out_r[t], 0.0, out_az[t], 40, W, H, &e), 0);
+        memset(cnt, 0, (size_t)W * H);
+        for (uint32_t k = 0; k < L.n; k++) {
+            long b[4];
+            assert_int_equal(recon_footprint(&L, &oc, k, b, &e), 0);
+            for (long j = b[2] < 0 ? 0 : b[2]; j < b[3] && j < H; j++)
+                for (long i = b[0] < 0 ? 0 : b[0]; i < b[1] && i < W; i++)
+                    if (cnt[j * W + i] < 255) cnt[j * W + i]++;
+        }
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &ff, &e), 0);
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &fb, &e), 0);
+        check_blend_frame(&fb, &L);
+        size_t one = 0, multi = 0, multi_diff = 0;
+        for (size_t p = 0; p < (size_t)W * H; p++) {
+            if (cnt[p] == 0) {
+                assert_true(ff.a[p] == 0 && fb.a[p] == 0);
+            } else if (cnt[p] == 1) {
+                one++;
+                assert_true(fb.a[p] == 1 && ff.a[p] == 1);
+                assert_int_equal(fb.src[p], ff.src[p]);
+                for (int ch = 0; ch < 3; ch++) /* w c / w: one float rounding from c */
+                    assert_true(fabsf(fb.rgb[3 * p + ch] - ff.rgb[3 * p + ch]) <= SAME_FLOAT_REL * ff.rgb[3 * p + ch]);
+                assert_true(fabsf(fb.z[p] - ff.z[p]) <= SAME_FLOAT_REL * ff.z[p]);
+            } else {
+                multi++;
+                assert_true(fb.a[p] == 1 && ff.a[p] == 1);
+                multi_diff += fb.rgb[3 * p + 1] != ff.rgb[3 * p + 1];
+            }
+        }
+        printf("blend vs foot, unmagnified (az %g, r %g): %zu px one box (equal), %zu px several boxes "
+               "(%zu of them differ)\n", out_az[t], out_r[t], one, multi, multi_diff);
+        assert_true(one > 5000);
+        if (t == 0) assert_int_equal(multi, 0); /* the identity warp: every box is one pixel */
+        assert_true(multi < one / 10);
+    }
+    warp_out_free(&ff);
+    warp_out_free(&fb);
+    free(cnt);
+    ldi_free(&L);
+}
+
+/* Magnified plane cases: LDI frontal at 3 m, source frontal or grazing, output nearer (2x, 1.7x). */
+typedef struct mag_case {
+    double src_az, out_r, out_az;
+} mag_case;
+static const mag_case MAG[] = {{0, 1.5, 0}, {0, 1.5, 4}, {0, 1.75, -3}, {50, 1.5, 0}, {50, 2.0, 3}};
+enum { NMAG = sizeof MAG / sizeof MAG[0] };
+
+/* Interior of the square in the output (3x3 neighbourhood all on the square). */
+static int plane_interior(const cam *oc, int i, int j)
+{
+    for (int dj = -1; dj <= 1; dj++)
+        for (int di = -1; di <= 1; di++) {
+            v3 p;
+            int x = i + di, y = j + dj;
+            if (x < 0 || y < 0 || x >= oc->w || y >= oc->h || !plane_point(oc, x, y, &p)) return 0;
+        }
+    return 1;
+}
+
+/* A constant colour stays that colour under blending (normalised weights), with no holes inside. */
+static void test_blend_constant_plane(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    recon_buf b = {0}; /* one scratch for every frame, as a renderer would */
+    for (int t = 0; t < NMAG; t++) {
+        cam lc, oc;
+        assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+        assert_int_equal(cam_turntable(&oc, MAG[t].out_r, 0.0, MAG[t].out_az, 40, W, H, &e), 0);
+        ldi L = {0};
+        plane_ldi(&L, MAG[t].src_az, &lc, 1);
+        warp_out f;
+        assert_int_equal(warp_out_init(&f, W, H, &e), 0);
+        assert_int_equal(warp_frame_recon_buf(&L, &oc, RECON_BLEND, &f, &b, &e), 0);
+        check_blend_frame(&f, &L);
+        float c[3];
+        plane_colour(v3_make(0, 0, 0), 1, c);
+        int interior = 0, holes = 0;
+        for (int j = 0; j < H; j++)
+            for (int i = 0; i < W; i++) {
+                size_t p = (size_t)j * W + i;
+                if (plane_interior(&oc, i, j)) {
+                    interior++;
+                    holes += f.a[p] == 0;
+                }
+                if (f.a[p] == 0) continue;
+                for (int ch = 0; ch < 3; ch++) assert_true(fabsf(f.rgb[3 * p + ch] - c[ch]) <= 1e-5f);
+                /* the blended depth is the plane's (within the LDI's lateral resampling) */
+                v3 q;
+                if (plane_point(&oc, i, j, &q)) {
+                    double u, v, z = cam_project(&oc, q, &u, &v);
+                    assert_true(fabs(f.z[p] - z) <= 0.01 * z);
+                }
+            }
+        printf("blend, constant plane: source %g deg, out r %g az %g: %d interior px, %d holes\n", MAG[t].src_az,
+               MAG[t].out_r, MAG[t].out_az, interior, holes);
+        assert_true(interior > 5000);
+        assert_int_equal(holes, 0);
+        warp_out_free(&f);
+        ldi_free(&L);
+    }
+    recon_buf_free(&b);
+}
+
+/* The blocks RECON_FOOT draws on a magnified ramp are steps; blending interpolates between the
+ * samples. RMS against the analytic ramp, over interior pixels both cover: blend at most
+ * BLEND_RAMP_RATIO of foot's. Foot's step error is the ramp's slope times an offset uniform in
+ * +-1 px at 2x; a bilinear interpolation of samples 2 px apart is exact on an affine ramp up to
+ * perspective's curvature. The grazing source (50 degrees) adds an error both share: ldi_build
+ * moves each sample up to half an LDI pixel (1 output px at 2x) to the LDI pixel's centre ray, and
+ * its footprints are whole LDI pixels wider than the sample spacing; so the margin is set by it. */
+#define BLEND_RAMP_RATIO 0.65
+static void test_blend_ramp(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    for (int t = 0; t < NMAG; t++) {
+        cam lc, oc;
+        assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+        assert_int_equal(cam_turntable(&oc, MAG[t].out_r, 0.0, MAG[t].out_az, 40, W, H, &e), 0);
+        ldi L = {0};
+        plane_ldi(&L, MAG[t].src_az, &lc, 0);
+        warp_out ff, fb;
+        assert_int_equal(warp_out_init(&ff, W, H, &e), 0);
+        assert_int_equal(warp_out_init(&fb, W, H, &e), 0);
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &ff, &e), 0);
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &fb, &e), 0);
+        check_blend_frame(&fb, &L);
+        double sf = 0, sb = 0;
+        size_t n = 0;
+        for (int j = 0; j < H; j++)
+            for (int i = 0; i < W; i++) {
+                size_t p = (size_t)j * W + i;
+                v3 q;
+                if (!plane_interior(&oc, i, j) || !plane_point(&oc, i, j, &q) || ff.a[p] == 0 || fb.a[p] == 0)
+                    continue;
+                float c[3];
+                plane_colour(q, 0, c);
+                for (int ch = 0; ch < 3; ch++) {
+                    double df = ff.rgb[3 * p + ch] - c[ch], db = fb.rgb[3 * p + ch] - c[ch];
+                    sf += df * df;
+                    sb += db * db;
+                }
+                n++;
+            }
+        double rf = sqrt(sf / (3.0 * n)), rb = sqrt(sb / (3.0 * n));
+        printf("blend, ramp: source %g deg, out r %g az %g: %zu px, RMS foot %.5f, blend %.5f (%.2f)\n",
+               MAG[t].src_az, MAG[t].out_r, MAG[t].out_az, n, rf, rb, rb / rf);
+        assert_true(n > 5000);
+        assert_true(rb <= BLEND_RAMP_RATIO * rf);
+        warp_out_free(&ff);
+        warp_out_free(&fb);
+        ldi_free(&L);
+    }
+}
+
+/* Occlusion through McMillan's order: random sphere scenes (as test_agrees_with_zbuffer) and a
+ * sphere in front of a magnified square. Coverage is the z-buffered footprints' (same boxes), and a
+ * farther surface than the z-buffer's shows on at most MAX_WRONG_SURFACE_FRAC of covered pixels. */
+static void test_blend_occlusion(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    size_t covered = 0, wrong = 0, cover_diff = 0, front_z = 0, front_b = 0;
+    for (int trial = 0; trial < 7; trial++) {
+        scene S = {.nsph = 6};
+        cam base, lc, oc;
+        if (trial < 6) {
+            S.c[0] = v3_make(0, 0, 0);
+            S.r[0] = 0.8;
+            for (int s = 1; s < S.nsph; s++) {
+                double a = rnd_range(0, 2 * LDIR_PI), rr = rnd_range(0.9, 1.5);
+                S.c[s] = v3_make(rr * sin(a), rnd_range(-0.5, 0.5), rr * cos(a));
+                S.r[s] = rnd_range(0.1, 0.3);
+            }
+        } else { /* a sphere 0.6 m before the square, both magnified ~1.7x */
+            S = (scene){.square = 1, .nsph = 1};
+            S.c[0] = v3_make(0.1, 0.05, 0.6);
+            S.r[0] = 0.25;
+        }
+        double az0 = trial < 6 ? rnd_range(0, 360) : 0;
+        dimg d[2];
+        ldi_view v[2];
+        for (int i = 0; i < 2; i++) {
+            cam c;
+            assert_int_equal(cam_turntable(&c, 3.0, 0.1, az0 + (i ? 12 : -12), 45, 80, 64, &e), 0);
+            dimg_render(&d[i], &S, &c);
+            v[i] = (ldi_view){.c = &d[i].c, .rgb = d[i].rgb, .depth = d[i].depth, .valid = d[i].valid};
+        }
+        assert_int_equal(cam_turntable(&base, 3.0, 0.1, az0, 45, 80, 64, &e), 0);
+        assert_int_equal(ldi_cam_guard(&base, 8, &lc, &e), 0);
+        ldi L = {0};
+        assert_int_equal(ldi_build(&L, &lc, v, 2, NULL, &e), 0);
+        if (trial < 6)
+            assert_int_equal(cam_turntable(&oc, rnd_range(2.6, 3.3), rnd_range(-0.2, 0.4),
+                                           az0 + rnd_range(-6, 6), rnd_range(40, 50), 80, 64, &e), 0);
+        else
+            assert_int_equal(cam_turntable(&oc, 1.8, 0.1, 2.0, 45, 80, 64, &e), 0);
+        warp_out f, z;
+        assert_int_equal(warp_out_init(&f, 80, 64, &e), 0);
+        assert_int_equal(warp_out_init(&z, 80, 64, &e), 0);
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &f, &e), 0);
+        assert_int_equal(recon_zref_frame(&L, &oc, &z, &e), 0);
+        check_blend_frame(&f, &L);
+        for (size_t p = 0; p < 80 * 64; p++) {
+            if ((f.a[p] != 0) != (z.a[p] != 0)) cover_diff++;
+            if (f.a[p] == 0 || z.a[p] == 0) continue;
+            covered++;
+            if (f.z[p] > z.z[p] * (1 + TIE_SAME_SURFACE_REL)) wrong++;
+            if (trial == 6) { /* the sphere's pixels: nearer than 2.6 m, the square is at ~1.8 m + */
+                int zs = z.z[p] < 0.8 * 1.8, bs = f.z[p] < 0.8 * 1.8;
+                front_z += zs;
+                front_b += zs && bs;
+            }
+        }
+        warp_out_free(&f);
+        warp_out_free(&z);
+        ldi_free(&L);
+        dimg_free(&d[0]);
+        dimg_free(&d[1]);
+    }
+    printf("blend vs z-buffered recon: %zu covered px, %zu farther surface (%.3f%%), %zu coverage differences; "
+           "sphere before square: %zu of %zu sphere px kept\n",
+           covered, wrong, 100.0 * wrong / covered, cover_diff, front_b, front_z);
+    assert_true(covered > 10000);
+    assert_true(cover_diff <= covered / 2000);
+    assert_true(wrong <= MAX_WRONG_SURFACE_FRAC * covered);
+    assert_true(front_z > 300);
+    assert_true(front_b >= front_z - front_z / 50); /* the near sphere hides the square */
+}
+
+/* The weight: 1 at the centre, strictly positive over the footprint box and the containing pixel
+ * (|d| <= max(h, 1/2)), falling off with distance, 0 at the tent's rim. */
+static void test_blend_weight(void **state)
+{
+    (void)state;
+    const double hs[] = {RECON_PAD, 0.3, 0.52, RECON_BLEND_MAG_HALF, 0.76, 1.02, 1.5, 0.5 * RECON_MAX_FOOT};
+    for (size_t a = 0; a < sizeof hs / sizeof hs[0]; a++)
+        for (size_t b = 0; b < sizeof hs / sizeof hs[0]; b++) {
+            double hu = hs[a], hv = hs[b];
+            assert_true(fabs(recon_blend_weight(0, 0, hu, hv) - 1) < 1e-15);
+            double mu = hu > 0.5 ? hu : 0.5, mv = hv > 0.5 ? hv : 0.5;
+            double prev = 2;
+            for (int s = 0; s <= 20; s++) {
+                double du = mu * s / 20, dv = mv * s / 20;
+                double w = recon_blend_weight(du, dv, hu, hv);
+                assert_true(w > 0 && w < prev);
+                assert_true(recon_blend_weight(-du, dv, hu, hv) == w && recon_blend_weight(du, -dv, hu, hv) == w);
+                prev = w;
+            }
+            /* the rim: the tent's radius on a magnified axis reaches the neighbour's centre */
+            double ru = hu > RECON_BLEND_MAG_HALF ? RECON_BLEND_SPREAD * hu : hu + 0.5;
+            assert_true(fabs(recon_blend_weight(ru, 0, hu, hv)) < 1e-12);
+        }
+}
+
 static void test_errors(void **state)
 {
     (void)state;
@@ -233,6 +574,12 @@ static void test_errors(void **state)
     assert_int_equal(recon_mode_parse("holefill", &m, &e), LDIR_EUSAGE);
     assert_non_null(strstr(e.msg, "holefill"));
     assert_string_equal(recon_mode_name(RECON_FOOT), "foot");
+    assert_int_equal(recon_mode_parse("blend", &m, &e), 0);
+    assert_int_equal(m, RECON_BLEND);
+    assert_string_equal(recon_mode_name(RECON_BLEND), "blend");
+    assert_string_equal(recon_mode_name(RECON_NMODES), "?");
+    assert_int_equal(recon_mode_parse("holefill", &m, &e), LDIR_EUSAGE);
+    assert_non_null(strstr(e.msg, "blend"));
     cam lc;
     assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, 16, 12, &e), 0);
     ldi L = {0};
@@ -243,6 +590,10 @@ static void test_errors(void **state)
     assert_int_equal(warp_frame_recon(&L, &lc, 7, &f, &e), LDIR_EUSAGE);
     assert_int_equal(warp_frame_recon(&L, &lc, RECON_FOOT, &f, &e), 0); /* empty LDI: all holes */
     for (int p = 0; p < 16 * 12; p++) assert_true(f.a[p] == 0 && f.src[p] == WARP_NONE);
+    assert_int_equal(warp_frame_recon_buf(&L, &lc, RECON_BLEND, &f, NULL, &e), LDIR_EUSAGE);
+    assert_non_null(strstr(e.msg, "scratch"));
+    assert_int_equal(warp_frame_recon(&L, &lc, RECON_BLEND, &f, &e), 0);
+    for (int p = 0; p < 16 * 12; p++) assert_true(f.a[p] == 0 && f.src[p] == WARP_NONE && f.z[p] == 0);
     warp_out g;
     assert_int_equal(warp_out_init(&g, 8, 8, &e), 0);
     assert_int_equal(recon_zref_frame(&L, &lc, &g, &e), LDIR_EUSAGE); /* wrong size */
@@ -258,6 +609,11 @@ int main(void)
         cmocka_unit_test(test_superset_of_points),
         cmocka_unit_test(test_agrees_with_zbuffer),
         cmocka_unit_test(test_footprint_boxes),
+        cmocka_unit_test(test_blend_unmagnified_equals_foot),
+        cmocka_unit_test(test_blend_constant_plane),
+        cmocka_unit_test(test_blend_ramp),
+        cmocka_unit_test(test_blend_occlusion),
+        cmocka_unit_test(test_blend_weight),
         cmocka_unit_test(test_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
