@@ -14,7 +14,9 @@ static const char eval_usage_text[] =
     "\n"
     "Compares rendered frames with the ground truth, frame by frame: PSNR over the pixels the\n"
     "truth covers and over the whole frame, SSIM, holes, wrong-surface and extra-coverage\n"
-    "fractions, non-finite pixels. Patterns: a run of '#' is the zero-padded frame number.\n"
+    "fractions, non-finite pixels. Wrong surface: |Z - Z_truth| > 2% of Z_truth (wrong);\n"
+    "wrong_surface_tight (wrong_t): > 0.5%, which also counts the back side of a thin part.\n"
+    "Patterns: a run of '#' is the zero-padded frame number.\n"
     "\n"
     "  --frames A-B    only frames A..B (or one frame A); each must exist in both sequences\n"
     "                  (default: every frame of RENDER_PATTERN on disk, each needing its truth)\n"
@@ -23,7 +25,7 @@ static const char eval_usage_text[] =
     "  --dataset DIR   data completeness: share of truth-visible surface voxels present in the\n"
     "                  dataset's dense, sparse and adaptive samples (needs truth EXRs with P.*)\n"
     "\n"
-    "Frames: EXR with channels R, G, B, A, Z, or PNG (R, G, B[, A]; no Z: wrong_surface null).\n"
+    "Frames: EXR with channels R, G, B, A, Z, or PNG (R, G, B[, A]; no Z: wrong_surface* null).\n"
     "Exit status: 0 ok, 1 bad or missing files, 2 usage error. See docs/eval.md.\n";
 
 /* "A-B" or "A", non-negative decimal frame numbers. */

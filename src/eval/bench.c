@@ -37,6 +37,11 @@
  * 1920x1080 and twice the dense views, where every frame would dominate the run's time. */
 #define BENCH_GROWTH_FRAMES 30
 #define BENCH_QUICK_GROWTH_FRAMES 2
+/* Warp-loop frames timed with --quick (bench.h BENCH_WARP_REPS otherwise). */
+#define BENCH_QUICK_WARP_REPS 3
+/* Frame metrics averaged per run, in bench_render's order: psnr, psnr_frame, ssim, holes, wrong,
+ * wrong_tight, extra. */
+#define BENCH_NMETRICS 7
 /* A scene file is text of a few kB; refuse anything absurd before allocating. */
 #define BENCH_SCENE_MAX_BYTES (16L << 20)
 
@@ -172,8 +177,22 @@ static int bench_read_text(const char *file, char **text, size_t *len, ldir_err 
 static void bench_result_clear(bench_run_result *res)
 {
     memset(res, 0, sizeof *res);
-    res->ms_median = res->ms_min = res->ms_max = NAN;
+    res->ms_median = res->ms_min = res->ms_max = res->ms_mean = NAN;
     res->psnr = res->psnr_frame = res->ssim = res->holes = res->wrong = res->extra = res->refs = NAN;
+    res->wrong_tight = NAN;
+}
+
+void bench_time_stats(double *ms, long n, bench_run_result *res)
+{
+    LDIR_ASSERT(n >= 1);
+    /* the mean in frame order, before sorting: every frame counts, LDI (re)builds included */
+    double sum = 0;
+    for (long i = 0; i < n; i++) sum += ms[i];
+    res->ms_mean = sum / (double)n;
+    qsort(ms, (size_t)n, sizeof *ms, bench_cmp_double);
+    res->ms_min = ms[0];
+    res->ms_max = ms[n - 1];
+    res->ms_median = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
 }
 
 static int bench_frame_img(const warp_out *f, img *im, ldir_err *e)
@@ -211,8 +230,8 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
     int rc = warp_out_init(&f, fr.w, fr.h, e);
     if (!rc && !(ms = ldir_malloc((size_t)n * sizeof *ms)))
         rc = err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    double sum[6] = {0}, refs = 0;
-    long cnt[6] = {0};
+    double sum[BENCH_NMETRICS] = {0}, refs = 0;
+    long cnt[BENCH_NMETRICS] = {0};
     int failed = 0;
     for (long i = 0; i < n && !rc && !failed; i++) {
         frame_stats st;
@@ -232,8 +251,9 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
             !(rc = img_read(tp, &ti, 0, e)))
             rc = metrics_frame(&ri, &ti, &m, e);
         if (!rc) {
-            const double v[6] = {m.psnr_covered, m.psnr_frame, m.ssim, m.holes, m.wrong_surface, m.extra};
-            for (int k = 0; k < 6; k++)
+            const double v[BENCH_NMETRICS] = {m.psnr_covered, m.psnr_frame,    m.ssim, m.holes,
+                                              m.wrong_surface, m.wrong_surface_tight, m.extra};
+            for (int k = 0; k < BENCH_NMETRICS; k++)
                 if (isfinite(v[k])) {
                     sum[k] += v[k];
                     cnt[k]++;
@@ -250,13 +270,11 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
     if (!rc && !failed) {
         res->ok = 1;
         res->frames = n;
-        qsort(ms, (size_t)n, sizeof *ms, bench_cmp_double);
-        res->ms_min = ms[0];
-        res->ms_max = ms[n - 1];
-        res->ms_median = n % 2 ? ms[n / 2] : 0.5 * (ms[n / 2 - 1] + ms[n / 2]);
+        bench_time_stats(ms, n, res);
         res->refs = refs / (double)n;
-        double *dst[6] = {&res->psnr, &res->psnr_frame, &res->ssim, &res->holes, &res->wrong, &res->extra};
-        for (int k = 0; k < 6; k++) *dst[k] = cnt[k] ? sum[k] / (double)cnt[k] : NAN;
+        double *dst[BENCH_NMETRICS] = {&res->psnr,  &res->psnr_frame,  &res->ssim, &res->holes,
+                                       &res->wrong, &res->wrong_tight, &res->extra};
+        for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = cnt[k] ? sum[k] / (double)cnt[k] : NAN;
     }
     ldir_free(ms);
     warp_out_free(&f);
@@ -625,11 +643,13 @@ static bench_growth *bench_growth_new(bench_results *r, const char *name, const 
     return g;
 }
 
-static void bench_growth_add_t(bench_growth *g, double x, double t)
+/* A point: time t (renders: the median frame; tmean the mean frame, NaN for capture and prep). */
+static void bench_growth_add_t(bench_growth *g, double x, double t, double tmean)
 {
     if (g->n >= BENCH_POINTS_MAX || !isfinite(t)) return;
     g->x[g->n] = x;
     g->t[g->n] = t;
+    g->tmean[g->n] = tmean;
     g->n++;
     g->fit_ok = bench_fit_loglog(g->x, g->t, g->n, &g->slope, NULL, &g->r2) == 0;
 }
@@ -640,7 +660,7 @@ static void bench_growth_add(bench_growth *g, double x, const bench_run_result *
     if (g->n >= BENCH_POINTS_MAX || !isfinite(res->ms_median)) return;
     g->timed += res->frames;
     g->regens += res->regens;
-    bench_growth_add_t(g, x, res->ms_median);
+    bench_growth_add_t(g, x, res->ms_median, res->ms_mean);
 }
 
 static int bench_growth_res(bench_ctx *c, ldir_err *e)
@@ -697,8 +717,8 @@ static int bench_growth_views(bench_ctx *c, ldir_err *e)
             dp = &ds;
         }
         const double nv = dp->nviews;
-        bench_growth_add_t(gc, nv, tcap);
-        bench_growth_add_t(gp, nv, tprep);
+        bench_growth_add_t(gc, nv, tcap, NAN);
+        bench_growth_add_t(gp, nv, tprep, NAN);
         const int modes[2] = {FRAME_DENSE, FRAME_ADAPTIVE};
         bench_growth *gs[2] = {gd, ga};
         for (int k = 0; k < 2 && !rc; k++) {
@@ -710,6 +730,19 @@ static int bench_growth_views(bench_ctx *c, ldir_err *e)
         dataset_close(&ds);
     }
     return rc;
+}
+
+/* ---- the bare warp loop ---- */
+
+/* bench_warp_run (bench_warp.c); a kernel that cannot run is n/a with the reason, as a mode is;
+ * only running out of memory stops the bench. */
+static int bench_warp(bench_ctx *c, ldir_err *e)
+{
+    ldir_err we = {0};
+    const int rc = bench_warp_run(c->o->quick ? BENCH_QUICK_WARP_REPS : BENCH_WARP_REPS, &c->r->warp, &we);
+    if (rc == LDIR_ENOMEM) return err_set(e, rc, NULL, 0, "%s", we.msg);
+    if (rc) log_info("bench: warp loop: n/a (%s)", c->r->warp.note);
+    return 0;
 }
 
 /* ---- both cores: 1 thread against BENCH_THREADS, measured back to back ---- */
@@ -1095,6 +1128,8 @@ int bench_run(const bench_opts *o, bench_results **out, ldir_err *e)
         goto done;
     log_info("bench: growth");
     if ((rc = bench_growth_res(&c, e)) || (rc = bench_growth_views(&c, e))) goto done;
+    log_info("bench: warp loop");
+    if ((rc = bench_warp(&c, e))) goto done;
     log_info("bench: both cores");
     if ((rc = bench_cores(&c, e))) goto done;
     if ((rc = bench_plots(&c, e))) goto done;

@@ -2,8 +2,10 @@
  * run on one machine (docs/bench.md). The driver captures the scene, preps it, renders the ground
  * truth and every render mode along the path, evaluates each against the truth, sweeps the
  * parameters that trade accuracy for time, times how the stages grow with the work (consecutive
- * frames, as a walkthrough renders them), times prep and render on 1 thread against BENCH_THREADS
- * (checking that the outputs are identical), and writes
+ * frames, as a walkthrough renders them), times the bare warp loop on a synthetic LDI (samples per
+ * second against the issue's reference), times prep and render on 1 thread against BENCH_THREADS
+ * (checking that the outputs are identical), checks the issue's speed targets by mean and median
+ * frame time, and writes
  * DIR/report.md with its pictures (SVG plots in DIR/plots, PNGs in DIR/img) beside the working data
  * (DIR/data/: datasets, truth frames).
  *
@@ -18,7 +20,10 @@
  *   bench_fit_loglog   least-squares slope of log y against log x (growth exponent);
  *   bench_svg          an SVG line/scatter plot (no external plotting tool);
  *   bench_sheet        the contact sheet (labelled frames side by side with hole maps) as one image;
- *   bench_text         text in the built-in 5x7 bitmap font (the sheet's labels).
+ *   bench_text         text in the built-in 5x7 bitmap font (the sheet's labels);
+ *   bench_time_stats   median, min, max and mean of a run's frame times;
+ *   bench_warp_ldi     the synthetic LDI the warp-loop measurement warps (bench_warp.c);
+ *   bench_warp_run     that measurement: samples per second of the bare warp loop.
  */
 #ifndef LDIR_EVAL_BENCH_H
 #define LDIR_EVAL_BENCH_H
@@ -26,9 +31,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "core/camera.h"
 #include "core/err.h"
 #include "eval/complete.h"
 #include "image/image.h"
+#include "render/ldi.h"
 
 #define BENCH_PATH_MAX 1024
 
@@ -131,8 +138,12 @@ typedef struct bench_run_result {
     int ok;                        /* 0 = n/a: note says why */
     char note[1100];               /* room for an ldir_err message */
     long frames;
-    double ms_median, ms_min, ms_max;   /* ms_total of frame_render */
+    /* ms_total of frame_render. The median frame reuses its LDI; the mean also pays for the LDI
+     * (re)builds, and is what a user rendering the whole path gets (fps over the path = 1000 /
+     * ms_mean; fps by median = 1000 / ms_median). */
+    double ms_median, ms_min, ms_max, ms_mean;
     double psnr, psnr_frame, ssim, holes, wrong, extra; /* means over frames (NaN: none) */
+    double wrong_tight;            /* mean wrong_surface_tight (metrics.h EVAL_WRONG_TIGHT_REL) */
     double refs;                   /* mean references per frame */
     long regens;                   /* frames that (re)built their LDI (frame_stats.regenerated) */
 } bench_run_result;
@@ -163,7 +174,8 @@ typedef struct bench_sweep {
 typedef struct bench_growth {
     char name[BENCH_LABEL], xname[BENCH_LABEL], unit[16];
     int n;
-    double x[BENCH_POINTS_MAX], t[BENCH_POINTS_MAX];
+    double x[BENCH_POINTS_MAX], t[BENCH_POINTS_MAX];  /* t: the median frame for renders */
+    double tmean[BENCH_POINTS_MAX];  /* renders: mean ms per frame (LDI builds included); else NaN */
     int fit_ok;
     double slope, r2;
     long timed, regens;            /* render growth: frames timed, of them LDI (re)builds */
@@ -185,6 +197,51 @@ typedef struct bench_cores_row {
     long differ;                   /* frames (render) or files (prep) that differ from the first
                                       1-thread run's, summed over the later runs; 0 = identical */
 } bench_cores_row;
+
+/* ---- the bare warp loop (bench_warp.c) ---- */
+
+/* The issue's reference for the incremental warp loop (thesis 3.4.3, warp_frame) and the bound:
+ * within BENCH_WARP_BOUND times of it, i.e. at least 750 / 3 = 250 M samples per second. */
+#define BENCH_WARP_REF_MSPS 750.0
+#define BENCH_WARP_BOUND 3.0
+/* The measurement: BENCH_WARP_VIEWS views of BENCH_WARP_W x BENCH_WARP_H ray-cast spheres put into
+ * one LDI without merging (every input sample kept), warped into a camera BENCH_WARP_MOVE_DEG
+ * further round the circle, BENCH_WARP_REPS frames, medians. */
+#define BENCH_WARP_W 480
+#define BENCH_WARP_H 360
+#define BENCH_WARP_VIEWS 3
+#define BENCH_WARP_MOVE_DEG 6.0
+#define BENCH_WARP_REPS 50
+
+typedef struct bench_warp_result {
+    int ok;                        /* 0 = n/a: note says why */
+    char note[1100];
+    size_t samples;                /* LDI samples warped per frame */
+    int w, h, views, reps;         /* LDI and output size, views in the LDI, frames timed */
+    double move_deg;
+    /* per frame, ms: median (mean) over reps. total = warp_frame on the LDI; fixed = warp_frame on
+     * an empty LDI of the same camera (plan, clearing, resolve); loop = total - fixed; recon =
+     * warp_frame_recon(RECON_FOOT), recon_fixed the same on the empty LDI */
+    double ms_total, ms_fixed, ms_loop, ms_recon, ms_recon_fixed;
+    double mean_total, mean_fixed, mean_loop, mean_recon, mean_recon_fixed;
+    /* M samples per second = samples / time / 1e6, from the medians (msps_*) and the means */
+    double msps_total, msps_loop, msps_recon, msps_recon_loop;
+    double msps_loop_mean;
+} bench_warp_result;
+
+/* The synthetic LDI: views of a fixed scene of 7 spheres (ray cast exactly per pixel centre, a
+ * deterministic colour pattern) on a turntable circle of radius 2.6 m at azimuths -10, 0, 10 deg,
+ * w x h, fov 60; *L = their LDI at the middle view's camera with merging off, *E = an empty LDI of
+ * the same camera, *out = the output camera at azimuth BENCH_WARP_MOVE_DEG (height 0.3 m, same
+ * size). L and E must be zeroed or built (ldi_free them). LDIR_ENOMEM, or ldi_build's errors. */
+int bench_warp_ldi(int w, int h, ldi *L, ldi *E, cam *out, ldir_err *e);
+/* Build that LDI (BENCH_WARP_W x BENCH_WARP_H) and time reps frames (0 = BENCH_WARP_REPS) of each
+ * kernel, interleaved; res->ok = 1 on success. Errors as bench_warp_ldi (res->ok = 0, note set). */
+int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e);
+
+/* Frame-time statistics of a run: ms[0..n-1] (n >= 1, reordered: sorted ascending) into
+ * res->ms_min, ms_max, ms_median (mean of the middle two for even n) and ms_mean. */
+void bench_time_stats(double *ms, long n, bench_run_result *res);
 
 typedef struct bench_results {
     char cpu[128], date[64], date_end[64], scene[BENCH_PATH_MAX], path[BENCH_PATH_MAX], out[BENCH_PATH_MAX];
@@ -210,6 +267,7 @@ typedef struct bench_results {
     char sheet[64];                /* relative to out: "img/sheet.png" ("" = none) */
     int sheet_cols;
     char sheet_names[BENCH_NMODES + 1][16];
+    bench_warp_result warp;        /* the bare warp loop (bench_warp_run) */
     double t_total;
 } bench_results;
 

@@ -31,9 +31,16 @@ static const char *bench_mb(char *b, size_t n, int64_t bytes)
     return b;
 }
 
+/* fps by the median frame (an LDI reused) and over the path (1000 / mean: what rendering the whole
+ * path gives, LDI rebuilds included). */
 static double bench_fps(const bench_run_result *q)
 {
     return q->ok && q->ms_median > 0 ? 1e3 / q->ms_median : NAN;
+}
+
+static double bench_fps_mean(const bench_run_result *q)
+{
+    return q->ok && q->ms_mean > 0 ? 1e3 / q->ms_mean : NAN;
 }
 
 static double bench_ratio(double a, double b)
@@ -52,13 +59,17 @@ static void bench_report_table(FILE *f, const bench_results *r)
     fprintf(f, "|---|---|---|---|---|---|\n");
     fprintf(f, "| input data size |");
     for (int m = 0; m < BENCH_NMODES; m++) fprintf(f, " %s |", bench_mb(a, sizeof a, r->mode[m].bytes));
-    fprintf(f, "\n| frame rate: median ms/frame (min–max), fps |");
+    fprintf(f, "\n| frame rate: median ms/frame (min–max); mean ms/frame |");
     for (int m = 0; m < BENCH_NMODES; m++) {
         const bench_run_result *q = &r->mode[m].run;
         if (!q->ok) fprintf(f, " n/a¹ |");
-        else
-            fprintf(f, " %.2f ms (%.2f–%.2f), %.1f fps |", q->ms_median, q->ms_min, q->ms_max,
-                    bench_fps(q));
+        else fprintf(f, " %.2f ms (%.2f–%.2f); mean %.2f ms |", q->ms_median, q->ms_min, q->ms_max, q->ms_mean);
+    }
+    fprintf(f, "\n| fps: over the path (1000 / mean ms), by median frame |");
+    for (int m = 0; m < BENCH_NMODES; m++) {
+        const bench_run_result *q = &r->mode[m].run;
+        if (!q->ok) fprintf(f, " n/a¹ |");
+        else fprintf(f, " %.1f fps, %.1f fps |", bench_fps_mean(q), bench_fps(q));
     }
     /* ratios to the adaptive column: the comparisons Table 5.1 is for, and what transfers between
      * machines */
@@ -73,6 +84,12 @@ static void bench_report_table(FILE *f, const bench_results *r)
         fprintf(f, " %s |", bench_num(a, sizeof a,
                                       r->mode[m].run.ok && ad->run.ok
                                           ? bench_ratio(r->mode[m].run.ms_median, ad->run.ms_median) : NAN,
+                                      2, "×"));
+    fprintf(f, "\n| mean frame time / adaptive's |");
+    for (int m = 0; m < BENCH_NMODES; m++)
+        fprintf(f, " %s |", bench_num(a, sizeof a,
+                                      r->mode[m].run.ok && ad->run.ok
+                                          ? bench_ratio(r->mode[m].run.ms_mean, ad->run.ms_mean) : NAN,
                                       2, "×"));
     fprintf(f, "\n| LDI (re)builds / frames |");
     for (int m = 0; m < BENCH_NMODES; m++) {
@@ -94,9 +111,12 @@ static void bench_report_table(FILE *f, const bench_results *r)
         fprintf(f, " %s / %s, %s |", bench_num(a, sizeof a, q->psnr, 2, ""),
                 bench_num(b, sizeof b, q->psnr_frame, 2, ""), bench_num(d, sizeof d, q->ssim, 4, ""));
     }
-    fprintf(f, "\n| wrong surface (share of pixels covered in both) |");
+    fprintf(f, "\n| wrong surface: ΔZ > 2 %% of Z (share of pixels covered in both) |");
     for (int m = 0; m < BENCH_NMODES; m++)
         fprintf(f, " %s |", bench_num(a, sizeof a, 100 * r->mode[m].run.wrong, 3, " %"));
+    fprintf(f, "\n| wrong surface, tight: ΔZ > 0.5 %% of Z (share of pixels covered in both) |");
+    for (int m = 0; m < BENCH_NMODES; m++)
+        fprintf(f, " %s |", bench_num(a, sizeof a, 100 * r->mode[m].run.wrong_tight, 3, " %"));
     fprintf(f, "\n| completeness of its input set |");
     for (int m = 0; m < BENCH_NMODES; m++)
         fprintf(f, " %s |", bench_num(a, sizeof a, 100 * r->mode[m].completeness, 3, " %"));
@@ -125,25 +145,187 @@ static void bench_report_thesis(FILE *f, const bench_results *r)
                 bench_thesis_fps[o][3]);
     }
     fprintf(f, "\n### Ratios: the thesis beside this run\n\n");
-    fprintf(f, "| ratio | thesis, mannequin | thesis, bear | this run |\n|---|---|---|---|\n");
+    fprintf(f, "Frame-rate ratios of this run by two measures: **throughput (mean)** = fps over the "
+               "path, 1000 / mean ms per frame (every frame, LDI rebuilds included: what a user "
+               "rendering the path gets); **median frame** = 1000 / median ms (a frame that reuses "
+               "its LDI). The thesis gives one frame rate per method.\n\n");
+    fprintf(f, "| ratio | thesis, mannequin | thesis, bear | this run, throughput (mean) | this run, median frame |\n"
+               "|---|---|---|---|---|\n");
     static const char *const other[4] = {"", "sparse", "splat", "dense"};
     const bench_mode *ad = &r->mode[BENCH_ADAPTIVE];
     for (int k = 1; k < 4; k++) {
         const bench_mode *om = &r->mode[k];
-        fprintf(f, "| data size adaptive / %s | %.2f | %.2f | %s |\n", other[k],
-                bench_thesis_mb[0][0] / bench_thesis_mb[0][k], bench_thesis_mb[1][0] / bench_thesis_mb[1][k],
-                bench_num(a, sizeof a,
-                          ad->bytes >= 0 && om->bytes > 0 ? (double)ad->bytes / (double)om->bytes : NAN, 3, ""));
+        bench_num(a, sizeof a, ad->bytes >= 0 && om->bytes > 0 ? (double)ad->bytes / (double)om->bytes : NAN, 3, "");
+        fprintf(f, "| data size adaptive / %s | %.2f | %.2f | %s | %s |\n", other[k],
+                bench_thesis_mb[0][0] / bench_thesis_mb[0][k], bench_thesis_mb[1][0] / bench_thesis_mb[1][k], a, a);
     }
     for (int k = 1; k < 4; k++)
-        fprintf(f, "| frame rate adaptive / %s | %.2f | %.2f | %s |\n", other[k],
+        fprintf(f, "| frame rate adaptive / %s | %.2f | %.2f | %s | %s |\n", other[k],
                 bench_thesis_fps[0][0] / bench_thesis_fps[0][k], bench_thesis_fps[1][0] / bench_thesis_fps[1][k],
+                bench_num(a, sizeof a, bench_ratio(bench_fps_mean(&ad->run), bench_fps_mean(&r->mode[k].run)), 2, ""),
                 bench_num(b, sizeof b, bench_ratio(bench_fps(&ad->run), bench_fps(&r->mode[k].run)), 2, ""));
-    fprintf(f, "| frame rate adaptive / mesh | – | – | %s |\n",
-            bench_num(d, sizeof d, bench_ratio(bench_fps(&ad->run), bench_fps(&r->mode[BENCH_MESH].run)), 2, ""));
-    fprintf(f, "| frame rate sparse / dense | %.2f | %.2f | %s |\n\n",
+    const bench_run_result *me = &r->mode[BENCH_MESH].run, *sp = &r->mode[BENCH_SPARSE].run,
+                           *de = &r->mode[BENCH_DENSE].run;
+    fprintf(f, "| frame rate adaptive / mesh | – | – | %s | %s |\n",
+            bench_num(a, sizeof a, bench_ratio(bench_fps_mean(&ad->run), bench_fps_mean(me)), 2, ""),
+            bench_num(d, sizeof d, bench_ratio(bench_fps(&ad->run), bench_fps(me)), 2, ""));
+    fprintf(f, "| frame rate sparse / dense | %.2f | %.2f | %s | %s |\n\n",
             bench_thesis_fps[0][1] / bench_thesis_fps[0][3], bench_thesis_fps[1][1] / bench_thesis_fps[1][3],
-            bench_num(d, sizeof d, bench_ratio(bench_fps(&r->mode[BENCH_SPARSE].run), bench_fps(&r->mode[BENCH_DENSE].run)), 2, ""));
+            bench_num(a, sizeof a, bench_ratio(bench_fps_mean(sp), bench_fps_mean(de)), 2, ""),
+            bench_num(d, sizeof d, bench_ratio(bench_fps(sp), bench_fps(de)), 2, ""));
+}
+
+/* ---- targets (issues 4 and 5) ---- */
+
+/* The issue's speed targets for the adaptive renderer. Each is checked by both frame-rate measures;
+ * the verdicts come from this run's numbers only. */
+#define BENCH_TARGET_SPARSE 1.0    /* adaptive fps / sparse fps, at least */
+#define BENCH_TARGET_SPLAT 1.5     /* adaptive fps / splat fps, at least */
+#define BENCH_TARGET_DENSE 10.0    /* adaptive fps / dense fps, at least */
+#define BENCH_TARGET_MESH 1.0      /* adaptive fps / mesh fps, more than */
+#define BENCH_TARGET_FPS_SMALL 300.0 /* fps at BENCH_TARGET_SMALL_W x _H, at least */
+#define BENCH_TARGET_SMALL_W 296
+#define BENCH_TARGET_SMALL_H 222
+#define BENCH_TARGET_FPS_HD 30.0   /* fps at BENCH_TARGET_HD_W x _H, at least */
+#define BENCH_TARGET_HD_W 1280
+#define BENCH_TARGET_HD_H 720
+
+static const char *bench_verdict(double v, double need, int strict)
+{
+    if (!isfinite(v)) return "n/a";
+    return (strict ? v > need : v >= need) ? "met" : "**not met**";
+}
+
+/* Adaptive fps (mean, median) at w x h: the Table 5.1 run when it is at that size (every measured
+ * frame), else the growth run of that pixel count (frames growth_first ..); src says which. */
+static void bench_target_fps(const bench_results *r, int w, int h, double *mean, double *median,
+                             char *src, size_t nsrc)
+{
+    *mean = *median = NAN;
+    snprintf(src, nsrc, "not measured at %dx%d", w, h);
+    const bench_run_result *ad = &r->mode[BENCH_ADAPTIVE].run;
+    if (ad->ok && r->w == w && r->h == h) {
+        *mean = bench_fps_mean(ad);
+        *median = bench_fps(ad);
+        snprintf(src, nsrc, "Table 5.1 run, %ld frames", ad->frames);
+        return;
+    }
+    for (int k = 0; k < r->ngrowth; k++) {
+        const bench_growth *g = &r->growth[k];
+        if (strcmp(g->name, "render adaptive") || strcmp(g->xname, "output pixels")) continue;
+        for (int i = 0; i < g->n; i++)
+            if (g->x[i] == (double)w * (double)h) {
+                *median = g->t[i] > 0 ? 1e3 / g->t[i] : NAN;
+                *mean = g->tmean[i] > 0 ? 1e3 / g->tmean[i] : NAN;
+                snprintf(src, nsrc, "growth run, frames %ld–%ld", r->growth_first,
+                         r->growth_first + r->growth_frames - 1);
+                return;
+            }
+    }
+}
+
+static void bench_target_row(FILE *f, const char *what, const char *need, double vmean, double vmed,
+                             double req, int strict, int prec, const char *unit, const char *src)
+{
+    char a[64], b[64];
+    fprintf(f, "| %s | %s | %s | %s | %s | %s | %s |\n", what, need, bench_num(a, sizeof a, vmean, prec, unit),
+            bench_verdict(vmean, req, strict), bench_num(b, sizeof b, vmed, prec, unit),
+            bench_verdict(vmed, req, strict), src);
+}
+
+static void bench_report_targets(FILE *f, const bench_results *r)
+{
+    const bench_run_result *ad = &r->mode[BENCH_ADAPTIVE].run;
+    fprintf(f, "The issue's targets for the adaptive renderer, checked against this run by both "
+               "measures: **throughput (mean)** = 1000 / mean ms per frame over the path (LDI rebuilds "
+               "included), **median frame** = 1000 / median ms. Ratios are adaptive's fps over the "
+               "other mode's.\n\n");
+    fprintf(f, "| target | required | throughput (mean) | met? | median frame | met? | measured on |\n"
+               "|---|---|---|---|---|---|---|\n");
+    static const struct {
+        int mode;
+        double need;
+        int strict;
+        const char *what, *req;
+    } rt[] = {
+        {BENCH_SPARSE, BENCH_TARGET_SPARSE, 0, "adaptive at least as fast as sparse", "≥ 1.00×"},
+        {BENCH_SPLAT, BENCH_TARGET_SPLAT, 0, "adaptive ≥ 1.5× sparse + splatting", "≥ 1.50×"},
+        {BENCH_DENSE, BENCH_TARGET_DENSE, 0, "adaptive ≥ 10× dense", "≥ 10.00×"},
+        {BENCH_MESH, BENCH_TARGET_MESH, 1, "adaptive faster than mesh", "> 1.00×"},
+    };
+    char src[96];
+    for (size_t k = 0; k < sizeof rt / sizeof *rt; k++) {
+        const bench_run_result *o = &r->mode[rt[k].mode].run;
+        snprintf(src, sizeof src, "Table 5.1 runs, %dx%d", r->w, r->h);
+        bench_target_row(f, rt[k].what, rt[k].req, bench_ratio(bench_fps_mean(ad), bench_fps_mean(o)),
+                         bench_ratio(bench_fps(ad), bench_fps(o)), rt[k].need, rt[k].strict, 2, "×", src);
+    }
+    double mn, md;
+    char what[64], req[32];
+    bench_target_fps(r, BENCH_TARGET_SMALL_W, BENCH_TARGET_SMALL_H, &mn, &md, src, sizeof src);
+    snprintf(what, sizeof what, "adaptive at %dx%d", BENCH_TARGET_SMALL_W, BENCH_TARGET_SMALL_H);
+    snprintf(req, sizeof req, "≥ %.0f fps", BENCH_TARGET_FPS_SMALL);
+    bench_target_row(f, what, req, mn, md, BENCH_TARGET_FPS_SMALL, 0, 1, " fps", src);
+    bench_target_fps(r, BENCH_TARGET_HD_W, BENCH_TARGET_HD_H, &mn, &md, src, sizeof src);
+    snprintf(what, sizeof what, "adaptive at %dx%d", BENCH_TARGET_HD_W, BENCH_TARGET_HD_H);
+    snprintf(req, sizeof req, "≥ %.0f fps", BENCH_TARGET_FPS_HD);
+    bench_target_row(f, what, req, mn, md, BENCH_TARGET_FPS_HD, 0, 1, " fps", src);
+    const bench_warp_result *w = &r->warp;
+    snprintf(req, sizeof req, "≥ %.0f M samples/s", BENCH_WARP_REF_MSPS / BENCH_WARP_BOUND);
+    snprintf(src, sizeof src, "%s", w->ok ? "Warp loop, below" : "n/a: warp loop not measured");
+    bench_target_row(f, "bare warp loop within 3× of 750 M samples/s", req, w->ok ? w->msps_loop_mean : NAN,
+                     w->ok ? w->msps_loop : NAN, BENCH_WARP_REF_MSPS / BENCH_WARP_BOUND, 0, 0, " M/s", src);
+    fprintf(f, "\n");
+}
+
+/* ---- the bare warp loop ---- */
+
+static void bench_report_warp(FILE *f, const bench_results *r)
+{
+    const bench_warp_result *w = &r->warp;
+    if (!w->ok) {
+        fprintf(f, "Not measured: `%s`.\n\n", w->note[0] ? w->note : "not run");
+        return;
+    }
+    char a[64], b[64], d[64];
+    fprintf(f, "`warp_frame` (thesis 3.4.3: McMillan's order, one matrix row per LDI row, a vector add "
+               "per pixel, one divide per sample) on a synthetic LDI: %d views %dx%d of 7 ray-cast "
+               "spheres put into one LDI without merging (%zu samples), warped into a %dx%d camera "
+               "%.0f° further round the circle; %d frames of each kernel, interleaved, on one thread. "
+               "Fixed cost = the same call on an empty LDI of the same camera (set-up, clearing, "
+               "resolve); loop alone = total − fixed.\n\n",
+            w->views, w->w, w->h, w->samples, w->w, w->h, w->move_deg, w->reps);
+    fprintf(f, "| kernel | ms/frame: median (mean) | M samples/s: median (mean) |\n|---|---|---|\n");
+    const struct {
+        const char *name;
+        double md, mn;
+        int rate;
+    } row[] = {
+        {"`warp_frame`, total", w->ms_total, w->mean_total, 1},
+        {"fixed cost (empty LDI)", w->ms_fixed, w->mean_fixed, 0},
+        {"**loop alone** (total − fixed)", w->ms_loop, w->mean_loop, 1},
+        {"`warp_frame_recon`, RECON_FOOT, total", w->ms_recon, w->mean_recon, 1},
+        {"recon fixed cost (empty LDI)", w->ms_recon_fixed, w->mean_recon_fixed, 0},
+        {"recon loop alone", w->ms_recon - w->ms_recon_fixed, w->mean_recon - w->mean_recon_fixed, 1},
+    };
+    for (size_t k = 0; k < sizeof row / sizeof *row; k++) {
+        const double s = (double)w->samples / 1e6 / 1e-3; /* M samples per ms -> per second */
+        if (row[k].rate)
+            fprintf(f, "| %s | %.3f (%.3f) | %s (%s) |\n", row[k].name, row[k].md, row[k].mn,
+                    bench_num(a, sizeof a, row[k].md > 0 ? s / row[k].md : NAN, 0, ""),
+                    bench_num(b, sizeof b, row[k].mn > 0 ? s / row[k].mn : NAN, 0, ""));
+        else
+            fprintf(f, "| %s | %.3f (%.3f) | – |\n", row[k].name, row[k].md, row[k].mn);
+    }
+    const double bound = BENCH_WARP_REF_MSPS / BENCH_WARP_BOUND;
+    fprintf(f, "\nReference: about %.0f M samples/s for the bare loop (the issue's figure, not measured "
+               "here); the bound is within %.0f× of it, at least %.0f M samples/s. Loop alone in this "
+               "run: %s M samples/s by the median (%s× below the reference): %s; by the mean %s M "
+               "samples/s: %s.\n\n",
+            BENCH_WARP_REF_MSPS, BENCH_WARP_BOUND, bound, bench_num(a, sizeof a, w->msps_loop, 0, ""),
+            bench_num(d, sizeof d, bench_ratio(BENCH_WARP_REF_MSPS, w->msps_loop), 2, ""),
+            bench_verdict(w->msps_loop, bound, 0), bench_num(b, sizeof b, w->msps_loop_mean, 0, ""),
+            bench_verdict(w->msps_loop_mean, bound, 0));
 }
 
 static void bench_report_sweeps(FILE *f, const bench_results *r)
@@ -157,24 +339,29 @@ static void bench_report_sweeps(FILE *f, const bench_results *r)
         const bench_run_result *base = NULL;
         for (int m = 0; m < BENCH_NMODES; m++)
             if (strcmp(r->mode[m].name ? r->mode[m].name : "", sw->mode) == 0) base = &r->mode[m].run;
-        fprintf(f, "| point | input data | median ms/frame | time / %s's default | fps | PSNR covered (dB) | SSIM | holes | wrong surface |\n",
+        fprintf(f, "| point | input data | median ms/frame | mean ms/frame | time / %s's default (median) | "
+                   "fps over the path (mean) | fps by median frame | PSNR covered (dB) | SSIM | holes | "
+                   "wrong surface (2 %%) | wrong, tight (0.5 %%) |\n",
                 sw->mode);
-        fprintf(f, "|---|---|---|---|---|---|---|---|---|\n");
+        fprintf(f, "|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (int i = 0; i < sw->n; i++) {
             const bench_point *p = &sw->p[i];
             if (!p->run.ok) {
-                fprintf(f, "| %s | %s | n/a: `%s` | | | | | | |\n", p->label, bench_mb(a, sizeof a, p->bytes), p->run.note);
+                fprintf(f, "| %s | %s | n/a: `%s` | | | | | | | | | |\n", p->label, bench_mb(a, sizeof a, p->bytes), p->run.note);
                 continue;
             }
-            char rt[64];
-            fprintf(f, "| %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", p->label, bench_mb(a, sizeof a, p->bytes),
-                    bench_num(b, sizeof b, p->run.ms_median, 2, ""),
+            char rt[64], mm[64], fm[64], wt[64];
+            fprintf(f, "| %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s | %s |\n", p->label,
+                    bench_mb(a, sizeof a, p->bytes), bench_num(b, sizeof b, p->run.ms_median, 2, ""),
+                    bench_num(mm, sizeof mm, p->run.ms_mean, 2, ""),
                     bench_num(rt, sizeof rt,
                               base && base->ok ? bench_ratio(p->run.ms_median, base->ms_median) : NAN, 2, "×"),
+                    bench_num(fm, sizeof fm, bench_fps_mean(&p->run), 1, ""),
                     bench_num(d, sizeof d, bench_fps(&p->run), 1, ""),
                     bench_num(g, sizeof g, p->run.psnr, 2, ""), bench_num(h, sizeof h, p->run.ssim, 4, ""),
                     bench_num(k2, sizeof k2, 100 * p->run.holes, 3, " %"),
-                    bench_num(w, sizeof w, 100 * p->run.wrong, 3, " %"));
+                    bench_num(w, sizeof w, 100 * p->run.wrong, 3, " %"),
+                    bench_num(wt, sizeof wt, 100 * p->run.wrong_tight, 3, " %"));
         }
         fprintf(f, "\n");
     }
@@ -188,7 +375,10 @@ static void bench_report_growth(FILE *f, const bench_results *r)
     for (int k = 0; k < r->ngrowth; k++) {
         const bench_growth *g = &r->growth[k];
         fprintf(f, "| %s (%s) | %s | ", g->name, g->unit, g->xname);
-        for (int i = 0; i < g->n; i++) fprintf(f, "%s%.0f: %.3g", i ? ", " : "", g->x[i], g->t[i]);
+        for (int i = 0; i < g->n; i++) {
+            fprintf(f, "%s%.0f: %.3g", i ? ", " : "", g->x[i], g->t[i]);
+            if (isfinite(g->tmean[i])) fprintf(f, " (mean %.3g)", g->tmean[i]);
+        }
         if (!g->n) fprintf(f, "n/a");
         if (g->timed) fprintf(f, " (LDI built for %ld of %ld frames)", g->regens, g->timed);
         if (g->fit_ok) fprintf(f, " | %.3f (%.3f) |\n", g->slope, g->r2);
@@ -198,7 +388,8 @@ static void bench_report_growth(FILE *f, const bench_results *r)
                "renderer: the way a walkthrough (`ldir render`) renders them, so an LDI built for one "
                "frame is reused by the next ones until the camera has moved past the regeneration "
                "thresholds (how many frames built one is in brackets). Each point is the median "
-               "over those %ld frames; no truth is needed. Capture and prep are timed once per "
+               "frame time over those %ld frames, with the mean (LDI builds included) beside it; the "
+               "slope is fitted to the medians; no truth is needed. Capture and prep are timed once per "
                "dataset. Other processes on the machine add noise to every figure (the load "
                "averages above say how busy it was); repeat the run to see its size.\n\n",
             r->growth_first, r->growth_first + r->growth_frames - 1, r->growth_frames);
@@ -270,9 +461,15 @@ int bench_report_write(const bench_results *r, const char *path, ldir_err *e)
     fprintf(f, "Input data: adaptive = `adaptive/patches.bin` + `lookup.bin` (%s + %s); sparse, splat "
                "and mesh = the sparse views' EXR files as if stored apart; dense = every view's EXR. "
                "Frame rate from `ms_total` of `frame_render` (reference selection, loading, LDI, "
-               "warp); images are not written while timed.\n\n",
+               "warp); images are not written while timed. The median frame reuses its LDI; the mean "
+               "also pays for every LDI (re)build, so fps over the path (1000 / mean) is the "
+               "throughput of a whole walkthrough. Wrong surface: covered in both with the depth off "
+               "by more than 2 %% of the truth's (a different layer); tight: by more than 0.5 %% "
+               "(about 1.8 cm at 3.6 m, so the back side of a 4 cm rod counts as wrong too).\n\n",
             bench_mb(a, sizeof a, r->bytes_store), bench_mb(b, sizeof b, r->bytes_lookup));
     bench_report_thesis(f, r);
+    fprintf(f, "## Targets\n\n");
+    bench_report_targets(f, r);
     fprintf(f, "## Completeness: missing data against reconstruction gaps\n\n");
     fprintf(f, "Share of the %ld surface voxels (edge %.2f mm, the capture's pixel footprint) that "
                "the truth frames show which hold a sample of the set (or have one in a neighbouring "
@@ -286,6 +483,8 @@ int bench_report_write(const bench_results *r, const char *path, ldir_err *e)
     bench_report_sweeps(f, r);
     fprintf(f, "## How cost grows with the work\n\n");
     bench_report_growth(f, r);
+    fprintf(f, "## Warp loop\n\n");
+    bench_report_warp(f, r);
     fprintf(f, "## Both cores: %d threads against 1\n\n", BENCH_THREADS);
     bench_report_cores(f, r);
     fprintf(f, "## Contact sheet (frame %ld)\n\n", r->sheet_frame);

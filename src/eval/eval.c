@@ -212,8 +212,8 @@ static void eval_stat_of(double *v, long n, eval_stat *s)
     s->median = (n % 2) ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* Offsets of the metrics summarised, in eval_summary's field order. */
-#define EVAL_NSTAT 6
+/* The metrics summarised, in the order of the table's columns. */
+#define EVAL_NSTAT 7
 
 static double eval_metric(const metrics *m, int k)
 {
@@ -223,14 +223,15 @@ static double eval_metric(const metrics *m, int k)
     case 2: return m->ssim;
     case 3: return m->holes;
     case 4: return m->wrong_surface;
+    case 5: return m->wrong_surface_tight;
     default: return m->extra;
     }
 }
 
 static eval_stat *eval_stat_field(eval_summary *s, int k)
 {
-    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered, &s->psnr_frame,    &s->ssim,
-                                &s->holes,        &s->wrong_surface, &s->extra};
+    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered,  &s->psnr_frame, &s->ssim, &s->holes,
+                                &s->wrong_surface, &s->wrong_surface_tight, &s->extra};
     return f[k];
 }
 
@@ -373,31 +374,32 @@ static const char *eval_cell(char *buf, size_t n, double v, int width, int prec)
 
 int eval_write_table(FILE *f, const eval_report *r)
 {
-    static const char *const names[EVAL_NSTAT] = {"psnr_covered", "psnr_frame", "ssim",
-                                                  "holes",        "wrong_surface", "extra"};
-    static const int prec[EVAL_NSTAT] = {2, 2, 5, 5, 5, 5};
+    static const char *const names[EVAL_NSTAT] = {"psnr_covered",  "psnr_frame", "ssim", "holes",
+                                                  "wrong_surface", "wrong_surface_tight", "extra"};
+    static const int prec[EVAL_NSTAT] = {2, 2, 5, 5, 5, 5, 5};
     char c[EVAL_NSTAT][32];
-    fprintf(f, "%7s %9s %9s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "ssim",
-            "holes", "wrong", "extra", "nonfin");
+    /* wrong: |dZ| > 2 % of Z_truth; wrong_t: > 0.5 % (metrics.h) */
+    fprintf(f, "%7s %9s %9s %8s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "ssim",
+            "holes", "wrong", "wrong_t", "extra", "nonfin");
     for (long i = 0; i < r->nframes; i++) {
         const metrics *m = &r->frames[i].m;
         for (int k = 0; k < EVAL_NSTAT; k++)
             eval_cell(c[k], sizeof c[k], eval_metric(m, k), k < 2 ? 9 : 8, prec[k]);
-        fprintf(f, "%7ld %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
-                c[4], c[5], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
+        fprintf(f, "%7ld %s %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
+                c[4], c[5], c[6], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
     }
     const eval_summary *s = &r->sum;
     fprintf(f, "\nsummary over %ld frame%s", s->nframes, s->nframes == 1 ? "" : "s");
     if (s->identical_covered || s->identical_frame)
         fprintf(f, " (identical, PSNR inf, left out of the PSNR stats: %ld covered, %ld frame)",
                 s->identical_covered, s->identical_frame);
-    fprintf(f, "\n%-14s %10s %10s %10s %10s %7s\n", "metric", "mean", "min", "max", "median",
+    fprintf(f, "\n%-19s %10s %10s %10s %10s %7s\n", "metric", "mean", "min", "max", "median",
             "frames");
     eval_summary sc = *s;
     for (int k = 0; k < EVAL_NSTAT; k++) {
         const eval_stat *st = eval_stat_field(&sc, k);
         char a[32], b[32], d[32], g[32];
-        fprintf(f, "%-14s %s %s %s %s %7ld\n", names[k], eval_cell(a, sizeof a, st->mean, 10, prec[k] + 1),
+        fprintf(f, "%-19s %s %s %s %s %7ld\n", names[k], eval_cell(a, sizeof a, st->mean, 10, prec[k] + 1),
                 eval_cell(b, sizeof b, st->min, 10, prec[k] + 1),
                 eval_cell(d, sizeof d, st->max, 10, prec[k] + 1),
                 eval_cell(g, sizeof g, st->median, 10, prec[k] + 1), st->n);
@@ -501,8 +503,9 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
     eval_put_str(&b, "render", r->render);
     eval_put(&b, ",");
     eval_put_str(&b, "truth", r->truth);
-    eval_put(&b, ",\"thresholds\":{\"cover\":%g,\"wrong_surface_rel\":%g,\"psnr_peak\":%g},",
-             EVAL_COVER_THRESH, EVAL_WRONG_SURFACE_REL, EVAL_PSNR_PEAK);
+    eval_put(&b, ",\"thresholds\":{\"cover\":%g,\"wrong_surface_rel\":%g,"
+                 "\"wrong_surface_tight_rel\":%g,\"psnr_peak\":%g},",
+             EVAL_COVER_THRESH, EVAL_WRONG_SURFACE_REL, EVAL_WRONG_TIGHT_REL, EVAL_PSNR_PEAK);
     eval_put(&b, "\n\"frames\":[");
     for (long i = 0; i < r->nframes; i++) {
         const metrics *m = &r->frames[i].m;
@@ -517,6 +520,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
         eval_put_num(&b, "holes", m->holes);
         eval_put(&b, ",");
         eval_put_num(&b, "wrong_surface", m->wrong_surface);
+        eval_put(&b, ",");
+        eval_put_num(&b, "wrong_surface_tight", m->wrong_surface_tight);
         eval_put(&b, ",");
         eval_put_num(&b, "extra", m->extra);
         eval_put(&b, ",\"nonfinite\":%ld,\"truth_nonfinite\":%ld,\"flagged\":%s,\"covered\":%ld}",
@@ -533,6 +538,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
     eval_put_stat(&b, "holes", &s->holes);
     eval_put(&b, ",");
     eval_put_stat(&b, "wrong_surface", &s->wrong_surface);
+    eval_put(&b, ",");
+    eval_put_stat(&b, "wrong_surface_tight", &s->wrong_surface_tight);
     eval_put(&b, ",");
     eval_put_stat(&b, "extra", &s->extra);
     eval_put(&b, ",\"identical_covered\":%ld,\"identical_frame\":%ld,\"nonfinite\":%ld,"

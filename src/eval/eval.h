@@ -16,7 +16,7 @@
  * Completeness (o.dataset set): the truth frames compared must be .exr with P.X, P.Y, P.Z (what
  * `ldir truth` writes); complete.h says what is measured. Its errors fail eval_run.
  * Files: .exr must have R, G, B, A and Z; other formats (PNG) need R, G, B (A optional, no Z:
- * wrong_surface is then NaN, null in JSON).
+ * wrong_surface and wrong_surface_tight are then NaN, null in JSON).
  * Ownership: eval_run allocates r->frames (eval_report_free frees it), also on failure nothing
  * is left allocated and *r is zeroed.
  */
@@ -57,6 +57,7 @@ typedef struct eval_stat {
 typedef struct eval_summary {
     long nframes;
     eval_stat psnr_covered, psnr_frame, ssim, holes, wrong_surface, extra;
+    eval_stat wrong_surface_tight;           /* metrics.h EVAL_WRONG_TIGHT_REL */
     long identical_covered, identical_frame; /* frames with PSNR +inf: not in the PSNR stats */
     long nonfinite, truth_nonfinite;         /* pixels, summed over the frames */
     long flagged;                            /* frames with a non-finite render pixel */

@@ -182,7 +182,9 @@ int metrics_frame(const img *render, const img *truth, metrics *out, ldir_err *e
             out->n_both++;
             if (out->has_z) {
                 double zr = pr[cr.z], zt = pt[ct.z];
-                if (fabs(zr - zt) > EVAL_WRONG_SURFACE_REL * fabs(zt)) out->n_wrong++;
+                const double dz = fabs(zr - zt);
+                if (dz > EVAL_WRONG_SURFACE_REL * fabs(zt)) out->n_wrong++;
+                if (dz > EVAL_WRONG_TIGHT_REL * fabs(zt)) out->n_wrong_tight++;
             }
         }
     }
@@ -192,6 +194,7 @@ int metrics_frame(const img *render, const img *truth, metrics *out, ldir_err *e
     out->psnr_frame = metrics_psnr(out->mse_frame);
     out->holes = metrics_ratio(out->n_holes, out->n_covered);
     out->wrong_surface = out->has_z ? metrics_ratio(out->n_wrong, out->n_both) : NAN;
+    out->wrong_surface_tight = out->has_z ? metrics_ratio(out->n_wrong_tight, out->n_both) : NAN;
     out->extra = metrics_ratio(out->n_extra, out->n_empty);
     int rc = metrics_ssim(ya, yb, ok, w, h, &out->ssim, e);
     ldir_free(ya);

@@ -8,7 +8,8 @@
  *                                                     // LDIR_EFORMAT: no channel R, G or B
  *     m.psnr_covered, m.ssim, m.holes, ...            // NaN = undefined (no pixel to measure)
  * Needed channels: R, G, B in both. A (coverage) is optional: an image without A covers every
- * pixel (PNG without alpha). Z is optional: without Z in both, wrong_surface is NaN, has_z = 0.
+ * pixel (PNG without alpha). Z is optional: without Z in both, wrong_surface and
+ * wrong_surface_tight are NaN, has_z = 0.
  * Nothing is allocated in *out; metrics_frame allocates scratch and frees it before returning.
  *
  * Non-finite pixels (NaN or inf in any channel) are never averaged: they are counted
@@ -31,6 +32,13 @@
 /* Wrong surface: covered in both and |Z - Z_truth| > EVAL_WRONG_SURFACE_REL * Z_truth. 2% of the
  * depth separates a different layer from depth quantisation and warp resampling error. */
 #define EVAL_WRONG_SURFACE_REL 0.02
+/* Tight wrong surface, a second metric beside it (docs/adaptive-quality.md, fix 5): covered in both
+ * and |Z - Z_truth| > EVAL_WRONG_TIGHT_REL * Z_truth. 2 % is 7 cm at the mannequin's 3.6 m, wider
+ * than a 4 cm rod or a limb, so a render showing the back side of a thin part (the other face of
+ * the same object, seen through a seam) counts as the right surface under it and the damage shows
+ * only in PSNR. 0.5 % is about 1.8 cm at 3.6 m: the back of a 4 cm rod now counts as wrong, while
+ * the warp's depth resampling (a fraction of a 5.4 mm voxel) and float depth stay well inside. */
+#define EVAL_WRONG_TIGHT_REL 0.005
 /* PSNR peak signal: colours are linear floats nominally in [0, 1]. */
 #define EVAL_PSNR_PEAK 1.0
 /* SSIM (Wang, Bovik, Sheikh, Simoncelli 2004): luminance of Rec. 709, 11x11 Gaussian window of
@@ -53,11 +61,12 @@ typedef struct metrics {
     double ssim;            /* mean SSIM of luminance over the frame's pixels */
     double holes;           /* truth-covered pixels the render left empty / truth-covered */
     double wrong_surface;   /* covered in both with the wrong depth / covered in both */
+    double wrong_surface_tight; /* the same with EVAL_WRONG_TIGHT_REL (NaN without Z) */
     double extra;           /* render covers, truth does not / pixels the truth leaves empty */
     long nonfinite;         /* render pixels with NaN or inf in any channel */
     long truth_nonfinite;   /* truth pixels with NaN or inf in any channel */
     long n_covered;         /* truth-covered finite pixels (denominator of holes) */
-    long n_holes, n_both, n_wrong, n_empty, n_extra;
+    long n_holes, n_both, n_wrong, n_wrong_tight, n_empty, n_extra;
 } metrics;
 
 /* Compare render with truth (same resolution). Channels are looked up by name. */

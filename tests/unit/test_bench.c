@@ -1,8 +1,9 @@
 /* test_bench.c: the building blocks of `ldir bench` and of completeness: the log-log growth fit on
  * exact power laws, the SVG plot writer (well-formed, escaped, every point inside the plot area),
  * completeness on a synthetic voxel plane with a known share missing, hole maps, the built-in
- * bitmap font (glyphs, drawing, clipping, line breaks) and the contact sheet's layout with and
- * without labels. */
+ * bitmap font (glyphs, drawing, clipping, line breaks), the contact sheet's layout with and
+ * without labels, frame-time mean and median, the report's Targets verdicts from a synthetic result,
+ * and the warp-loop bench's synthetic LDI. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -12,10 +13,12 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "core/alloc.h"
 #include "eval/bench.h"
 #include "eval/complete.h"
+#include "render/warp.h"
 
 /* the fit works in double on exact data: only rounding of log/exp remains */
 #define FIT_EPS 1e-12
@@ -376,6 +379,181 @@ static void test_sheet_labels(void **st)
     img_free(&r);
 }
 
+/* ---- frame-time statistics, the Targets table, the warp-loop LDI ---- */
+
+static void test_time_stats_mean_and_median(void **st)
+{
+    (void)st;
+    /* a path of 4 frames: one LDI build (10 ms) and three reuses; the mean pays for the build */
+    double ms[4] = {10, 1, 3, 5};
+    bench_run_result q;
+    memset(&q, 0, sizeof q);
+    bench_time_stats(ms, 4, &q);
+    assert_true(fabs(q.ms_mean - 19.0 / 4.0) < 1e-12);
+    assert_true(fabs(q.ms_median - 4.0) < 1e-12); /* even count: mean of the middle two */
+    assert_true(q.ms_min == 1 && q.ms_max == 10);
+    double odd[5] = {2, 9, 2, 2, 100};
+    bench_time_stats(odd, 5, &q);
+    assert_true(q.ms_median == 2);
+    assert_true(fabs(q.ms_mean - 23.0) < 1e-12);
+    double one[1] = {0.5};
+    bench_time_stats(one, 1, &q);
+    assert_true(q.ms_mean == 0.5 && q.ms_median == 0.5 && q.ms_min == 0.5 && q.ms_max == 0.5);
+}
+
+static void set_run(bench_run_result *q, double mean, double median)
+{
+    memset(q, 0, sizeof *q);
+    q->ok = 1;
+    q->frames = 10;
+    q->ms_mean = mean;
+    q->ms_median = median;
+    q->ms_min = q->ms_max = median;
+    q->psnr = q->psnr_frame = q->ssim = q->holes = q->wrong = q->wrong_tight = q->extra = q->refs = NAN;
+}
+
+/* The row of the report whose first cell is `what` (the text up to the end of the line). */
+static char *report_row(const char *text, const char *what, char *out, size_t n)
+{
+    char key[160];
+    snprintf(key, sizeof key, "\n| %s |", what);
+    const char *p = strstr(text, key);
+    if (!p) return NULL;
+    p++;
+    const size_t len = strcspn(p, "\n");
+    snprintf(out, n, "%.*s", (int)len, p);
+    return out;
+}
+
+static void test_report_targets_follow_numbers(void **st)
+{
+    (void)st;
+    bench_results *r = ldir_calloc(1, sizeof *r);
+    assert_non_null(r);
+    snprintf(r->out, sizeof r->out, "/tmp");
+    r->w = 296;
+    r->h = 222;
+    r->comp.dense.share = r->comp.sparse.share = r->comp.adaptive.share = NAN;
+    for (int m = 0; m < BENCH_NMODES; m++) {
+        r->mode[m].name = m == BENCH_ADAPTIVE ? "adaptive" : "other";
+        r->mode[m].bytes = 1000;
+        r->mode[m].completeness = NAN;
+    }
+    /* ms per frame (mean, median): adaptive 4, 2, i.e. 250 fps over the path, 500 by median */
+    set_run(&r->mode[BENCH_ADAPTIVE].run, 4, 2);
+    set_run(&r->mode[BENCH_SPARSE].run, 5, 1);  /* ratios 1.25 (met), 0.5 (not met) */
+    set_run(&r->mode[BENCH_SPLAT].run, 5, 4);   /* 1.25 (< 1.5: not), 2.0 (met) */
+    set_run(&r->mode[BENCH_DENSE].run, 40, 19); /* exactly 10 (met: at least), 9.47 (not) */
+    set_run(&r->mode[BENCH_MESH].run, 4, 3);    /* exactly 1 (not met: faster than), 1.5 (met) */
+    /* 1280x720 only in the growth run: median 25 ms (40 fps, met), mean 50 ms (20 fps, not) */
+    r->ngrowth = 1;
+    bench_growth *g = &r->growth[0];
+    snprintf(g->name, sizeof g->name, "render adaptive");
+    snprintf(g->xname, sizeof g->xname, "output pixels");
+    snprintf(g->unit, sizeof g->unit, "ms/frame");
+    g->n = 2;
+    g->x[0] = 296.0 * 222;
+    g->t[0] = g->tmean[0] = 1000; /* must not be used: the Table 5.1 run is at 296x222 */
+    g->x[1] = 1280.0 * 720;
+    g->t[1] = 25;
+    g->tmean[1] = 50;
+    r->growth_first = 0;
+    r->growth_frames = 30;
+    /* warp loop: 260 M samples/s by the median (met), 240 by the mean (not met) */
+    r->warp.ok = 1;
+    r->warp.samples = 1000;
+    r->warp.msps_loop = 260;
+    r->warp.msps_loop_mean = 240;
+    r->warp.w = 480;
+    r->warp.h = 360;
+
+    char dir[] = "/tmp/ldir_test_bench_XXXXXX", path[64];
+    assert_non_null(mkdtemp(dir));
+    snprintf(path, sizeof path, "%s/report.md", dir);
+    ldir_err e = {0};
+    assert_int_equal(bench_report_write(r, path, &e), 0);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    static char text[1 << 17];
+    const size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = 0;
+    remove(path);
+    rmdir(dir);
+    assert_non_null(strstr(text, "\n## Targets\n"));
+    char row[512];
+    assert_non_null(report_row(text, "adaptive at least as fast as sparse", row, sizeof row));
+    assert_non_null(strstr(row, "| 1.25× | met | 0.50× | **not met** |"));
+    assert_non_null(report_row(text, "adaptive ≥ 1.5× sparse + splatting", row, sizeof row));
+    assert_non_null(strstr(row, "| 1.25× | **not met** | 2.00× | met |"));
+    assert_non_null(report_row(text, "adaptive ≥ 10× dense", row, sizeof row));
+    assert_non_null(strstr(row, "| 10.00× | met | 9.50× | **not met** |"));
+    assert_non_null(report_row(text, "adaptive faster than mesh", row, sizeof row));
+    assert_non_null(strstr(row, "| 1.00× | **not met** | 1.50× | met |"));
+    assert_non_null(report_row(text, "adaptive at 296x222", row, sizeof row));
+    assert_non_null(strstr(row, "| 250.0 fps | **not met** | 500.0 fps | met | Table 5.1 run"));
+    assert_non_null(report_row(text, "adaptive at 1280x720", row, sizeof row));
+    assert_non_null(strstr(row, "| 20.0 fps | **not met** | 40.0 fps | met | growth run, frames 0–29 |"));
+    assert_non_null(report_row(text, "bare warp loop within 3× of 750 M samples/s", row, sizeof row));
+    assert_non_null(strstr(row, "| 240 M/s | **not met** | 260 M/s | met |"));
+    /* the frame-rate rows give both measures; the ratio table labels both */
+    assert_non_null(report_row(text, "fps: over the path (1000 / mean ms), by median frame", row, sizeof row));
+    assert_non_null(strstr(row, "| 250.0 fps, 500.0 fps | 200.0 fps, 1000.0 fps |"));
+    assert_non_null(report_row(text, "mean frame time / adaptive's", row, sizeof row));
+    assert_non_null(strstr(row, "| 1.00× | 1.25× | 1.25× | 10.00× | 1.00× |"));
+    assert_non_null(strstr(text, "| ratio | thesis, mannequin | thesis, bear | this run, throughput (mean) | this run, median frame |"));
+    assert_non_null(report_row(text, "frame rate adaptive / dense", row, sizeof row));
+    assert_non_null(strstr(row, "| 8.23 | 4.42 | 10.00 | 9.50 |"));
+    assert_non_null(strstr(text, "\n## Warp loop\n"));
+    /* a mode without numbers gives n/a, not a verdict */
+    r->mode[BENCH_MESH].run.ok = 0;
+    r->warp.ok = 0;
+    r->w = 64;
+    r->ngrowth = 0;
+    assert_int_equal(bench_report_write(r, path, &e), 0);
+    f = fopen(path, "rb");
+    assert_non_null(f);
+    text[fread(text, 1, sizeof text - 1, f)] = 0;
+    fclose(f);
+    remove(path);
+    rmdir(dir);
+    assert_non_null(report_row(text, "adaptive faster than mesh", row, sizeof row));
+    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a |"));
+    assert_non_null(report_row(text, "adaptive at 296x222", row, sizeof row));
+    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a | not measured at 296x222 |"));
+    assert_non_null(report_row(text, "bare warp loop within 3× of 750 M samples/s", row, sizeof row));
+    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a |"));
+    ldir_free(r);
+}
+
+/* The warp-loop LDI: every sample of the views kept (no merging), an empty twin, and an output
+ * camera that sees the scene; small frames here (the bench uses 480x360). */
+static void test_warp_ldi(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    ldi L = {0}, E = {0};
+    cam oc;
+    assert_int_equal(bench_warp_ldi(96, 72, &L, &E, &oc, &e), 0);
+    assert_true(L.n > 3000); /* the central sphere alone fills a good part of each view */
+    assert_int_equal(L.stats.merged, 0);
+    assert_int_equal(L.n + L.stats.dropped_outside + L.stats.dropped_behind + L.stats.dropped_cap,
+                     L.stats.in_valid);
+    assert_true(L.stats.max_layers_seen >= 2); /* views disagree: several layers somewhere */
+    assert_int_equal(E.n, 0);
+    assert_int_equal(oc.w, 96);
+    warp_out f = {0};
+    assert_int_equal(warp_out_init(&f, oc.w, oc.h, &e), 0);
+    warp_stats ws;
+    assert_int_equal(warp_frame(&L, &oc, &f, &ws, &e), 0);
+    assert_true(ws.written > 96 * 72 / 5);
+    assert_int_equal(warp_frame(&E, &oc, &f, &ws, &e), 0);
+    assert_int_equal(ws.written, 0);
+    warp_out_free(&f);
+    ldi_free(&L);
+    ldi_free(&E);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -386,6 +564,9 @@ int main(void)
         cmocka_unit_test(test_font_glyphs),
         cmocka_unit_test(test_text_draw),
         cmocka_unit_test(test_sheet_labels),
+        cmocka_unit_test(test_time_stats_mean_and_median),
+        cmocka_unit_test(test_report_targets_follow_numbers),
+        cmocka_unit_test(test_warp_ldi),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

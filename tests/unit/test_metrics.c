@@ -217,6 +217,42 @@ static void test_holes_wrong_surface_extra(void **st)
     img_free(&r);
 }
 
+/* The tight wrong-surface metric beside the 2 % one: depth errors of 1 % are wrong only in the
+ * tight metric (0.5 %), errors of 3 % in both; 0.2 % in neither. */
+static void test_wrong_surface_tight(void **st)
+{
+    (void)st;
+    img t, r;
+    make_xy(&t, 8, 4);
+    copy_img(&r, &t);
+    px(&r, 0, 0)[4] *= 1.01f; /* 1 %: the back of a thin part */
+    px(&r, 1, 0)[4] *= 0.99f;
+    px(&r, 2, 1)[4] *= 1.01f;
+    px(&r, 3, 1)[4] *= 1.03f; /* 3 %: another layer */
+    px(&r, 4, 2)[4] *= 0.97f;
+    px(&r, 5, 3)[4] *= 1.002f; /* 0.2 %: resampling */
+    metrics m;
+    ldir_err e = {0};
+    assert_int_equal(metrics_frame(&r, &t, &m, &e), 0);
+    assert_int_equal(m.n_both, 32);
+    assert_int_equal(m.n_wrong, 2);
+    assert_int_equal(m.n_wrong_tight, 5);
+    assert_true(fabs(m.wrong_surface - 2.0 / 32.0) < 1e-12);
+    assert_true(fabs(m.wrong_surface_tight - 5.0 / 32.0) < 1e-12);
+    /* the thresholds are the named ones: 1 % lies between them */
+    assert_true(EVAL_WRONG_TIGHT_REL < 0.01 && 0.01 < EVAL_WRONG_SURFACE_REL);
+    /* without Z in the render both are undefined */
+    static const char *const rgba[] = {"R", "G", "B", "A"};
+    img nz;
+    assert_int_equal(img_alloc(&nz, 8, 4, 4, rgba, &e), 0);
+    for (int p = 0; p < 32; p++) memcpy(nz.px + 4 * p, r.px + 5 * p, 4 * sizeof(float));
+    assert_int_equal(metrics_frame(&nz, &t, &m, &e), 0);
+    assert_true(isnan(m.wrong_surface) && isnan(m.wrong_surface_tight));
+    img_free(&nz);
+    img_free(&t);
+    img_free(&r);
+}
+
 static void test_nonfinite_counted_and_excluded(void **st)
 {
     (void)st;
@@ -461,6 +497,7 @@ static void test_summary_and_json(void **st)
         fr[i].m.ssim = 0.9;
         fr[i].m.holes = 0.1 * i;
         fr[i].m.wrong_surface = NAN; /* e.g. PNG frames */
+        fr[i].m.wrong_surface_tight = 0.25 * i; /* its own statistics, not wrong_surface's */
         fr[i].m.extra = 0;
     }
     fr[2].m.nonfinite = 5;
@@ -473,6 +510,9 @@ static void test_summary_and_json(void **st)
     assert_true(r.sum.psnr_covered.min == 20 && r.sum.psnr_covered.max == 40);
     assert_true(fabs(r.sum.holes.median - 0.15) < 1e-12); /* even count: mean of the middle two */
     assert_int_equal(r.sum.wrong_surface.n, 0);
+    assert_int_equal(r.sum.wrong_surface_tight.n, 4);
+    assert_true(fabs(r.sum.wrong_surface_tight.mean - 0.375) < 1e-12);
+    assert_true(r.sum.wrong_surface_tight.max == 0.75);
     assert_int_equal(r.sum.nonfinite, 5);
     assert_int_equal(r.sum.flagged, 1);
 
@@ -490,6 +530,24 @@ static void test_summary_and_json(void **st)
     assert_non_null(strstr(text, "\"psnr_covered\":null,\"identical_covered\":true"));
     assert_non_null(strstr(text, "\"psnr_covered\":40,\"identical_covered\":false"));
     assert_non_null(strstr(text, "\"wrong_surface\":null"));
+    assert_non_null(strstr(text, "\"wrong_surface_tight\":0.5,"));  /* frame 2 */
+    assert_non_null(strstr(text, "\"wrong_surface_tight\":{\"mean\":0.375,"));
+    assert_non_null(strstr(text, "\"wrong_surface_tight_rel\":0.005"));
+    /* the text table has the tight column and summary row */
+    char *tab = NULL;
+    size_t tlen = 0;
+    FILE *tf = open_memstream(&tab, &tlen);
+    assert_non_null(tf);
+    assert_int_equal(eval_write_table(tf, &r), 0);
+    fclose(tf);
+    assert_non_null(strstr(tab, " wrong_t "));
+    const char *row = strstr(tab, "\nwrong_surface_tight ");
+    assert_non_null(row);
+    double mean, mn, mx, med;
+    long nf;
+    assert_int_equal(sscanf(row + 20, "%lf %lf %lf %lf %ld", &mean, &mn, &mx, &med, &nf), 5);
+    assert_true(fabs(mean - 0.375) < 1e-6 && mn == 0 && fabs(mx - 0.75) < 1e-6 && nf == 4);
+    free(tab);
     assert_non_null(strstr(text, "\"summary\":{\"frames\":4"));
     assert_non_null(strstr(text, "\"flagged_frames\":1"));
     ldir_free(text);
@@ -504,6 +562,7 @@ int main(void)
         cmocka_unit_test(test_ssim_flat_offset_is_luminance_term),
         cmocka_unit_test(test_ssim_separable_matches_reference),
         cmocka_unit_test(test_holes_wrong_surface_extra),
+        cmocka_unit_test(test_wrong_surface_tight),
         cmocka_unit_test(test_nonfinite_counted_and_excluded),
         cmocka_unit_test(test_channels_by_name),
         cmocka_unit_test(test_rgb_only_and_bad_input),
