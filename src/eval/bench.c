@@ -613,9 +613,9 @@ static int bench_sweep_adaptive(bench_ctx *c, ldir_err *e)
             p = bench_point_new(s, 1, "coverage_pass 0 (thesis)");
             snprintf(name, sizeof name, "prep_nocover");
         } else {
-            pp.merge_voxel_scale = 2.0;
-            p = bench_point_new(s, 2, "merge_voxel_scale 2");
-            snprintf(name, sizeof name, "prep_voxel2");
+            pp.merge_voxel_scale = 1.0; /* the default until session 2: one sample per footprint */
+            p = bench_point_new(s, 2, "merge_voxel_scale 1");
+            snprintf(name, sizeof name, "prep_voxel1");
         }
         double secs;
         dataset ds;
