@@ -16,9 +16,6 @@
 
 /* Below this many samples in a pixel, insertion sort beats qsort's call overhead. */
 #define LDI_INSERTION_SORT_MAX 32
-/* ceil() of a cell extent ignores this much excess (LDI pixels): rounding noise on a 1:1 mapping
- * must not double a footprint. */
-#define LDI_FOOT_CEIL_EPS 1e-6
 /* A ray within this cosine of parallel to a tangent plane does not meet it usefully (~89.4 deg). */
 #define LDI_FOOT_RAY_COS_MIN 0.01
 
@@ -26,8 +23,9 @@
 typedef struct ldi_raw {
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
-    float ex, ey, gx, gy; /* footprint (ldi.h) */
-    float pad;            /* 48 bytes: the compiler copies it with vector moves, not rep movs */
+    float gx, gy;         /* disparity gradient (ldi.h) */
+    float xlo, xhi, ylo, yhi; /* box sides from the LDI pixel centre (ldi.h), each >= 1/2 */
+    float pad[3];         /* 64 bytes: the compiler copies it with vector moves, not rep movs */
 } ldi_raw;
 
 /* One valid input pixel that landed in the LDI: written by the landing pass in input order (view,
@@ -194,20 +192,25 @@ static int ldi_neighbour(const ldi_view *v, int i, int j, double d, double slope
     return 1;
 }
 
-/* The source cell's edge vector along axis (di, dj) (one of (1,0), (0,1)) in source camera space:
- * the forward neighbour's point minus P, else P minus the backward neighbour's, else the step to the
- * forward ray's meeting with the tangent plane of normal nc (camera space; zero vector = none), else
- * the same depth (the plane facing the camera). */
+/* The source cell's edge vector along axis (di, dj) (one of (1,0), (0,1)) in source camera space,
+ * for the normal: the forward neighbour's point minus P, else P minus the backward neighbour's, else
+ * the step to the forward ray's meeting with the tangent plane of normal nc (camera space; zero
+ * vector = none), else the same depth (the plane facing the camera).
+ * For the footprint, *fs and *bs are the steps toward each side: to the forward neighbour's point
+ * (P to it), and from the backward one's (it to P); where a neighbour is missing the surface ends
+ * in this pixel, and the step is the next ray's at the same depth, so that half of it is the pixel's
+ * own half-width. */
 static v3 ldi_cell_edge(const ldi_view *v, int i, int j, int di, int dj, double d, double slope, v3 P, v3 nc,
-                        int *both)
+                        v3 *fs, v3 *bs)
 {
     const cam *c = v->c;
     double dn, db;
     int fwd = ldi_neighbour(v, i + di, j + dj, d, slope, &dn);
     int bwd = ldi_neighbour(v, i - di, j - dj, d, slope, &db);
-    *both = fwd && bwd;
-    if (fwd) return v3_sub(ldi_src_point(c, i + di + 0.5, j + dj + 0.5, dn), P);
-    if (bwd) return v3_sub(P, ldi_src_point(c, i - di + 0.5, j - dj + 0.5, db));
+    *fs = v3_sub(ldi_src_point(c, i + di + 0.5, j + dj + 0.5, fwd ? dn : d), P);
+    *bs = v3_sub(P, ldi_src_point(c, i - di + 0.5, j - dj + 0.5, bwd ? db : d));
+    if (fwd) return *fs;
+    if (bwd) return *bs;
     v3 r = ldi_src_point(c, i + di + 0.5, j + dj + 0.5, 1.0); /* the ray at depth 1 */
     double nr = v3_dot(nc, r), np = v3_dot(nc, P);
     if (v3_dot(nc, nc) > 0 && fabs(nr) >= LDI_FOOT_RAY_COS_MIN * sqrt(v3_dot(r, r))) {
@@ -233,8 +236,16 @@ static double ldi_clampd(double x, double lim)
     return x;
 }
 
-/* Normal and footprint of input pixel (i, j) at depth d (ldi.h, "Per-sample surface data"). */
-static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, double d, ldi_raw *s)
+/* One side of a footprint box, measured from the LDI pixel centre: at least the LDI cell's half
+ * (the point warp's pixel), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. */
+static float ldi_side(double x)
+{
+    return (float)fmin(fmax(0.5, x), LDI_FOOT_MAX_HALF);
+}
+
+/* Normal and footprint of input pixel (i, j) at depth d, landed in LDI pixel (qx, qy) (ldi.h,
+ * "Per-sample surface data"). */
+static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, double d, int qx, int qy, ldi_raw *s)
 {
     const cam *c = v->c;
     size_t p = (size_t)j * (size_t)c->w + (size_t)i;
@@ -245,9 +256,9 @@ static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, doubl
         if (!(v3_dot(nw, nw) > 0)) nw = v3_make(0, 0, 0); /* also NaN */
         nc = ldi_mdir(&c->w2c, nw);
     }
-    int inx, iny;
-    v3 a = ldi_cell_edge(v, i, j, 1, 0, d, G->slope_x, P, nc, &inx);
-    v3 b = ldi_cell_edge(v, i, j, 0, 1, d, G->slope_y, P, nc, &iny);
+    v3 af, ab, bf, bb;
+    v3 a = ldi_cell_edge(v, i, j, 1, 0, d, G->slope_x, P, nc, &af, &ab);
+    v3 b = ldi_cell_edge(v, i, j, 0, 1, d, G->slope_y, P, nc, &bf, &bb);
     v3 N = ldi_norm(v3_cross(a, b));
     if (!(v3_dot(N, N) > 0)) N = v3_scale(ldi_norm(P), -1.0);
     if (v3_dot(N, P) > 0) N = v3_scale(N, -1.0); /* face the source camera */
@@ -255,26 +266,37 @@ static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, doubl
     s->nx = (float)nw.x;
     s->ny = (float)nw.y;
     s->nz = (float)nw.z;
-    /* into the LDI camera: the cell's edge vectors in LDI pixels, and the plane's disparity slope */
-    v3 PL = ldi_mpoint(&G->M, P), aL = ldi_mdir(&G->M, a), bL = ldi_mdir(&G->M, b);
-    v3 NL = ldi_mdir(&G->M, N);
-    double x0, y0, xa, ya, xb, yb;
-    s->ex = s->ey = 0.5f;
+    /* into the LDI camera */
+    v3 PL = ldi_mpoint(&G->M, P), NL = ldi_mdir(&G->M, N);
+    double x0, y0;
+    s->xlo = s->xhi = s->ylo = s->yhi = 0.5f;
     s->gx = s->gy = 0;
     if (!ldi_cam_px(G->lc, PL, &x0, &y0)) return;
-    if (ldi_cam_px(G->lc, v3_add(PL, aL), &xa, &ya) && ldi_cam_px(G->lc, v3_add(PL, bL), &xb, &yb)) {
-        double sx = fabs(xa - x0) + fabs(xb - x0), sy = fabs(ya - y0) + fabs(yb - y0);
-        /* Neighbours are stored a whole number of LDI pixels apart: ceil. A symmetric box cannot
-         * tell a surface's edge (where half a cell would do) from a crack next to an edge sample
-         * (which needs the whole gap), so edge samples get the ceil too: edges grow by up to
-         * ceil(m) / 2 - 1/2 LDI pixels (docs/render.md measures it). */
-        (void)inx;
-        (void)iny;
-        sx = ceil(sx - LDI_FOOT_CEIL_EPS);
-        sy = ceil(sy - LDI_FOOT_CEIL_EPS);
-        double ex = 0.5 * fmax(1.0, sx), ey = 0.5 * fmax(1.0, sy);
-        s->ex = (float)fmin(ex, LDI_FOOT_MAX_HALF); /* fmin: NaN -> the cap */
-        s->ey = (float)fmin(ey, LDI_FOOT_MAX_HALF);
+    /* The cell: P plus half a step toward each neighbour that exists, or half the pixel where the
+     * surface ends (ldi_cell_edge), along both source axes: a quadrilateral with the corners
+     * P +- af|ab / 2 +- bf|bb / 2. Its LDI bounding box is the footprint, measured from the centre
+     * of the LDI pixel the sample is stored on (qx + 1/2, qy + 1/2) but placed around the point's
+     * exact projection: boxes placed so contain their cells, so they cover the surface wherever its
+     * cells tile it, with no rounding to whole pixels, and a sample at a silhouette ends where its
+     * pixel does (docs/render.md, "Crack-free reconstruction"). */
+    double xmin = x0, xmax = x0, ymin = y0, ymax = y0;
+    int ok = 1;
+    for (int sa = 0; sa < 2 && ok; sa++)
+        for (int sb = 0; sb < 2 && ok; sb++) {
+            v3 q = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
+            double xc = x0, yc = y0;
+            ok = ldi_cam_px(G->lc, v3_add(PL, ldi_mdir(&G->M, q)), &xc, &yc);
+            xmin = fmin(xmin, xc);
+            xmax = fmax(xmax, xc);
+            ymin = fmin(ymin, yc);
+            ymax = fmax(ymax, yc);
+        }
+    if (ok) {
+        double cx = qx + 0.5, cy = qy + 0.5;
+        s->xlo = ldi_side(cx - xmin);
+        s->xhi = ldi_side(xmax - cx);
+        s->ylo = ldi_side(cy - ymin);
+        s->yhi = ldi_side(ymax - cy);
     }
     /* plane NL . X = cpl; X = depth * K^-1 (x, y, 1) gives disparity affine in (x, y) */
     double cpl = v3_dot(NL, PL), disp = 1.0 / PL.z, lim = LDI_FOOT_MAX_DGRAD * disp;
@@ -408,11 +430,11 @@ static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
         int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
         ldi_raw *s = &raw[cnt[r->q]++];
         s->d = r->dl;
-        s->pad = 0;
+        s->pad[0] = s->pad[1] = s->pad[2] = 0;
         s->r = v->rgb[3 * p];
         s->g = v->rgb[3 * p + 1];
         s->b = v->rgb[3 * p + 2];
-        ldi_surface(&G, v, i, j, v->depth[p], s);
+        ldi_surface(&G, v, i, j, v->depth[p], (int)(r->q % (uint32_t)L->w), (int)(r->q / (uint32_t)L->w), s);
     }
 }
 
@@ -427,13 +449,20 @@ static void ldi_merge_pixel(ldi *L, ldi_raw *s, size_t k, double merge_rel, int 
         /* running means in double: a cluster can average many inputs */
         double sd = s[i].d, sr = s[i].r, sg = s[i].g, sb = s[i].b, cnt = 1;
         double nx = s[i].nx, ny = s[i].ny, nz = s[i].nz, gx = s[i].gx, gy = s[i].gy;
-        float ex = s[i].ex, ey = s[i].ey;
+        /* footprint sides are averaged like the point they belong to: the merged sample is the
+         * mean of its inputs, and its box the mean of theirs. The union (max) is the safe bound
+         * for coverage but puts a merged silhouette at its outermost input: measured on the
+         * mannequin orbit (docs/render.md) the mean gives +0.2 dB and fewer wrong-surface pixels
+         * for 0.013 % more holes. */
+        double xlo = s[i].xlo, xhi = s[i].xhi, ylo = s[i].ylo, yhi = s[i].yhi;
         size_t j = i + 1;
         while (j < k && merge_rel >= 0 && fabs(s[j].d - sd / cnt) <= merge_rel * (sd / cnt)) {
             sd += s[j].d; sr += s[j].r; sg += s[j].g; sb += s[j].b; cnt += 1;
             nx += s[j].nx; ny += s[j].ny; nz += s[j].nz; gx += s[j].gx; gy += s[j].gy;
-            ex = fmaxf(ex, s[j].ex);
-            ey = fmaxf(ey, s[j].ey);
+            xlo += s[j].xlo;
+            xhi += s[j].xhi;
+            ylo += s[j].ylo;
+            yhi += s[j].yhi;
             j++;
         }
         if (layers == max_layers) {
@@ -453,10 +482,17 @@ static void ldi_merge_pixel(ldi *L, ldi_raw *s, size_t k, double merge_rel, int 
         L->nrm[3 * o] = (float)nm.x;
         L->nrm[3 * o + 1] = (float)nm.y;
         L->nrm[3 * o + 2] = (float)nm.z;
-        L->foot[4 * o] = ex;
-        L->foot[4 * o + 1] = ey;
-        L->foot[4 * o + 2] = (float)(gx / cnt);
-        L->foot[4 * o + 3] = (float)(gy / cnt);
+        float *fo = L->foot + LDI_FOOT_N * o; /* ldi.h: half-extents, gradient, centre offset */
+        xlo /= cnt;
+        xhi /= cnt;
+        ylo /= cnt;
+        yhi /= cnt;
+        fo[0] = (float)(0.5 * (xlo + xhi));
+        fo[1] = (float)(0.5 * (ylo + yhi));
+        fo[2] = (float)(gx / cnt);
+        fo[3] = (float)(gy / cnt);
+        fo[4] = (float)(0.5 * (xhi - xlo));
+        fo[5] = (float)(0.5 * (yhi - ylo));
         layers++;
         i = j;
     }
@@ -487,12 +523,16 @@ static void ldi_foot_refine(ldi *L)
         for (int x = L->span[2 * y]; x <= L->span[2 * y + 1]; x++) { /* the row's non-empty span */
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
-                float *f = L->foot + 4 * (size_t)k;
+                float *f = L->foot + LDI_FOOT_N * (size_t)k;
                 double d = L->depth[k];
-                if (f[0] > 0.5f && ldi_has_neighbour(L, x - 1, y, d, sx) && ldi_has_neighbour(L, x + 1, y, d, sx))
+                if (f[0] > 0.5f && ldi_has_neighbour(L, x - 1, y, d, sx) && ldi_has_neighbour(L, x + 1, y, d, sx)) {
                     f[0] = 0.5f;
-                if (f[1] > 0.5f && ldi_has_neighbour(L, x, y - 1, d, sy) && ldi_has_neighbour(L, x, y + 1, d, sy))
+                    f[4] = 0.0f;
+                }
+                if (f[1] > 0.5f && ldi_has_neighbour(L, x, y - 1, d, sy) && ldi_has_neighbour(L, x, y + 1, d, sy)) {
                     f[1] = 0.5f;
+                    f[5] = 0.0f;
+                }
             }
         }
 }
@@ -559,7 +599,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     }
     L->cnt[np] = (uint32_t)total;
     {
-        void *d = L->depth, *di = L->disp, *c3 = L->rgb, *n3 = L->nrm, *f4 = L->foot;
+        void *d = L->depth, *di = L->disp, *c3 = L->rgb, *n3 = L->nrm, *fn = L->foot;
         size_t c1 = L->cap_n, c2 = L->cap_n, c3n = L->cap_n, c4 = L->cap_n, c5 = L->cap_n;
         int bad = ldi_grow(&L->raw, &L->cap_raw, total, sizeof(ldi_raw));
         if (!bad) bad = ldi_grow(&d, &c1, total, sizeof(float));
@@ -570,8 +610,8 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         L->rgb = c3;
         if (!bad) bad = ldi_grow(&n3, &c4, c1, 3 * sizeof(float));
         L->nrm = n3;
-        if (!bad) bad = ldi_grow(&f4, &c5, c1, 4 * sizeof(float));
-        L->foot = f4;
+        if (!bad) bad = ldi_grow(&fn, &c5, c1, LDI_FOOT_N * sizeof(float));
+        L->foot = fn;
         if (bad || c2 != c1 || c3n != c1 || c4 != c1 || c5 != c1) {
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu samples", total);
             goto cleanup;

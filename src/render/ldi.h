@@ -34,6 +34,27 @@
  * order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
  *
+ * Per-sample surface data: nrm[3k .. 3k + 2] is the sample's unit world normal (the view's normal
+ * where given, else estimated from the source pixel's neighbours, facing the source camera), and
+ * foot[LDI_FOOT_N k ..] = (ex, ey, gx, gy, ox, oy) its footprint, what render/recon.h splats:
+ * - The source cell: P plus half a step toward each source neighbour along both source axes (a
+ *   neighbour counts when its depth step is no steeper than LDI_FOOT_MAX_SLANT_DEG); where one is
+ *   missing the surface ends in this pixel and the cell ends half a pixel out at the same depth
+ *   (the pixel's own half-width). Its LDI bounding box, placed around the point's exact projection
+ *   (not the LDI pixel centre it is stored on), is the sample's box: no rounding to whole pixels,
+ *   so boxes contain their cells (they cover a surface where its cells tile it) and a silhouette
+ *   sample ends where its source pixel does.
+ * - Stored relative to the LDI pixel centre (x + 1/2, y + 1/2): the box is
+ *   [x + 1/2 + ox - ex, x + 1/2 + ox + ex] x [y + 1/2 + oy - ey, y + 1/2 + oy + ey]; each side
+ *   reaches at least 1/2 from the centre (the LDI pixel itself, as the point warp) and at most
+ *   LDI_FOOT_MAX_HALF, so ex >= 1/2 and |ox| <= ex - 1/2 (oy likewise). ex = 1/2, ox = 0 is the
+ *   LDI pixel (the 1-pixel fast path).
+ * - gx, gy: the disparity gradient of the cell's plane per LDI pixel (disparity is affine on a
+ *   plane), so parallax is part of the warp's Jacobian.
+ * - Merged samples average the sides of their inputs' boxes (as depth and colour); a sample whose
+ *   two LDI neighbours along an axis hold its surface gets ex = 1/2, ox = 0 on that axis (its LDI
+ *   cell tiles with theirs): only samples next to an empty LDI pixel keep a larger box.
+
  * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
  * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
  * away from eye. Patches of a closed surface seen from the far side would otherwise show through
@@ -65,8 +86,11 @@
 /* Bound on |gx|, |gy| relative to the disparity: a depth change of 25% per LDI pixel (a surface
  * within ~1 degree of edge-on in the LDI at 300 px focal length). Keeps footprints finite. */
 #define LDI_FOOT_MAX_DGRAD 0.25
-/* Bound on ex, ey in LDI pixels (a source pixel magnified 8x); render caps footprints again. */
+/* Bound on each side of a footprint box in LDI pixels (a source pixel magnified 8x); render caps
+ * footprints again. */
 #define LDI_FOOT_MAX_HALF 4.0
+/* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
+#define LDI_FOOT_N 6
 
 /* A reference depth image, or the rectangle [x0, x1) x [y0, y1) of one (a patch). */
 typedef struct ldi_view {
@@ -105,7 +129,7 @@ typedef struct ldi {
     float *disp;     /* n, 1 / depth */
     float *rgb;      /* 3 * n */
     float *nrm;      /* 3 * n unit world normals (see above) */
-    float *foot;     /* 4 * n footprints (ex, ey, gx, gy) (see above) */
+    float *foot;     /* LDI_FOOT_N * n footprints (ex, ey, gx, gy, ox, oy) (see above) */
     uint64_t serial; /* unique per successful ldi_build; 0 = empty */
     ldi_stats stats;
     int32_t *span;   /* 2 * h: first and last x of row y holding samples (span[2y] > span[2y+1]: none);

@@ -23,11 +23,13 @@ static inline long recon_floor(double x)
 }
 
 /* The output pixel box [b[0], b[1]) x [b[2], b[3]) of a sample at (u, v) with 1 / h2 = inv and
- * footprint f (ldi.h); unclipped; h = its half-extents (hu, hv), capped. Returns 0 when the box
- * misses [lo, ow) x [lo, oh) or u, v are not finite (lo = 0 for a frame). */
+ * footprint f (ldi.h, LDI_FOOT_N floats); unclipped; h = its half-extents (hu, hv), capped, and the
+ * box's centre (h[2], h[3]): (u, v) moved by the footprint's centre offset (ox, oy) through the
+ * Jacobian. The pixel containing (u, v) itself is always included. Returns 0 when neither the box
+ * nor (u, v) meets [lo, ow) x [lo, oh), or u, v are not finite (lo = 0 for a frame). */
 static inline __attribute__((always_inline)) int recon_box(const double T[3][4], double u, double v, double inv,
                                                            const float *f, double lo, double ow, double oh,
-                                                           long b[4], double h[2])
+                                                           long b[4], double h[4])
 {
     const double maxh = 0.5 * RECON_MAX_FOOT;
     double gx = f[2], gy = f[3];
@@ -38,13 +40,22 @@ static inline __attribute__((always_inline)) int recon_box(const double T[3][4],
     double hv = fabs(jxv) * f[0] + fabs(jyv) * f[1] + RECON_PAD;
     if (!(hu <= maxh)) hu = maxh; /* also NaN */
     if (!(hv <= maxh)) hv = maxh;
-    /* rejects NaN and anything far outside, so the conversions below stay in range */
-    if (!(u + hu > lo && u - hu < ow && v + hv > lo && v - hv < oh)) return 0;
-    /* pixel centres i + 0.5 in [u - hu, u + hu): i = ceil(u - hu - 0.5) .. ceil(u + hu - 0.5) - 1 */
-    b[0] = -recon_floor(-(u - hu - 0.5));
-    b[1] = -recon_floor(-(u + hu - 0.5));
-    b[2] = -recon_floor(-(v - hv - 0.5));
-    b[3] = -recon_floor(-(v + hv - 0.5));
+    /* The centre offset through the Jacobian. |ox| <= ex - 1/2 (ldi.h) keeps (u, v) inside the box
+     * by at least half an LDI pixel's image; the clamp keeps that true after the cap (and NaN
+     * out), so the box and the containing pixel below form one contiguous range. */
+    double du = jxu * f[4] + jyu * f[5], dv = jxv * f[4] + jyv * f[5];
+    if (!(fabs(du) <= hu - RECON_PAD)) du = du > 0 ? hu - RECON_PAD : du < 0 ? RECON_PAD - hu : 0;
+    if (!(fabs(dv) <= hv - RECON_PAD)) dv = dv > 0 ? hv - RECON_PAD : dv < 0 ? RECON_PAD - hv : 0;
+    double bu = u + du, bv = v + dv;
+    int in_box = bu + hu > lo && bu - hu < ow && bv + hv > lo && bv - hv < oh;
+    int in_pt = u >= lo && u < ow && v >= lo && v < oh;
+    /* rejects NaN and anything far outside, so the conversions below stay in range (|u - bu| < hu) */
+    if (!in_box && !in_pt) return 0;
+    /* pixel centres i + 0.5 in [bu - hu, bu + hu): i = ceil(bu - hu - 0.5) .. ceil(bu + hu - 0.5) - 1 */
+    b[0] = -recon_floor(-(bu - hu - 0.5));
+    b[1] = -recon_floor(-(bu + hu - 0.5));
+    b[2] = -recon_floor(-(bv - hv - 0.5));
+    b[3] = -recon_floor(-(bv + hv - 0.5));
     long fu = recon_floor(u), fv = recon_floor(v); /* the containing pixel, as the point warp */
     if (fu < b[0]) b[0] = fu;
     if (fu + 1 > b[1]) b[1] = fu + 1;
@@ -52,6 +63,8 @@ static inline __attribute__((always_inline)) int recon_box(const double T[3][4],
     if (fv + 1 > b[3]) b[3] = fv + 1;
     h[0] = hu;
     h[1] = hv;
+    h[2] = bu;
+    h[3] = bv;
     return 1;
 }
 
@@ -125,8 +138,8 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     double inv = 1.0 / h2;
     double u = (s0 + dl * P->T[0][3]) * inv, v = (s1 + dl * P->T[1][3]) * inv;
     long b[4];
-    double hh[2];
-    if (!recon_box(P->T, u, v, inv, L->foot + 4 * (size_t)k, 0, P->ow, P->oh, b, hh)) return;
+    double hh[4];
+    if (!recon_box(P->T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, 0, P->ow, P->oh, b, hh)) return;
     float Z = 0;
     const float *c = NULL;
     if (blend) {
@@ -160,6 +173,8 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     /* the support: the box, and on a magnified axis the pixel centres with |du| < ru (the box lies
      * inside: ru > max(hu, 1/2)); |u| is bounded by recon_box's test and ru <= RECON_BLEND_SPREAD *
      * RECON_MAX_FOOT / 2, so the conversions stay in range */
+    u = hh[2]; /* the tent is centred on the box, which holds (u, v) well inside (recon_box) */
+    v = hh[3];
     double ru = recon_blend_radius(hh[0]), rv = recon_blend_radius(hh[1]);
     long x0 = b[0], x1 = b[1], y0 = b[2], y1 = b[3];
     if (hh[0] > RECON_BLEND_MAG_HALF) {
@@ -385,9 +400,9 @@ int recon_zref_frame(const ldi *L, const cam *oc, warp_out *f, ldir_err *e)
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
                 double u, v, inv, Z;
                 long b[4];
-                double hh[2];
+                double hh[4];
                 if (!recon_full(&R.Linv, &R.Co, x, y, L->depth[k], &u, &v, &inv, &Z)) continue;
-                if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, 0, f->w, f->h, b, hh)) continue;
+                if (!recon_box(R.T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, 0, f->w, f->h, b, hh)) continue;
                 for (long j = b[2] < 0 ? 0 : b[2]; j < b[3] && j < f->h; j++)
                     for (long i = b[0] < 0 ? 0 : b[0]; i < b[1] && i < f->w; i++) {
                         size_t q = (size_t)j * (size_t)f->w + (size_t)i;
@@ -423,8 +438,8 @@ int recon_footprint(const ldi *L, const cam *oc, uint32_t k, long box[4], ldir_e
         return 1;
     /* unclipped: a frame so large that nothing in front of the camera near the view is rejected */
     const double big = 4.0 * CAM_MAX_RES;
-    double hh[2];
-    if (!recon_box(R.T, u, v, inv, L->foot + 4 * (size_t)k, -big, big, big, box, hh)) {
+    double hh[4];
+    if (!recon_box(R.T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, -big, big, big, box, hh)) {
         box[0] = box[1] = box[2] = box[3] = 0;
     }
     return 0;

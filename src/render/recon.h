@@ -17,19 +17,21 @@
  * threads). The other modes do not touch it.
  *
  * The footprint (docs/render.md, "Crack-free reconstruction"): sample k at LDI pixel centre
- * (x, y), disparity delta, footprint (ex, ey, gx, gy) (render/ldi.h) lies on the plane
+ * (x, y), disparity delta, footprint (ex, ey, gx, gy, ox, oy) (render/ldi.h) lies on the plane
  * delta(x + dx, y + dy) = delta + gx dx + gy dy. The warp maps (dx, dy) to the output by
  *     Jx = d(u, v)/dx = (T[:,0] + gx T[:,3] - (u, v) (T[2][0] + gx T[2][3])) / h2,  Jy likewise
- * (T = C_out C_L^-1, h the homogeneous output of eq. 3.6). The LDI box [x +- ex] x [y +- ey]
- * becomes the output box (u +- hu) x (v +- hv), hu = |Jx.u| ex + |Jy.u| ey + RECON_PAD (hv
- * likewise), capped at RECON_MAX_FOOT / 2. The sample is written to every pixel whose centre lies in
- * [u - hu, u + hu) x [v - hv, v + hv), and always to the pixel containing (u, v) (so RECON_FOOT
- * covers a superset of RECON_POINTS). All pixels of a footprint take the sample's own output depth.
- * A footprint of one pixel takes the point kernel's path.
+ * (T = C_out C_L^-1, h the homogeneous output of eq. 3.6). The LDI box [x + ox +- ex] x
+ * [y + oy +- ey] (asymmetric about the sample) becomes the output box (uc +- hu) x (vc +- hv):
+ * centre (uc, vc) = (u, v) + Jx ox + Jy oy, hu = |Jx.u| ex + |Jy.u| ey + RECON_PAD (hv likewise),
+ * capped at RECON_MAX_FOOT / 2 (the centre then moves at most hu - RECON_PAD from (u, v)). The
+ * sample is written to every pixel whose centre lies in [uc - hu, uc + hu) x [vc - hv, vc + hv),
+ * and always to the pixel containing (u, v) (so RECON_FOOT covers a superset of RECON_POINTS). All
+ * pixels of a footprint take the sample's own output depth. A footprint of one pixel takes the
+ * point kernel's path. RECON_BLEND's tents are centred on (uc, vc).
  *
  * RECON_BLEND (docs/render.md, "Blended reconstruction"): the same footprint boxes decide coverage,
  * but sample k adds its colour and output depth with a weight to every pixel (i, j) of its support:
- *     w = (1 - |du| / ru) (1 - |dv| / rv),   du = i + 0.5 - u, dv = j + 0.5 - v     (a tent, > 0)
+ *     w = (1 - |du| / ru) (1 - |dv| / rv),   du = i + 0.5 - uc, dv = j + 0.5 - vc   (a tent, > 0)
  *     ru = RECON_BLEND_SPREAD * hu  when hu > RECON_BLEND_MAG_HALF (a magnified axis), else hu + 0.5
  * (rv likewise). The support is the footprint box plus, on a magnified axis, every pixel centre with
  * |du| < ru (the "fringe", which reaches the neighbouring samples' centres so that normalised tents

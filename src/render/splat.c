@@ -68,7 +68,7 @@ static int splat_keys(splat_lut *lut, const ldi *L, ldir_err *e)
         int qd = lr > 0 ? splat_bin(log(L->depth[k] / dmin) / lr, SPLAT_ND) : 0;
         key[k] = (uint16_t)((qx * SPLAT_NQ + qy) * SPLAT_ND + qd);
         /* density factor (splat.h): the footprint's side in LDI pixels, at least one pixel */
-        float m = L->foot ? 2.0f * fmaxf(L->foot[4 * k], L->foot[4 * k + 1]) : 1.0f;
+        float m = L->foot ? 2.0f * fmaxf(L->foot[LDI_FOOT_N * k], L->foot[LDI_FOOT_N * k + 1]) : 1.0f;
         mag[k] = m >= 1.0f ? fminf(m, SPLAT_MAG_MAX) : 1.0f; /* also NaN */
     }
     lut->serial = L->serial;

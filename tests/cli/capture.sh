@@ -88,7 +88,10 @@ ls -a "$T" | grep -q '\.tmp' && fail "temporary folder left behind: $(ls -a "$T"
 # interrupted: SIGINT during a longer capture
 "$LDIR" --quiet capture "$ROOT/scenes/mannequin_rods.scene" -o "$T/big" 2>/dev/null &
 pid=$!
-sleep 1
+# as soon as it has started writing (its temporary folder exists), not after a fixed time: on a
+# quiet machine the whole capture takes about a second
+n=0
+while [ $n -lt 400 ] && ! ls -a "$T" | grep -q '\.tmp'; do sleep 0.025; n=$((n+1)); done
 kill -INT "$pid" 2>/dev/null
 wait "$pid"; rc=$?
 [ "$rc" -ne 0 ] || fail "interrupted capture exited 0"

@@ -320,7 +320,7 @@ static void test_reuse(void **st)
     assert_memory_equal(L.disp, F.disp, L.n * sizeof *L.disp);
     assert_memory_equal(L.rgb, F.rgb, 3 * L.n * sizeof *L.rgb);
     assert_memory_equal(L.nrm, F.nrm, 3 * L.n * sizeof *L.nrm);
-    assert_memory_equal(L.foot, F.foot, 4 * L.n * sizeof *L.foot);
+    assert_memory_equal(L.foot, F.foot, LDI_FOOT_N * L.n * sizeof *L.foot);
     assert_int_equal(memcmp(&L.stats, &F.stats, sizeof L.stats), 0);
     /* two surfaces 1 m apart where the mask is set, one elsewhere: every pixel is used */
     assert_int_equal(L.stats.pixels_used, N);
@@ -402,6 +402,52 @@ static void test_backface_cull(void **st)
     ldi_free(&L);
 }
 
+/* Footprint boxes (ldi.h, "Per-sample surface data") on an analytic 2x magnification: a frontal
+ * plane seen by a 40x40 source and an 80x80 LDI camera with the same pose and field of view (fx
+ * doubles) and the principal point moved by a quarter pixel; only source columns 10..29 valid.
+ * Source pixel i spans LDI x in [2i + 1/4, 2i + 9/4] and its centre lands at 2i + 5/4, in LDI
+ * pixel 2i + 1 a quarter pixel left of that pixel's centre: its box (centre + ox) +- ex must be
+ * exactly its cell (ex = 1, ox = -1/4), not the old ceil'd box centred on the pixel. The columns at
+ * the silhouettes (i = 10, 29) are no exception: their boxes end where the valid pixels do
+ * (x = 20.25 and 60.25). Rows likewise. */
+static void test_footprint_cells(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    enum { SW = 40, LW = 80 };
+    cam sc, lc;
+    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, 0.0, 40, SW, SW, &e), 0);
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, LW, LW, &e), 0);
+    lc.cx += 0.25;
+    lc.cy += 0.25;
+    static float rgb[3 * SW * SW], depth[SW * SW];
+    static unsigned char valid[SW * SW];
+    for (int p = 0; p < SW * SW; p++) {
+        depth[p] = 3.0f; /* the plane z = 0 through the turntable axis: camera depth 3 everywhere */
+        rgb[3 * p] = rgb[3 * p + 1] = rgb[3 * p + 2] = 0.5f;
+        valid[p] = (unsigned char)(p % SW >= 10 && p % SW < 30);
+    }
+    ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
+    ldi L = {0};
+    assert_int_equal(ldi_build(&L, &lc, &v, 1, NULL, &e), 0);
+    assert_int_equal(L.n, (size_t)20 * SW);
+    for (int y = 0; y < LW; y++)
+        for (int x = 0; x < LW; x++) {
+            size_t p = (size_t)y * LW + (size_t)x;
+            size_t k = L.off[p], cnt = L.off[p + 1] - L.off[p];
+            int expect = x % 2 == 1 && y % 2 == 1 && x >= 20 && x < 60;
+            assert_int_equal(cnt, (size_t)expect);
+            if (!expect) continue;
+            const float *f = L.foot + LDI_FOOT_N * k;
+            double bx0 = x + 0.5 + f[4] - f[0], bx1 = x + 0.5 + f[4] + f[0];
+            double by0 = y + 0.5 + f[5] - f[1], by1 = y + 0.5 + f[5] + f[1];
+            assert_true(fabs(bx0 - (x - 0.75)) < 1e-4 && fabs(bx1 - (x + 1.25)) < 1e-4);
+            assert_true(fabs(by0 - (y - 0.75)) < 1e-4 && fabs(by1 - (y + 1.25)) < 1e-4);
+            assert_true(fabs(f[2]) < 1e-6 && fabs(f[3]) < 1e-6); /* frontal: constant disparity */
+        }
+    ldi_free(&L);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -409,6 +455,7 @@ int main(void)
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
+        cmocka_unit_test(test_footprint_cells),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

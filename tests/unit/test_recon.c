@@ -1,6 +1,7 @@
 /* test_recon.c: crack-free reconstruction (render/recon.h): a tilted textured square sampled at a
  * grazing angle and seen frontally (magnified up to ~2x) has no interior holes with footprints and
- * some with points; edges grow by at most one pixel; footprints agree with their z-buffered
+ * some with points; edges grow by at most one pixel, and not at all on an exact 2x magnification
+ * of a frontal plane; footprints agree with their z-buffered
  * reference on random sphere scenes; boxes are well formed. RECON_BLEND: equal to RECON_FOOT on an
  * unmagnified warp wherever one box covers a pixel; a magnified constant plane stays constant
  * without holes; a magnified colour ramp is closer to the analytic ramp than RECON_FOOT's blocks;
@@ -109,6 +110,48 @@ static void test_magnified_square(void **state)
             ldi_free(&L);
         }
     assert_true(point_holes_total > 100);
+}
+
+/* A silhouette does not grow (issue 4/5: footprints at a surface's edge): the 2x magnification of
+ * test_ldi's test_footprint_cells (a frontal plane, source columns 10..29 valid, LDI principal point
+ * a quarter pixel off) warped to the LDI camera itself. The plane covers LDI x in [20.25, 60.25),
+ * so exactly the pixels 20..59 (centres 20.5 .. 59.5) of every row must be covered, with no hole
+ * inside and nothing at 19 or 60 (a box centred on its LDI pixel and rounded up to whole pixels
+ * covered pixel 60); RECON_BLEND covers the same pixels. */
+static void test_silhouette_not_grown(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    enum { SW = 40, LW = 80 };
+    cam sc, lc;
+    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, 0.0, 40, SW, SW, &e), 0);
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, LW, LW, &e), 0);
+    lc.cx += 0.25;
+    lc.cy += 0.25;
+    static float rgb[3 * SW * SW], depth[SW * SW];
+    static unsigned char valid[SW * SW];
+    for (int p = 0; p < SW * SW; p++) {
+        depth[p] = 3.0f;
+        rgb[3 * p] = rgb[3 * p + 1] = rgb[3 * p + 2] = 0.5f;
+        valid[p] = (unsigned char)(p % SW >= 10 && p % SW < 30);
+    }
+    ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
+    ldi L = {0};
+    assert_int_equal(ldi_build(&L, &lc, &v, 1, NULL, &e), 0);
+    warp_out f;
+    assert_int_equal(warp_out_init(&f, LW, LW, &e), 0);
+    for (int mode = RECON_FOOT; mode <= RECON_BLEND; mode++) {
+        assert_int_equal(warp_frame_recon(&L, &lc, mode, &f, &e), 0);
+        for (int y = 0; y < LW; y++)
+            for (int x = 0; x < LW; x++) {
+                int in = x >= 20 && x < 60;
+                assert_int_equal(f.a[(size_t)y * LW + (size_t)x] != 0, in);
+            }
+    }
+    assert_int_equal(recon_zref_frame(&L, &lc, &f, &e), 0);
+    for (int x = 0; x < LW; x++) assert_int_equal(f.a[(size_t)(LW / 2) * LW + (size_t)x] != 0, x >= 20 && x < 60);
+    warp_out_free(&f);
+    ldi_free(&L);
 }
 
 /* Footprints cover a superset of the point warp (the containing pixel is always written), and
@@ -606,6 +649,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_magnified_square),
+        cmocka_unit_test(test_silhouette_not_grown),
         cmocka_unit_test(test_superset_of_points),
         cmocka_unit_test(test_agrees_with_zbuffer),
         cmocka_unit_test(test_footprint_boxes),
