@@ -8,15 +8,10 @@
 
 #include "core/alloc.h"
 
-/* Side thresholds on the linear size (splat.h): a splat is at most a quarter pixel narrower than
- * the size asks, so a 1:1 warp (size ~ 1 with perspective noise) keeps 1x1 splats. */
-#define SPLAT_SIDE1_MAX 1.25
-#define SPLAT_SIDE2_MAX 2.25
-#define SPLAT_SIDE3_MAX 3.5
-/* Largest density factor (splat.h): cracks up to two LDI pixels wide (a source pixel seen at 60
- * degrees or more in perspective); larger factors sit at silhouettes seen edge-on and would only
- * grow the edge (docs/render.md has the measurements). */
-#define SPLAT_MAG_MAX 3.0f
+/* Largest side of a sample's LDI extent from its LDI pixel centre (splat.h), LDI px: closes cracks
+ * up to two LDI pixels wide (a source pixel seen at 60 degrees or more in perspective); larger
+ * boxes sit at silhouettes seen edge-on and would only grow the edge (docs/render.md). */
+#define SPLAT_SIDE_MAX 1.5
 /* A splat's fringe does not cover a sample more than this much nearer (relative output depth):
  * above the 1% merge tolerance and the depth step between neighbours on one surface. */
 #define SPLAT_FRINGE_REL 0.05
@@ -25,7 +20,7 @@ void splat_lut_free(splat_lut *lut)
 {
     if (!lut) return;
     ldir_free(lut->key);
-    ldir_free(lut->mag);
+    ldir_free(lut->box);
     memset(lut, 0, sizeof *lut);
 }
 
@@ -35,6 +30,17 @@ static int splat_bin(double t, int n)
     if (!(t * n >= 0)) b = 0;
     if (b >= n) b = n - 1;
     return b < 0 ? 0 : b;
+}
+
+/* One axis of a footprint box (ldi.h: centre offset o, half-width e, in LDI pixels) with each side
+ * clamped to [1/2, SPLAT_SIDE_MAX] from the LDI pixel centre: half-width *he and offset *ho. */
+static void splat_sides(float e, float o, float *he, float *ho)
+{
+    double lo = (double)e - (double)o, hi = (double)e + (double)o;
+    lo = lo > 0.5 ? fmin(lo, SPLAT_SIDE_MAX) : 0.5; /* also NaN */
+    hi = hi > 0.5 ? fmin(hi, SPLAT_SIDE_MAX) : 0.5;
+    *he = (float)(0.5 * (lo + hi));
+    *ho = (float)(0.5 * (hi - lo));
 }
 
 /* The per-sample keys for L (once per LDI). */
@@ -47,9 +53,12 @@ static int splat_keys(splat_lut *lut, const ldi *L, ldir_err *e)
     if (!key) return err_set(e, LDIR_ENOMEM, NULL, 0, "splat_lut_update: out of memory for %zu keys", L->n);
     lut->key = key;
     lut->serial = 0; /* keys and factors are for no LDI until both are done */
-    float *mag = ldir_realloc(lut->mag, 2 * bytes); /* a float per sample: twice a uint16 */
-    if (!mag) return err_set(e, LDIR_ENOMEM, NULL, 0, "splat_lut_update: out of memory for %zu keys", L->n);
-    lut->mag = mag;
+    size_t bbytes;
+    if (alloc_size3(nk, 4, sizeof(float), &bbytes))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "splat_lut_update: %zu samples are too many", L->n);
+    float *box = ldir_realloc(lut->box, bbytes);
+    if (!box) return err_set(e, LDIR_ENOMEM, NULL, 0, "splat_lut_update: out of memory for %zu keys", L->n);
+    lut->box = box;
     lut->n = L->n;
     double dmin = INFINITY, dmax = 0;
     for (size_t k = 0; k < L->n; k++) {
@@ -67,9 +76,15 @@ static int splat_keys(splat_lut *lut, const ldi *L, ldir_err *e)
         int qx = splat_bin(0.5 * (n.x + 1), SPLAT_NQ), qy = splat_bin(0.5 * (n.y + 1), SPLAT_NQ);
         int qd = lr > 0 ? splat_bin(log(L->depth[k] / dmin) / lr, SPLAT_ND) : 0;
         key[k] = (uint16_t)((qx * SPLAT_NQ + qy) * SPLAT_ND + qd);
-        /* density factor (splat.h): the footprint's side in LDI pixels, at least one pixel */
-        float m = L->foot ? 2.0f * fmaxf(L->foot[LDI_FOOT_N * k], L->foot[LDI_FOOT_N * k + 1]) : 1.0f;
-        mag[k] = m >= 1.0f ? fminf(m, SPLAT_MAG_MAX) : 1.0f; /* also NaN */
+        /* the sample's extent in the LDI (splat.h): its footprint box, each side capped */
+        float *b = box + 4 * k;
+        b[0] = b[1] = 0.5f;
+        b[2] = b[3] = 0.0f;
+        if (L->foot) {
+            const float *F = L->foot + LDI_FOOT_N * k;
+            splat_sides(F[0], F[4], &b[0], &b[2]);
+            splat_sides(F[1], F[5], &b[1], &b[3]);
+        }
     }
     lut->serial = L->serial;
     return 0;
@@ -98,7 +113,7 @@ int splat_lut_update(splat_lut *lut, const ldi *L, const cam *oc, ldir_err *e)
             }
             v3 n = v3_make(nx, ny, -sqrt(1 - r2));
             double c1 = fmax(-n.z, SPLAT_COS_MIN), c2 = fmax(-v3_dot(n, z2), 0.0);
-            double a = sqrt(c2 / c1) * fr;
+            double a = fmax(1.0, c2 / c1) * fr; /* the footprint's longer axis (splat.h) */
             for (int qd = 0; qd < SPLAT_ND; qd++) {
                 double d1 = lut->dmin * exp(lr * (qd + 0.5) / SPLAT_ND);
                 lut->val[(qx * SPLAT_NQ + qy) * SPLAT_ND + qd] = (float)(d1 * a);
@@ -108,12 +123,37 @@ int splat_lut_update(splat_lut *lut, const ldi *L, const cam *oc, ldir_err *e)
     return 0;
 }
 
-int splat_side(double size)
+/* floor for |x| well inside the int range (the kernel bounds u, v first): no libm call, and the
+ * same value as floor() there. */
+static inline int splat_floor(double x)
 {
-    if (!(size >= SPLAT_SIDE1_MAX)) return 1; /* also NaN */
-    if (size < SPLAT_SIDE2_MAX) return 2;
-    if (size < SPLAT_SIDE3_MAX) return 3;
-    return 5;
+    int i = (int)x;
+    return i - (x < (double)i);
+}
+
+static inline int splat_axis(double u, double half, int *i0, int *i1)
+{
+    /* The footprint along one axis: the pixels whose centres i + 0.5 lie in (u - half, u + half].
+     * Half-open, so that half = 1/2 gives exactly floor(u) (the point warp's pixel, warp.h) and
+     * samples spaced exactly 2 half apart cover every pixel once. */
+    if (!(half > 0.5)) half = 0.5; /* also NaN */
+    if (half > 0.5 * SPLAT_SIZE_MAX) half = 0.5 * SPLAT_SIZE_MAX;
+    *i0 = splat_floor(u - half - 0.5) + 1;
+    *i1 = splat_floor(u + half - 0.5); /* inclusive; >= floor(u) since half >= 1/2 */
+    return *i1 - *i0 + 1;
+}
+
+/* Bound on |u| for splat_span (far inside the int range). */
+#define SPLAT_SPAN_MAX_U 1e8
+
+int splat_span(double u, double half, int *i0, int *i1)
+{
+    if (!(fabs(u) < SPLAT_SPAN_MAX_U)) { /* also NaN: no pixel */
+        *i0 = 0;
+        *i1 = -1;
+        return 0;
+    }
+    return splat_axis(u, half, i0, i1);
 }
 
 double splat_size_direct(const cam *lc, const cam *oc, v3 p, v3 n)
@@ -121,7 +161,7 @@ double splat_size_direct(const cam *lc, const cam *oc, v3 p, v3 n)
     v3 t1 = v3_sub(cam_center(lc), p), t2 = v3_sub(cam_center(oc), p);
     double d1 = v3_len(t1), d2 = v3_len(t2);
     double c1 = fmax(v3_dot(n, t1) / d1, SPLAT_COS_MIN), c2 = fmax(v3_dot(n, t2) / d2, 0.0);
-    return d1 / d2 * sqrt(c2 / c1) * (oc->fx / lc->fx);
+    return d1 / d2 * fmax(1.0, c2 / c1) * (oc->fx / lc->fx);
 }
 
 double splat_size_lut(const splat_lut *lut, uint32_t k, double z2)
@@ -130,11 +170,6 @@ double splat_size_lut(const splat_lut *lut, uint32_t k, double z2)
     return lut->val[lut->key[k]] / z2;
 }
 
-double splat_size_drawn(const splat_lut *lut, uint32_t k, double z2)
-{
-    LDIR_ASSERT(lut && k < lut->n);
-    return (double)lut->val[lut->key[k]] * (double)lut->mag[k] / z2;
-}
 
 /* One sample: eq. 3.6, the divide, the side from the table, the square. */
 static inline __attribute__((always_inline)) void splat_sample(const warp_plan *P, const ldi *L,
@@ -146,10 +181,12 @@ static inline __attribute__((always_inline)) void splat_sample(const warp_plan *
     if (!(h2 > 0)) return;
     double inv = 1.0 / h2;
     double u = (s0 + dl * P->T[0][3]) * inv, v = (s1 + dl * P->T[1][3]) * inv;
-    /* side from size * Z2 = val against the thresholds * Z2: no second divide */
-    double val = (double)lut->val[lut->key[k]] * (double)lut->mag[k], Z = h2 * (double)L->depth[k];
-    int side = val < SPLAT_SIDE1_MAX * Z ? 1 : val < SPLAT_SIDE2_MAX * Z ? 2 : val < SPLAT_SIDE3_MAX * Z ? 3 : 5;
-    if (side == 1) {
+    /* Shade's size: val / Z2 with Z2 = h2 * depth = h2 / disp: no second divide */
+    double size = (double)lut->val[lut->key[k]] * inv * dl * SPLAT_SIZE_SLACK;
+    /* the sample's LDI extent (box) scaled by Shade's size: half-widths in output pixels */
+    const float *b = lut->box + 4 * (size_t)k;
+    double hu = size * (double)b[0], hv = size * (double)b[1];
+    if (!(hu > 0.5 || hv > 0.5)) { /* no larger than a pixel: the point warp's pixel (also NaN) */
         if (u >= 0 && u < P->ow && v >= 0 && v < P->oh) {
             size_t p = (size_t)(int)v * (size_t)P->ow + (size_t)(int)u;
             src[p] = k;
@@ -158,16 +195,27 @@ static inline __attribute__((always_inline)) void splat_sample(const warp_plan *
         return;
     }
     /* reject far-away and NaN positions before converting */
-    if (!(u > -3 && u < P->ow + 3 && v > -3 && v < P->oh + 3)) return;
-    int x0, y0;
-    if (side == 2) {
-        x0 = (int)floor(u - 0.5);
-        y0 = (int)floor(v - 0.5);
-    } else {
-        x0 = (int)floor(u) - (side - 1) / 2;
-        y0 = (int)floor(v) - (side - 1) / 2;
+    if (!(u > -SPLAT_SIZE_MAX && u < P->ow + SPLAT_SIZE_MAX && v > -SPLAT_SIZE_MAX && v < P->oh + SPLAT_SIZE_MAX))
+        return;
+    double Z = h2 * (double)L->depth[k];
+    int x0, y0, x1, y1;
+    int cu = splat_floor(u), cv = splat_floor(v);
+    splat_axis(u + size * (double)b[2], hu, &x0, &x1);
+    splat_axis(v + size * (double)b[3], hv, &y0, &y1);
+    if (x0 == x1 && y0 == y1 && x0 == cu && y0 == cv) { /* one pixel after all: the point warp's */
+        if (cu >= 0 && cu < P->ow && cv >= 0 && cv < P->oh) {
+            size_t p = (size_t)cv * (size_t)P->ow + (size_t)cu;
+            src[p] = k;
+            zb[p] = (float)h2;
+        }
+        return;
     }
-    int x1 = x0 + side, y1 = y0 + side;
+    if (x0 > cu) x0 = cu; /* the point warp's pixel is always in (an offset box may miss it) */
+    if (x1 < cu) x1 = cu;
+    if (y0 > cv) y0 = cv;
+    if (y1 < cv) y1 = cv;
+    x1++; /* exclusive from here */
+    y1++;
     if (x0 < 0) x0 = 0;
     if (y0 < 0) y0 = 0;
     if (x1 > P->ow) x1 = P->ow;
@@ -177,7 +225,6 @@ static inline __attribute__((always_inline)) void splat_sample(const warp_plan *
      * does not cover a sample clearly nearer than itself (SPLAT_FRINGE_REL), drawn earlier from
      * another LDI ray: without this test, splats grown over cracks paint silhouettes over the
      * surfaces in front of them. */
-    int cu = (int)floor(u), cv = (int)floor(v);
     double zmin = Z * (1.0 - SPLAT_FRINGE_REL);
     for (int y = y0; y < y1; y++) {
         size_t row = (size_t)y * (size_t)P->ow;

@@ -1,6 +1,8 @@
 /* test_splat.c: Shade et al.'s splatting (render/splat.h): the table against the direct size
  * formula, sizes growing with magnification, splats closing the cracks of a magnified warp, and a
- * stale table refused; the density factor closing the cracks of an LDI fed from an oblique view. */
+ * stale table refused; the density factor closing the cracks of an LDI fed from an oblique view;
+ * the footprint (a box of the size's side) tiling any spacing, closing the cracks of a near-1:1
+ * warp, and the square's side covering the longer axis of an anisotropic footprint. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -65,7 +67,8 @@ static void test_lut_matches_direct(void **state)
         }
     assert_true(checked > 20);
     /* the direct formula itself: frontal at equal distance and focal length is 1; half the
-     * distance is 2; a 60 degree tilt toward the output camera alone gives sqrt(1 / cos 60) */
+     * distance is 2; a surface at 60 degrees to the LDI seen frontally spans 1 / cos 60 = 2 output
+     * pixels along its tilt (the square's side is that longer axis), and 1 the other way round */
     cam a, b;
     assert_int_equal(cam_turntable(&a, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
     assert_int_equal(cam_turntable(&b, 1.5, 0.0, 0.0, 40, W, H, &e), 0);
@@ -74,12 +77,156 @@ static void test_lut_matches_direct(void **state)
     v3 n60 = v3_make(sin(LDIR_PI / 3), 0, cos(LDIR_PI / 3));
     cam c60;
     assert_int_equal(cam_turntable(&c60, 3.0, 0.0, 60.0, 40, W, H, &e), 0);
-    assert_true(fabs(splat_size_direct(&a, &c60, v3_make(0, 0, 0), n60) - sqrt(2.0)) < 1e-9);
-    assert_int_equal(splat_side(1.0), 1);
-    assert_int_equal(splat_side(2.0), 2);
-    assert_int_equal(splat_side(3.0), 3);
-    assert_int_equal(splat_side(9.0), 5);
+    assert_true(fabs(splat_size_direct(&a, &c60, v3_make(0, 0, 0), n60) - 2.0) < 1e-9);
+    assert_true(fabs(splat_size_direct(&c60, &a, v3_make(0, 0, 0), n60) - 1.0) < 1e-9);
     splat_lut_free(&lut);
+    ldi_free(&L);
+}
+
+/* The footprint along one axis (splat.h): half = 1/2 is the point warp's pixel; samples spaced s
+ * apart with half-widths s / 2 cover every pixel between them, whatever their phase; half-widths a
+ * little smaller leave some pixel uncovered (so the tiling is tight, not padded). */
+static void test_span_tiles(void **state)
+{
+    (void)state;
+    int i0, i1;
+    const double us[] = {0.0, 0.25, 0.5, 0.999, 7.0, 7.5, -0.25};
+    for (size_t i = 0; i < sizeof us / sizeof us[0]; i++) {
+        assert_int_equal(splat_span(us[i], 0.5, &i0, &i1), 1);
+        assert_int_equal(i0, (int)floor(us[i]));
+        assert_int_equal(i1, i0);
+        assert_int_equal(splat_span(us[i], 0.2, &i0, &i1), 1); /* below 1/2: still that pixel */
+        assert_int_equal(i0, (int)floor(us[i]));
+    }
+    assert_int_equal(splat_span(10.5, 1.0, &i0, &i1), 2); /* centres 9.5 .. 11.5 in (9.5, 11.5] */
+    assert_int_equal(i0, 10);
+    assert_int_equal(splat_span(10.5, 100.0, &i0, &i1), 5); /* capped at Shade's largest, 5 */
+    assert_int_equal(splat_span(NAN, 1.0, &i0, &i1), 0);
+    assert_int_equal(splat_span(1e300, 1.0, &i0, &i1), 0);
+    assert_int_equal(splat_span(-3.25, 1.0, &i0, &i1), 2); /* centres -3.5, -2.5 in (-4.25, -2.25] */
+    assert_int_equal(i0, -4);
+    const double sp[] = {1.0, 1.04, 1.3, 2.0, 2.7};
+    for (size_t a = 0; a < sizeof sp / sizeof sp[0]; a++) {
+        int missed_tight = 0;
+        for (int ph = 0; ph < 50; ph++) {
+            double u0 = 0.0173 * ph + 0.01;
+            unsigned char cov[64] = {0}, cov_small[64] = {0};
+            for (int k = 0; k < 64; k++) {
+                double u = u0 + k * sp[a];
+                if (u > 60) break;
+                splat_span(u, 0.5 * sp[a], &i0, &i1);
+                for (int i = i0; i <= i1; i++)
+                    if (i >= 0 && i < 64) cov[i] = 1;
+                splat_span(u, 0.5 * sp[a] - 0.02, &i0, &i1);
+                for (int i = i0; i <= i1; i++)
+                    if (i >= 0 && i < 64) cov_small[i] = 1;
+            }
+            for (int i = 2; i < 50; i++) {
+                assert_true(cov[i]);
+                missed_tight += !cov_small[i];
+            }
+        }
+        if (sp[a] > 1.0) assert_true(missed_tight > 0);
+    }
+}
+
+/* A 1.034x magnification (camera 3 % closer than the LDI's): Shade's size is ~1.03 and the point
+ * warp leaves a line of cracks about every 30 pixels; footprints of the size's own side close
+ * every one (rounding the size to whole sides of 1 below 1.25 closed none: the golden frames). */
+static void test_near_unit_closes_cracks(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    cam lc, oc;
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+    assert_int_equal(cam_turntable(&oc, 2.9, 0.0, 0.0, 40, W, H, &e), 0);
+    ldi L = {0};
+    square_ldi(&L, 0, &lc);
+    scene S = {.square = 1};
+    dimg truth;
+    dimg_render(&truth, &S, &oc);
+    warp_out f;
+    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
+    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
+    int hp = count_holes_in(&truth, &f);
+    splat_lut lut = {0};
+    assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
+    uint32_t k = L.off[(size_t)(H / 2) * W + W / 2];
+    v3 P = cam_unproject(&L.c, W / 2 + 0.5, H / 2 + 0.5, L.depth[k]);
+    double u, v, z2 = cam_project(&oc, P, &u, &v);
+    double s = splat_size_lut(&lut, k, z2);
+    assert_true(s > 1.0 && s < 1.25);
+    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), 0);
+    int hs = count_holes_in(&truth, &f);
+    printf("magnified 1.034x: interior holes points %d, splat %d\n", hp, hs);
+    assert_true(hp > 50);
+    assert_int_equal(hs, 0);
+    splat_lut_free(&lut);
+    warp_out_free(&f);
+    dimg_free(&truth);
+    ldi_free(&L);
+}
+
+/* The square's side is the footprint's longer axis (splat.h): the square seen at 45 degrees by the
+ * LDI (resampled from a view at 40) and at 50 by the output is compressed along its tilt (x) but
+ * not across it (y). Shade's square root of the area, the axes' geometric mean sqrt(cos 50 / cos
+ * 45) = 0.95, is shorter than the y spacing of the samples (~1); the longer axis is not, for every
+ * pair of LDI neighbours on either axis, and the splats leave no interior hole. */
+static void test_side_covers_longer_axis(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    cam lc, oc;
+    ldi L = {0};
+    splat_lut lut = {0};
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 45.0, 40, W, H, &e), 0);
+    assert_int_equal(cam_turntable(&oc, 3.0, 0.0, 50.0, 40, W, H, &e), 0);
+    square_ldi(&L, 40.0, &lc);
+    assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
+    double *uv = malloc(2 * L.n * sizeof *uv);
+    assert_non_null(uv);
+    assert_int_equal(warp_trace_uv(&L, &oc, uv, &e), 0);
+    int pairs = 0, short_sqrt = 0;
+    double worst = 0;
+    for (int y = 0; y + 1 < H; y++)
+        for (int x = 0; x + 1 < W; x++) {
+            size_t p = (size_t)y * W + x;
+            if (L.off[p + 1] != L.off[p] + 1) continue; /* one layer: the square */
+            uint32_t k = L.off[p];
+            v3 P = cam_unproject(&L.c, x + 0.5, y + 0.5, L.depth[k]);
+            double u, v, z2 = cam_project(&oc, P, &u, &v);
+            double s = splat_size_lut(&lut, k, z2);
+            double g = sqrt(cos(50 * LDIR_PI / 180) / cos(45 * LDIR_PI / 180)) * s; /* Shade's mean */
+            const size_t nb[2] = {p + 1, p + W};
+            for (int a = 0; a < 2; a++) {
+                if (L.off[nb[a] + 1] != L.off[nb[a]] + 1) continue;
+                uint32_t q = L.off[nb[a]];
+                double d = fabs(uv[2 * q + a] - uv[2 * k + a]);
+                worst = fmax(worst, d / s);
+                assert_true(d <= s * SPLAT_SIZE_SLACK); /* the drawn side covers both axes */
+                short_sqrt += a == 1 && d > g * SPLAT_SIZE_SLACK; /* beyond the slack */
+                pairs++;
+            }
+        }
+    assert_true(pairs > 1000);
+    assert_true(short_sqrt > pairs / 4);
+    scene S = {.square = 1};
+    dimg truth;
+    dimg_render(&truth, &S, &oc);
+    warp_out f;
+    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
+    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
+    int hp = count_holes_in(&truth, &f);
+    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), 0);
+    int hs = count_holes_in(&truth, &f);
+    printf("45-degree square seen at 50: interior holes points %d, splat %d; spacing / size at most %.4f, "
+           "%d of %d spacings exceed the area's square root\n", hp, hs, worst, short_sqrt, pairs);
+    assert_true(hp > 10);
+    assert_int_equal(hs, 0);
+    free(uv);
+    splat_lut_free(&lut);
+    warp_out_free(&f);
+    dimg_free(&truth);
     ldi_free(&L);
 }
 
@@ -111,7 +258,7 @@ static void test_sizes_grow(void **state)
     ldi_free(&L);
 }
 
-/* A magnified warp: splats leave fewer holes than points. */
+/* A magnified warp: splats close every interior hole of the point warp. */
 static void test_fills_cracks(void **state)
 {
     (void)state;
@@ -135,7 +282,7 @@ static void test_fills_cracks(void **state)
     int hs = count_holes_in(&truth, &f);
     printf("magnified 1.67x: interior holes points %d, splat %d\n", hp, hs);
     assert_true(hp > 100);
-    assert_true(hs < hp / 10);
+    assert_int_equal(hs, 0); /* 94 without SPLAT_SIZE_SLACK: the camera is 2 degrees off axis */
     for (size_t p = 0; p < (size_t)W * H; p++) assert_true(isfinite(f.z[p]) && (f.a[p] == 0 || f.src[p] < L.n));
     cam other;
     assert_int_equal(cam_turntable(&other, 2.0, 0.0, 2.0, 40, W, H, &e), 0);
@@ -163,7 +310,9 @@ static void test_density_closes_ldi_cracks(void **state)
     square_ldi(&L, 0, &lc);
     splat_lut lut = {0};
     assert_int_equal(splat_lut_update(&lut, &L, &lc, &e), 0);
-    for (uint32_t k = 0; k < L.n; k++) assert_true(lut.mag[k] == 1.0f);
+    for (uint32_t k = 0; k < L.n; k++) /* a frontal source: every sample is its LDI pixel */
+        assert_true(lut.box[4 * k] == 0.5f && lut.box[4 * k + 1] == 0.5f && lut.box[4 * k + 2] == 0.0f &&
+                    lut.box[4 * k + 3] == 0.0f);
     square_ldi(&L, 60, &lc);
     scene S = {.square = 1};
     dimg truth;
@@ -175,10 +324,12 @@ static void test_density_closes_ldi_cracks(void **state)
     assert_int_equal(splat_lut_update(&lut, &L, &lc, &e), 0);
     int big = 0;
     for (uint32_t k = 0; k < L.n; k++) {
-        assert_true(lut.mag[k] >= 1.0f && lut.mag[k] <= 3.0f);
-        double z = L.depth[k]; /* output = LDI camera: output depth = LDI depth */
-        assert_true(fabs(splat_size_drawn(&lut, k, z) - lut.mag[k] * splat_size_lut(&lut, k, z)) < 1e-6);
-        big += lut.mag[k] > 1.0f;
+        const float *b = lut.box + 4 * k; /* each side within [1/2, 3/2] LDI px of the centre */
+        for (int a = 0; a < 2; a++) {
+            assert_true(b[a] - fabsf(b[a + 2]) >= 0.5f - 1e-6f);
+            assert_true(b[a] + fabsf(b[a + 2]) <= 1.5f + 1e-6f);
+        }
+        big += b[0] > 0.5f || b[1] > 0.5f;
     }
     assert_true(big > 0);
     assert_int_equal(warp_frame_splat(&L, &lut, &lc, &f, &e), 0);
@@ -306,6 +457,9 @@ int main(void)
         cmocka_unit_test(test_density_closes_ldi_cracks),
         cmocka_unit_test(test_fringe_keeps_nearer),
         cmocka_unit_test(test_row_spans),
+        cmocka_unit_test(test_span_tiles),
+        cmocka_unit_test(test_near_unit_closes_cracks),
+        cmocka_unit_test(test_side_covers_longer_axis),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
