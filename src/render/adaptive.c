@@ -104,13 +104,24 @@ static void adaptive_planes(const cam *c, int g, double pl[5][4])
     memcpy(pl, P, sizeof P);
 }
 
-/* 1 if the world box lies entirely on the outer side of one plane. */
+/* 1 if the world box lies entirely on the outer side of one plane. The corners in camera space
+ * are m4_mul_point(w2c, corner) term for term (the same products summed in the same order, so the
+ * same doubles), with the 18 products computed once instead of 8 times. */
 static int adaptive_box_out(const cam *c, const double pl[5][4], const double *lo, const double *hi)
 {
+    const double(*M)[4] = c->w2c.m;
+    double P[3][3][2]; /* P[row][axis][0: lo, 1: hi] = M[row][axis] * corner coordinate */
+    for (int r = 0; r < 3; r++)
+        for (int a = 0; a < 3; a++) {
+            P[r][a][0] = M[r][a] * lo[a];
+            P[r][a][1] = M[r][a] * hi[a];
+        }
     v3 q[8];
     for (int k = 0; k < 8; k++) {
-        v3 w = v3_make(k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]);
-        q[k] = m4_mul_point(c->w2c, w);
+        const int bx = k & 1, by = (k >> 1) & 1, bz = (k >> 2) & 1;
+        q[k] = v3_make(P[0][0][bx] + P[0][1][by] + P[0][2][bz] + M[0][3],
+                       P[1][0][bx] + P[1][1][by] + P[1][2][bz] + M[1][3],
+                       P[2][0][bx] + P[2][1][by] + P[2][2][bz] + M[2][3]);
     }
     for (int p = 0; p < 5; p++) {
         int k = 0;
@@ -150,29 +161,93 @@ static int adaptive_y_range(const adaptive_set *a, const cam *c, int g, double *
     return 1;
 }
 
-/* Mark the lists of every band [q.band0, q.band1) of the cell at (r, az). */
+/* Marks of one selection: the patch bitmap and, per circle, which lists are already in it. */
+typedef struct adaptive_marks {
+    uint64_t *bits;                         /* [ceil(npatch / 64)] */
+    uint64_t *seen;                         /* lists already ORed in, all circles */
+    size_t seen_off[LOOKUP_MAX_CIRCLES + 1]; /* circle c's list bits start at word seen_off[c] */
+} adaptive_marks;
+
+/* Mark the lists of every band [q.band0, q.band1) of the cell at (r, az). A list is ORed in once
+ * however many bands and cells name it: identical lists are stored once (lookup.h), and bands and
+ * the widening's neighbouring cells share many; the union, hence the selection, is unchanged. */
 static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, double r, double az,
-                          uint64_t *bits, int *flags)
+                          adaptive_marks *mk, int *flags)
 {
     lookup_result q;
     lookup_query(&a->lut, y_lo, y_hi, r, az, &q);
     *flags |= q.flags;
+    if (q.band0 >= q.band1) return;
+    const lookup_table *t = &a->lut.circles[q.circle];
+    LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
+    uint64_t *seen = mk->seen + mk->seen_off[q.circle];
     for (uint32_t b = q.band0; b < q.band1; b++) {
-        uint32_t m;
-        const uint32_t *l = lookup_list(&a->lut, &q, b, &m);
-        for (uint32_t i = 0; i < m; i++) bits[l[i] >> 6] |= (uint64_t)1 << (l[i] & 63);
+        const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
+        LDIR_ASSERT(li < t->nlist);
+        const uint64_t bit = (uint64_t)1 << (li & 63);
+        if (seen[li >> 6] & bit) continue;
+        seen[li >> 6] |= bit;
+        const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
+        for (uint32_t i = 0; i < m; i++) mk->bits[l[i] >> 6] |= (uint64_t)1 << (l[i] & 63);
     }
+}
+
+/* Words of the patch bitmap and list offsets per circle (adaptive_marks layout). */
+static size_t adaptive_words(const adaptive_set *a, size_t seen_off[LOOKUP_MAX_CIRCLES + 1])
+{
+    const uint32_t nc = a->lut.ncircle;
+    LDIR_ASSERT(nc <= LOOKUP_MAX_CIRCLES);
+    seen_off[0] = 0;
+    for (uint32_t ci = 0; ci < nc; ci++)
+        seen_off[ci + 1] = seen_off[ci] + ((size_t)a->lut.circles[ci].nlist + 63) / 64;
+    return ((size_t)a->st.npatch + 63) / 64;
+}
+
+/* Is patch id culled by the grown frustum of c (planes pl), or without valid pixels? */
+static int adaptive_culled(const adaptive_set *a, const cam *c, const double pl[5][4], uint32_t id)
+{
+    const double *bx = a->box + 6 * (size_t)id;
+    return !(bx[0] <= bx[3]) || adaptive_box_out(c, pl, bx, bx + 3);
+}
+
+/* Size cov for a and clear it (an empty selection). */
+static int adaptive_cover_reset(const adaptive_set *a, adaptive_cover *cov, ldir_err *e)
+{
+    size_t off[LOOKUP_MAX_CIRCLES + 1];
+    const size_t pw = adaptive_words(a, off), words = pw + off[a->lut.ncircle];
+    if (cov->words != words || cov->np != a->st.npatch) {
+        adaptive_cover_free(cov);
+        cov->bits = ldir_calloc(words ? words : 1, sizeof *cov->bits);
+        cov->culled = ldir_calloc(a->st.npatch ? a->st.npatch : 1, sizeof *cov->culled);
+        if (!cov->bits || !cov->culled) {
+            adaptive_cover_free(cov);
+            return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for a selection's cover");
+        }
+        cov->words = words;
+        cov->np = a->st.npatch;
+    } else if (words) {
+        memset(cov->bits, 0, words * sizeof *cov->bits);
+    }
+    cov->nculled = 0;
+    return 0;
 }
 
 int adaptive_select(const adaptive_set *a, const cam *c, int guard, uint32_t *ids, uint32_t cap,
                     uint32_t *n, adaptive_stats *st, ldir_err *e)
 {
-    return adaptive_select_wide(a, c, guard, 0.0, 1.0, ids, cap, n, st, e);
+    return adaptive_select_cover(a, c, guard, 0.0, 1.0, ids, cap, n, st, NULL, e);
 }
 
 int adaptive_select_wide(const adaptive_set *a, const cam *c, int guard, double widen_deg,
                          double widen_ratio, uint32_t *ids, uint32_t cap, uint32_t *n,
-                         adaptive_stats *stp, ldir_err *e)
+                         adaptive_stats *st, ldir_err *e)
+{
+    return adaptive_select_cover(a, c, guard, widen_deg, widen_ratio, ids, cap, n, st, NULL, e);
+}
+
+int adaptive_select_cover(const adaptive_set *a, const cam *c, int guard, double widen_deg,
+                          double widen_ratio, uint32_t *ids, uint32_t cap, uint32_t *n,
+                          adaptive_stats *stp, adaptive_cover *cov, ldir_err *e)
 {
     adaptive_stats st0, *st = stp ? stp : &st0;
     memset(st, 0, sizeof *st);
@@ -183,6 +258,7 @@ int adaptive_select_wide(const adaptive_set *a, const cam *c, int guard, double 
     if (!(widen_deg >= 0.0 && widen_deg <= 180.0) || !(widen_ratio >= 1.0 && isfinite(widen_ratio)))
         return err_set(e, LDIR_EUSAGE, NULL, 0, "adaptive_select: bad widening %g deg, ratio %g",
                        widen_deg, widen_ratio);
+    if (cov && adaptive_cover_reset(a, cov, e)) return e ? e->code : 1;
     if (np == 0 || !(a->lo[0] <= a->hi[0])) return 0;
     double y_lo, y_hi;
     if (!adaptive_y_range(a, c, guard, &y_lo, &y_hi)) return 0;
@@ -190,10 +266,15 @@ int adaptive_select_wide(const adaptive_set *a, const cam *c, int guard, double 
     st->y_hi = y_hi;
     v3 o = cam_center(c);
     const double r = hypot(o.x, o.z), az = atan2(o.x, o.z);
-    /* union of the bands' lists: a bitmap, read back in ascending order */
-    uint64_t *bits = ldir_calloc(((size_t)np + 63) / 64, sizeof *bits);
+    /* union of the bands' lists: a bitmap, read back in ascending order; then the lists' bits
+     * (the cover's own block when one is asked for: it keeps both) */
+    adaptive_marks mk;
+    const size_t pw = adaptive_words(a, mk.seen_off);
+    uint64_t *bits = cov ? cov->bits : ldir_calloc(pw + mk.seen_off[a->lut.ncircle], sizeof *bits);
     if (!bits) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory selecting patches");
-    adaptive_mark(a, y_lo, y_hi, r, az, bits, &st->flags);
+    mk.bits = bits;
+    mk.seen = bits + pw;
+    adaptive_mark(a, y_lo, y_hi, r, az, &mk, &st->flags);
     if (a->frustum_only) /* diagnostics: every patch, the cull alone decides */
         for (uint32_t i = 0; i < np; i++) bits[i >> 6] |= (uint64_t)1 << (i & 63);
     if (widen_deg > 0.0 || widen_ratio > 1.0) {
@@ -208,24 +289,118 @@ int adaptive_select_wide(const adaptive_set *a, const cam *c, int guard, double 
         for (int i = 0; i <= nr; i++)
             for (int j = 0; j <= nth; j++)
                 adaptive_mark(a, y_lo, y_hi, nr ? r0 + (r1 - r0) * i / nr : r,
-                              nth ? az - A + 2.0 * A * j / nth : az, bits, &st->flags);
+                              nth ? az - A + 2.0 * A * j / nth : az, &mk, &st->flags);
     }
     double pl[5][4];
     adaptive_planes(c, guard, pl);
     uint32_t k = 0;
-    for (uint32_t w = 0; w < (np + 63) / 64; w++) {
+    for (size_t w = 0; w < pw; w++) {
         for (uint64_t m = bits[w]; m; m &= m - 1) {
-            uint32_t id = w * 64 + (uint32_t)__builtin_ctzll(m);
+            uint32_t id = (uint32_t)w * 64 + (uint32_t)__builtin_ctzll(m);
             st->listed++;
-            const double *bx = a->box + 6 * (size_t)id;
-            if (!(bx[0] <= bx[3]) || adaptive_box_out(c, pl, bx, bx + 3)) {
+            if (adaptive_culled(a, c, pl, id)) {
                 st->culled++;
+                if (cov) cov->culled[cov->nculled++] = id;
                 continue;
             }
             ids[k++] = id;
         }
     }
-    ldir_free(bits);
+    if (!cov) ldir_free(bits);
     *n = k;
     return 0;
+}
+
+/* Is id in the ascending list l[0..m)? */
+static int adaptive_in_list(const uint32_t *l, uint32_t m, uint32_t id)
+{
+    uint32_t lo = 0, hi = m;
+    while (lo < hi) {
+        uint32_t mid = lo + (hi - lo) / 2;
+        if (l[mid] < id) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < m && l[lo] == id;
+}
+
+/* own = adaptive_select(c), W = the covered selection, U_W its listed set, C_W = U_W \ W (culled
+ * at W's camera), U_c the lists c's query names. own is a subset of W iff every p in U_c outside
+ * W is culled at c, and U_c \ W = (U_c \ U_W) + (U_c n C_W): the first part lies in the lists W
+ * did not OR in (a list it did is inside U_W), the second is tested patch by patch (C_W is short). */
+int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam *c, int guard, int *yes,
+                    ldir_err *e)
+{
+    *yes = 1;
+    size_t off[LOOKUP_MAX_CIRCLES + 1];
+    const size_t pw = adaptive_words(a, off);
+    if (!cov || !cov->bits || cov->np != a->st.npatch || cov->words != pw + off[a->lut.ncircle])
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "adaptive_covers: the cover is not of this set");
+    if (guard < 0) guard = 0;
+    const uint32_t np = a->st.npatch;
+    double y_lo, y_hi;
+    if (np == 0 || !(a->lo[0] <= a->hi[0]) || !adaptive_y_range(a, c, guard, &y_lo, &y_hi))
+        return 0; /* c selects nothing */
+    const v3 o = cam_center(c);
+    lookup_result q;
+    lookup_query(&a->lut, y_lo, y_hi, hypot(o.x, o.z), atan2(o.x, o.z), &q);
+    double pl[5][4];
+    adaptive_planes(c, guard, pl);
+    const uint64_t *listed = cov->bits;
+    if (a->frustum_only) { /* U_c is every patch */
+        for (uint32_t p = 0; p < np && *yes; p++)
+            if (!(listed[p >> 6] >> (p & 63) & 1) && !adaptive_culled(a, c, pl, p)) *yes = 0;
+        for (uint32_t i = 0; i < cov->nculled && *yes; i++)
+            if (!adaptive_culled(a, c, pl, cov->culled[i])) *yes = 0;
+        return 0;
+    }
+    if (q.band0 >= q.band1) return 0; /* no list: U_c is empty */
+    const lookup_table *t = &a->lut.circles[q.circle];
+    LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
+    const uint64_t *seen = listed + pw + off[q.circle];
+    for (uint32_t b = q.band0; b < q.band1 && *yes; b++) {
+        const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
+        if (seen[li >> 6] >> (li & 63) & 1) continue;
+        const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
+        for (uint32_t i = 0; i < m && *yes; i++)
+            if (!(listed[l[i] >> 6] >> (l[i] & 63) & 1) && !adaptive_culled(a, c, pl, l[i])) *yes = 0;
+    }
+    for (uint32_t i = 0; i < cov->nculled && *yes; i++) {
+        const uint32_t p = cov->culled[i];
+        if (adaptive_culled(a, c, pl, p)) continue;
+        for (uint32_t b = q.band0; b < q.band1; b++) {
+            const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
+            if (adaptive_in_list(t->ids + t->list_off[li], t->list_off[li + 1] - t->list_off[li], p)) {
+                *yes = 0;
+                break;
+            }
+        }
+    }
+    return 0;
+}
+
+int adaptive_cover_copy(adaptive_cover *dst, const adaptive_cover *src, ldir_err *e)
+{
+    if (dst->words != src->words || dst->np != src->np) {
+        adaptive_cover_free(dst);
+        dst->bits = ldir_calloc(src->words ? src->words : 1, sizeof *dst->bits);
+        dst->culled = ldir_calloc(src->np ? src->np : 1, sizeof *dst->culled);
+        if (!dst->bits || !dst->culled) {
+            adaptive_cover_free(dst);
+            return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory copying a selection's cover");
+        }
+        dst->words = src->words;
+        dst->np = src->np;
+    }
+    if (src->words) memcpy(dst->bits, src->bits, src->words * sizeof *dst->bits);
+    if (src->nculled) memcpy(dst->culled, src->culled, src->nculled * sizeof *dst->culled);
+    dst->nculled = src->nculled;
+    return 0;
+}
+
+void adaptive_cover_free(adaptive_cover *cov)
+{
+    if (!cov) return;
+    ldir_free(cov->bits);
+    ldir_free(cov->culled);
+    memset(cov, 0, sizeof *cov);
 }

@@ -70,6 +70,32 @@ int adaptive_select(const adaptive_set *a, const cam *c, int guard, uint32_t *id
 int adaptive_select_wide(const adaptive_set *a, const cam *c, int guard, double widen_deg,
                          double widen_ratio, uint32_t *ids, uint32_t cap, uint32_t *n,
                          adaptive_stats *st, ldir_err *e);
+
+/* A selection's cover: what adaptive_covers needs to decide, without a selection of its own,
+ * whether another camera's set is a subset of it. Zero-initialise; adaptive_select_cover fills
+ * (and sizes) it; adaptive_cover_free frees it. Layout: bits = the listed patches (the union of
+ * the lookup lists, before the cull; ceil(npatch / 64) words), then per circle which lists were
+ * ORed in (ceil(nlist / 64) words each); culled[0..nculled) the listed ids the cull removed,
+ * ascending. */
+typedef struct adaptive_cover {
+    uint64_t *bits;
+    uint32_t *culled;      /* [np] */
+    uint32_t nculled;
+    size_t words;          /* of bits */
+    uint32_t np;           /* the set's patch count it was sized for */
+} adaptive_cover;
+
+/* adaptive_select_wide that also fills cov (may be NULL). */
+int adaptive_select_cover(const adaptive_set *a, const cam *c, int guard, double widen_deg,
+                          double widen_ratio, uint32_t *ids, uint32_t cap, uint32_t *n,
+                          adaptive_stats *st, adaptive_cover *cov, ldir_err *e);
+/* *yes = 1 iff adaptive_select(a, c, guard) is a subset of the selection cov was filled by
+ * (exactly: the same answer as selecting and comparing, at the cost of reading only the lookup
+ * lists that selection did not read). LDIR_EUSAGE if cov was not filled from a. */
+int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam *c, int guard, int *yes,
+                    ldir_err *e);
+int adaptive_cover_copy(adaptive_cover *dst, const adaptive_cover *src, ldir_err *e);
+void adaptive_cover_free(adaptive_cover *cov);
 void adaptive_close(adaptive_set *a);
 
 #endif

@@ -18,15 +18,15 @@ int frame_camera(const frame_renderer *r, long k, cam *c, ldir_err *e)
 
 /* wide: adaptive mode, the set of an LDI built at c (frame.h step 2); else c's own set. */
 static int frame_refs_sel(frame_renderer *r, const cam *c, int wide, frame_ref *refs, int cap,
-                          int *n, ldir_err *e)
+                          int *n, adaptive_cover *cov, ldir_err *e)
 {
     if (r->o.mode == FRAME_ADAPTIVE) {
         /* thesis 3.4.1: the lookup table's patches, culled to the LDI camera's frustum */
         uint32_t m;
         double wd = wide && r->o.regen_angle_deg > 0.0 ? r->o.regen_angle_deg : 0.0;
         double wr = wide && r->o.regen_angle_deg > 0.0 ? r->o.regen_dist_ratio : 1.0;
-        if (adaptive_select_wide(r->ad, c, r->o.guard, wd, wr, r->pids, r->ad->st.npatch, &m,
-                                 &r->ad_last, e))
+        if (adaptive_select_cover(r->ad, c, r->o.guard, wd, wr, r->pids, r->ad->st.npatch, &m,
+                                  &r->ad_last, cov, e))
             return e ? e->code : 1;
         if (m > (uint32_t)cap) return err_set(e, LDIR_ERANGE, NULL, 0, "%u references, at most %d", m, cap);
         for (uint32_t i = 0; i < m; i++) {
@@ -52,18 +52,51 @@ static int frame_refs_sel(frame_renderer *r, const cam *c, int wide, frame_ref *
 
 int frame_refs(frame_renderer *r, const cam *c, frame_ref *refs, int cap, int *n, ldir_err *e)
 {
-    return frame_refs_sel(r, c, 0, refs, cap, n, e);
+    return frame_refs_sel(r, c, 0, refs, cap, n, NULL, e);
 }
 
-/* Is every patch of a[0..na) in b[0..nb)? Both ascending by patch id. */
-static int frame_refs_subset(const frame_ref *a, int na, const frame_ref *b, int nb)
+/* The selection of frame k (wide as in frame_refs_sel), through the memo: copied into
+ * refs[r->maxrefs], *n of them; *as (may be NULL) gets the adaptive stats. One frame's sets are
+ * asked for up to three times per run (frame_run_start's candidates and checks, frame_key, the
+ * build), each lookup costs a selection, so this keeps the scan at about one selection per frame
+ * and one wide selection per run; the sets, hence the schedule and the pixels, are unchanged. */
+static int frame_sel(frame_renderer *r, long k, int wide, frame_ref *refs, int *n, adaptive_stats *as,
+                     adaptive_cover *cov, ldir_err *e)
 {
-    int j = 0;
-    for (int i = 0; i < na; i++) {
-        while (j < nb && b[j].patch < a[i].patch) j++;
-        if (j == nb || b[j].patch != a[i].patch) return 0;
+    const int want_cov = wide && r->o.mode == FRAME_ADAPTIVE;
+    frame_memo *m = NULL, *old = &r->memo[0];
+    for (int i = 0; i < FRAME_MEMO && !m; i++) {
+        if (r->memo[i].k == k && r->memo[i].wide == wide) m = &r->memo[i];
+        else if (r->memo[i].stamp < old->stamp) old = &r->memo[i];
     }
-    return 1;
+    if (!m) {
+        cam c;
+        int got;
+        m = old;
+        m->k = -1;
+        if (frame_camera(r, k, &c, e)) return e ? e->code : 1;
+        if (frame_refs_sel(r, &c, wide, refs, r->maxrefs, &got, want_cov ? &m->cov : NULL, e))
+            return e ? e->code : 1;
+        if (got > m->cap) {
+            frame_ref *g = ldir_malloc((size_t)got * sizeof *g);
+            if (!g) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory remembering a selection");
+            ldir_free(m->refs);
+            m->refs = g;
+            m->cap = got;
+        }
+        if (got) memcpy(m->refs, refs, (size_t)got * sizeof *refs);
+        m->k = k;
+        m->wide = wide;
+        m->n = got;
+        m->as = r->ad_last;
+    } else if (m->n) {
+        memcpy(refs, m->refs, (size_t)m->n * sizeof *refs);
+    }
+    m->stamp = ++r->memo_clock;
+    *n = m->n;
+    if (as) *as = m->as;
+    if (cov && want_cov) return adaptive_cover_copy(cov, &m->cov, e);
+    return 0;
 }
 
 static double frame_angle_deg(v3 a, v3 b)
@@ -112,13 +145,20 @@ static v3 frame_centre(const frame_renderer *r, const cam *c)
     return v3_make(0.0, ci >= 0 ? r->ds->circles[ci].height : 0.0, 0.0);
 }
 
-/* Does the LDI of key camera kc (reference set W, nw of them) draw a frame at camera c with its
- * own references own[0..n)? Baseline modes: the same references; adaptive: a subset (frame.h). */
-static int frame_covers(const frame_renderer *r, const cam *kc, const frame_ref *W, int nw, const cam *c,
-                        const frame_ref *own, int n)
+/* Does the LDI of key camera kc (reference set W, nw of them; adaptive: its cover) draw frame i
+ * (camera c)? Baseline modes: i's references are W; adaptive: a subset (frame.h), decided from the
+ * cover (adaptive_covers: the same answer as selecting i's set and comparing, without the
+ * selection). *yes = the answer. */
+static int frame_covers(frame_renderer *r, const cam *kc, const frame_ref *W, int nw,
+                        const adaptive_cover *cov, long i, const cam *c, int *yes, ldir_err *e)
 {
+    *yes = 0;
     if (frame_moved(&r->o, frame_centre(r, kc), kc, c)) return 0;
-    return r->o.mode == FRAME_ADAPTIVE ? frame_refs_subset(own, n, W, nw) : frame_refs_equal(own, n, W, nw);
+    if (r->o.mode == FRAME_ADAPTIVE) return adaptive_covers(r->ad, cov, c, r->o.guard, yes, e);
+    int n;
+    if (frame_sel(r, i, 0, r->tmp_refs, &n, NULL, NULL, e)) return e ? e->code : 1;
+    *yes = frame_refs_equal(r->tmp_refs, n, W, nw);
+    return 0;
 }
 
 /* Start a run at frame s (frame.h step 2): its key is the last frame m >= s such that the LDI at
@@ -128,11 +168,9 @@ static int frame_covers(const frame_renderer *r, const cam *kc, const frame_ref 
  * Only cameras and selections are computed here. */
 static int frame_run_start(frame_renderer *r, long s, ldir_err *e)
 {
-    cam cs;
-    if (frame_camera(r, s, &cs, e)) return e ? e->code : 1;
-    if (frame_refs_sel(r, &cs, 1, r->scan_refs, r->maxrefs, &r->scan_n, e)) return e ? e->code : 1;
-    r->scan_cam = cs;
     long m = s;
+    cam cm; /* the key's camera */
+    if (frame_camera(r, s, &cm, e)) return e ? e->code : 1;
     for (long j = s + 1; j < r->path->nframes && r->o.regen_angle_deg >= 0.0; j++) {
         cam cj, ci;
         if (frame_camera(r, j, &cj, e)) return e ? e->code : 1;
@@ -142,21 +180,19 @@ static int frame_run_start(frame_renderer *r, long s, ldir_err *e)
             ok = !frame_moved(&r->o, frame_centre(r, &cj), &cj, &ci);
         }
         if (!ok) break;
-        int nw, n;
-        if (frame_refs_sel(r, &cj, 1, r->cand_refs, r->maxrefs, &nw, e)) return e ? e->code : 1;
+        int nw;
+        if (frame_sel(r, j, 1, r->cand_refs, &nw, NULL, &r->cand_cov, e)) return e ? e->code : 1;
         for (long i = s; i <= j && ok; i++) {
             if (frame_camera(r, i, &ci, e)) return e ? e->code : 1;
-            if (frame_refs_sel(r, &ci, 0, r->tmp_refs, r->maxrefs, &n, e)) return e ? e->code : 1;
-            ok = frame_covers(r, &cj, r->cand_refs, nw, &ci, r->tmp_refs, n);
+            if (frame_covers(r, &cj, r->cand_refs, nw, &r->cand_cov, i, &ci, &ok, e)) return e ? e->code : 1;
         }
         if (!ok) break;
         m = j;
-        r->scan_cam = cj;
-        frame_ref *t = r->scan_refs; /* the candidate's set becomes the run's */
-        r->scan_refs = r->cand_refs;
-        r->cand_refs = t;
-        r->scan_n = nw;
+        cm = cj;
     }
+    /* the key's set (the last candidate's, usually still in the memo) */
+    if (frame_sel(r, m, 1, r->scan_refs, &r->scan_n, NULL, &r->scan_cov, e)) return e ? e->code : 1;
+    r->scan_cam = cm;
     r->run_s = s;
     r->scan_key = m;
     r->scan_j = m;
@@ -175,10 +211,11 @@ int frame_key(frame_renderer *r, long k, long *key, ldir_err *e)
     while (r->scan_j < k) {
         long j = r->scan_j + 1;
         cam c;
-        int n;
+        int yes;
         if (frame_camera(r, j, &c, e)) return e ? e->code : 1;
-        if (frame_refs_sel(r, &c, 0, r->tmp_refs, r->maxrefs, &n, e)) return e ? e->code : 1;
-        if (frame_covers(r, &r->scan_cam, r->scan_refs, r->scan_n, &c, r->tmp_refs, n)) {
+        if (frame_covers(r, &r->scan_cam, r->scan_refs, r->scan_n, &r->scan_cov, j, &c, &yes, e))
+            return e ? e->code : 1;
+        if (yes) {
             r->scan_j = j;
         } else if (frame_run_start(r, j, e)) {
             return e ? e->code : 1;
@@ -193,11 +230,12 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
     double t0 = now_seconds();
     cam kc, lc;
     int n;
+    adaptive_stats as;
     if (frame_camera(r, key, &kc, e)) return e ? e->code : 1;
-    if (frame_refs_sel(r, &kc, 1, r->tmp_refs, r->maxrefs, &n, e)) return e ? e->code : 1;
+    if (frame_sel(r, key, 1, r->tmp_refs, &n, &as, NULL, e)) return e ? e->code : 1;
     if (r->o.mode == FRAME_ADAPTIVE) {
-        st->listed = r->ad_last.listed;
-        st->culled = r->ad_last.culled;
+        st->listed = as.listed;
+        st->culled = as.culled;
     }
     double t1 = now_seconds();
     size_t nn = (size_t)(n > 0 ? n : 1);
@@ -251,27 +289,31 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
     return rc;
 }
 
+/* Holes and the covered pixels' bounding box in one pass: every covered pixel lies in the box,
+ * so the holes inside it are its area minus the covered count. */
 static void frame_count(const frame_renderer *r, const warp_out *f, frame_stats *st)
 {
     int i0 = f->w, i1 = -1, j0 = f->h, j1 = -1;
-    size_t holes = 0;
-    for (int j = 0; j < f->h; j++)
-        for (int i = 0; i < f->w; i++) {
-            if (f->a[(size_t)j * (size_t)f->w + (size_t)i] > 0.0f) {
-                if (i < i0) i0 = i;
-                if (i > i1) i1 = i;
-                if (j < j0) j0 = j;
-                if (j > j1) j1 = j;
-            } else {
-                holes++;
+    size_t covered = 0;
+    for (int j = 0; j < f->h; j++) {
+        const float *a = f->a + (size_t)j * (size_t)f->w;
+        int lo = -1, hi = -1;
+        size_t c = 0;
+        for (int i = 0; i < f->w; i++)
+            if (a[i] > 0.0f) {
+                if (lo < 0) lo = i;
+                hi = i;
+                c++;
             }
-        }
-    size_t hb = 0;
-    for (int j = j0; j <= j1; j++)
-        for (int i = i0; i <= i1; i++)
-            if (!(f->a[(size_t)j * (size_t)f->w + (size_t)i] > 0.0f)) hb++;
-    st->holes = holes;
-    st->holes_bbox = hb;
+        if (!c) continue;
+        covered += c;
+        if (lo < i0) i0 = lo;
+        if (hi > i1) i1 = hi;
+        if (j < j0) j0 = j;
+        j1 = j;
+    }
+    st->holes = (size_t)f->w * (size_t)f->h - covered;
+    st->holes_bbox = covered ? (size_t)(i1 - i0 + 1) * (size_t)(j1 - j0 + 1) - covered : 0;
     size_t used = r->L.stats.pixels_used; /* counted by ldi_build: no pass over the LDI a frame */
     st->samples = r->L.n;
     st->layers_max = r->L.stats.max_layers_seen;
@@ -370,6 +412,12 @@ void frame_free(frame_renderer *r)
     ldir_free(r->tmp_refs);
     ldir_free(r->cand_refs);
     ldir_free(r->pids);
+    for (int i = 0; i < FRAME_MEMO; i++) {
+        ldir_free(r->memo[i].refs);
+        adaptive_cover_free(&r->memo[i].cov);
+    }
+    adaptive_cover_free(&r->scan_cov);
+    adaptive_cover_free(&r->cand_cov);
     adaptive_close(&r->own_ad);
     if (r->mesh) meshmode_destroy(r->mesh);
     splat_lut_free(&r->lut);
@@ -407,6 +455,7 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     r->path = p;
     r->scan_j = -1;
     r->ldi_key = -1;
+    for (int i = 0; i < FRAME_MEMO; i++) r->memo[i].k = -1;
     cam c;
     if (frame_camera(r, 0, &c, e)) return e ? e->code : 1;
     r->w = c.w;

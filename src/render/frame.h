@@ -29,7 +29,9 @@
  *     come after k. It depends only on the path and the dataset, never on which frames were
  *     rendered before, so any frame range gives the same pixels as the whole path. (The scan
  *     resumes from the last frame asked when frames come in increasing order: cameras and
- *     selection only, cheap.);
+ *     selection only, cheap: the last FRAME_MEMO selections are remembered by frame, and in
+ *     adaptive mode "j's list is a subset" is decided from the key's adaptive_cover without
+ *     selecting j's list, adaptive_covers: about one wide selection per run.);
  *  3. the LDI: camera = key frame's camera grown by a guard band (ldi_cam_guard), built from the key
  *     frame's references (ldi_build); rebuilt only when key(k) changes. Adaptive mode builds it
  *     from adaptive_select_wide at the key camera, widened by the regeneration thresholds (angle,
@@ -128,6 +130,19 @@ typedef struct frame_stats {
     long key;              /* the key frame whose LDI drew this frame */
 } frame_stats;
 
+/* Selections remembered by frame (the schedule scan asks for the same frame's set several times:
+ * frame.c). A selection is a pure function of the frame's camera, so a remembered one is exact. */
+#define FRAME_MEMO 8
+typedef struct frame_memo {
+    long k;                /* frame (-1: empty) */
+    int wide;              /* 1: the set of an LDI built at frame k, 0: frame k's own */
+    int n, cap;            /* references held, capacity of refs */
+    unsigned long stamp;   /* last use (least recently used goes first) */
+    adaptive_stats as;     /* adaptive mode: the selection's stats */
+    frame_ref *refs;       /* [cap] */
+    adaptive_cover cov;    /* adaptive mode, wide: its cover (adaptive.h) */
+} frame_memo;
+
 typedef struct frame_renderer {
     const dataset *ds;
     const campath *path;
@@ -158,6 +173,9 @@ typedef struct frame_renderer {
     crack_buf crack;       /* its scratch (fill) */
     recon_buf rb;          /* RECON_BLEND's scratch */
     adaptive_stats ad_last; /* of the last adaptive_select in frame_refs */
+    frame_memo memo[FRAME_MEMO];
+    unsigned long memo_clock;
+    adaptive_cover scan_cov, cand_cov; /* adaptive: covers of scan_refs and cand_refs */
 } frame_renderer;
 
 /* Errors: LDIR_EUSAGE (bad options),

@@ -50,15 +50,24 @@ void warp_out_free(warp_out *o)
     memset(o, 0, sizeof *o);
 }
 
+/* The frame constants a kernel's inner loop reads, copied out of the plan: the stores into src
+ * (uint32_t) may alias an int such as the plan's ow, so a compiler must reload and convert fields
+ * it reads through a pointer after every store; locals it keeps in registers. */
+typedef struct warp_k {
+    double t03, t13, t23; /* T[:,3], times delta (eq. 3.6) */
+    double owd, ohd;      /* output size for the range test */
+    size_t ow;            /* output row stride */
+} warp_k;
+
 /* One sample: eq. 3.6 and the divide. trace != NULL records (u, v) instead of drawing. */
-static inline __attribute__((always_inline)) void warp_sample(const warp_setup *S, const ldi *L, uint32_t k,
+static inline __attribute__((always_inline)) void warp_sample(const warp_k K, const float *disp, uint32_t k,
                                                               double s0, double s1, double s2,
                                                               uint32_t *src, float *zb, double *trace)
 {
-    double dl = L->disp[k];
-    double h0 = s0 + dl * S->T[0][3];
-    double h1 = s1 + dl * S->T[1][3];
-    double h2 = s2 + dl * S->T[2][3];
+    double dl = disp[k];
+    double h0 = s0 + dl * K.t03;
+    double h1 = s1 + dl * K.t13;
+    double h2 = s2 + dl * K.t23;
     if (!(h2 > 0)) { /* behind the output camera (w <= 0): skip */
         if (trace) trace[2 * (size_t)k] = trace[2 * (size_t)k + 1] = NAN;
         return;
@@ -71,8 +80,8 @@ static inline __attribute__((always_inline)) void warp_sample(const warp_setup *
         return;
     }
     /* The comparisons reject NaN and inf (h2 subnormal makes inv inf), so (int) is safe. */
-    if (u >= 0 && u < S->ow && v >= 0 && v < S->oh) {
-        size_t p = (size_t)(int)v * (size_t)S->ow + (size_t)(int)u;
+    if (u >= 0 && u < K.owd && v >= 0 && v < K.ohd) {
+        size_t p = (size_t)(int)v * K.ow + (size_t)(int)u;
         src[p] = k;
         zb[p] = (float)h2; /* Z = h2 / delta = h2 * depth: finished in the resolve, for winners only */
     }
@@ -80,10 +89,16 @@ static inline __attribute__((always_inline)) void warp_sample(const warp_setup *
 
 /* One sheet: rows y0, y0 + ys, ... (excluding y1), columns likewise; ys, xs = +-1. */
 static inline __attribute__((always_inline)) void warp_sheet(const warp_setup *S, const ldi *L, int y0, int y1,
-                                                             int ys, int x0, int x1, int xs, uint32_t *src,
-                                                             float *zb, double *trace)
+                                                             int ys, int x0, int x1, int xs,
+                                                             uint32_t *restrict src, float *restrict zb,
+                                                             double *restrict trace)
 {
     const double(*T)[4] = S->T;
+    const warp_k K = {.t03 = T[0][3], .t13 = T[1][3], .t23 = T[2][3], .owd = S->ow, .ohd = S->oh,
+                      .ow = (size_t)S->ow};
+    const float *disp = L->disp;
+    const uint32_t *off0 = L->off;
+    const size_t lw = (size_t)L->w;
     double i0 = xs * T[0][0], i1 = xs * T[1][0], i2 = xs * T[2][0]; /* Xiner, eq. 3.7 */
     for (int y = y0; y != y1; y += ys) {
         int xa = x0, xb = x1;
@@ -93,16 +108,16 @@ static inline __attribute__((always_inline)) void warp_sheet(const warp_setup *S
         double s0 = T[0][0] * xc + T[0][1] * yc + T[0][2];
         double s1 = T[1][0] * xc + T[1][1] * yc + T[1][2];
         double s2 = T[2][0] * xc + T[2][1] * yc + T[2][2];
-        const uint32_t *off = L->off + (size_t)y * (size_t)L->w;
+        const uint32_t *off = off0 + (size_t)y * lw;
         for (int x = xa; x != xb; x += xs, s0 += i0, s1 += i1, s2 += i2) {
             uint32_t k0 = off[x], k1 = off[x + 1];
             if (k0 == k1) continue;
             /* Output depth of layer d is s2 * d + T[2][3]: increasing in LDI depth iff s2 > 0, so
              * back to front in output depth is far-to-near storage order then, near-to-far else. */
             if (s2 > 0) {
-                for (uint32_t k = k1; k-- > k0;) warp_sample(S, L, k, s0, s1, s2, src, zb, trace);
+                for (uint32_t k = k1; k-- > k0;) warp_sample(K, disp, k, s0, s1, s2, src, zb, trace);
             } else {
-                for (uint32_t k = k0; k < k1; k++) warp_sample(S, L, k, s0, s1, s2, src, zb, trace);
+                for (uint32_t k = k0; k < k1; k++) warp_sample(K, disp, k, s0, s1, s2, src, zb, trace);
             }
         }
     }

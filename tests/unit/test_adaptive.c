@@ -354,10 +354,237 @@ static void test_cache_rules(void **st)
     cache_free(&c);
 }
 
+/* The test's own frustum cull (adaptive.h step 3, from camera.h's projection u = fx x / z + cx):
+ * the box is out if all 8 corners are on the outer side of one of the five planes. */
+static int box_out(const adaptive_set *a, const cam *c, int g, uint32_t id)
+{
+    const double *b = a->box + 6 * (size_t)id;
+    if (!(b[0] <= b[3])) return 1;
+    int out[5] = {1, 1, 1, 1, 1};
+    for (int k = 0; k < 8; k++) {
+        v3 q = m4_mul_point(c->w2c, v3_make(b[k & 1 ? 3 : 0], b[k & 2 ? 4 : 1], b[k & 4 ? 5 : 2]));
+        out[0] &= c->fx * q.x + (c->cx + g) * q.z < 0;
+        out[1] &= -c->fx * q.x + (c->w + g - c->cx) * q.z < 0;
+        out[2] &= c->fy * q.y + (c->cy + g) * q.z < 0;
+        out[3] &= -c->fy * q.y + (c->h + g - c->cy) * q.z < 0;
+        out[4] &= q.z - ADAPTIVE_NEAR < 0;
+    }
+    return out[0] | out[1] | out[2] | out[3] | out[4];
+}
+
+/* adaptive_select is exactly the union of the lists of every band its y-range touches at the
+ * camera's cell, every list counted however often it repeats, minus the test's own cull; the
+ * cameras are chosen so that lists repeat across bands (the selection reads each list once). */
+static void test_select_union(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    adaptive_set a;
+    assert_int_equal(adaptive_open(&a, &ds, &e), 0);
+    const uint32_t np = a.st.npatch;
+    uint32_t *ids = calloc(np, sizeof *ids);
+    unsigned char *in = calloc(np, 1);
+    assert_non_null(ids);
+    assert_non_null(in);
+    long repeats = 0, culled = 0;
+    for (int t = 0; t < 12; t++) {
+        cam c;
+        const int g = t % 3 * 4;
+        assert_int_equal(cam_turntable(&c, 2.6 + 0.1 * (t % 5), 0.3 + 0.05 * (t % 4), 30.0 * t,
+                                       t % 2 ? 25 : 45, 80, 60, &e), 0);
+        uint32_t n;
+        adaptive_stats as;
+        assert_int_equal(adaptive_select(&a, &c, g, ids, np, &n, &as, &e), 0);
+        memset(in, 0, np);
+        const v3 o = cam_center(&c);
+        lookup_result q;
+        lookup_query_xz(&a.lut, as.y_lo, as.y_hi, o.x, o.z, &q);
+        const uint32_t *prev[1024];
+        uint32_t nprev = 0;
+        for (uint32_t b = q.band0; b < q.band1; b++) {
+            uint32_t m;
+            const uint32_t *l = lookup_list(&a.lut, &q, b, &m);
+            for (uint32_t i = 0; i < nprev; i++) repeats += m && prev[i] == l;
+            if (nprev < 1024) prev[nprev++] = l;
+            for (uint32_t i = 0; i < m; i++) in[l[i]] = 1;
+        }
+        uint32_t k = 0;
+        for (uint32_t p = 0; p < np; p++) {
+            if (!in[p]) continue;
+            if (box_out(&a, &c, g, p)) {
+                culled++;
+                continue;
+            }
+            assert_true(k < n);
+            assert_int_equal(ids[k], p);
+            k++;
+        }
+        assert_int_equal(k, n);
+        assert_int_equal(as.listed - as.culled, n);
+    }
+    print_message("lists repeated across bands: %ld; culled %ld\n", repeats, culled);
+    assert_true(repeats > 0);
+    assert_true(culled > 0);
+    free(ids);
+    free(in);
+    adaptive_close(&a);
+}
+
+/* Is every id of a[0..na) in b[0..nb)? Both ascending (adaptive.h). */
+static int subset(const uint32_t *a, uint32_t na, const uint32_t *b, uint32_t nb)
+{
+    uint32_t j = 0;
+    for (uint32_t i = 0; i < na; i++) {
+        if (i) assert_true(a[i - 1] < a[i]);
+        while (j < nb && b[j] < a[i]) j++;
+        if (j == nb || b[j] != a[i]) return 0;
+    }
+    return 1;
+}
+
+/* adaptive_covers gives the answer of selecting and comparing, for key cameras with and without
+ * widening (and one zoomed in, so its cull removes listed patches) against cameras near and far,
+ * both with the lookup and with frustum_only. */
+static void test_covers_exact(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    adaptive_set a;
+    assert_int_equal(adaptive_open(&a, &ds, &e), 0);
+    const uint32_t np = a.st.npatch;
+    uint32_t *wid = calloc(np, sizeof *wid), *own = calloc(np, sizeof *own);
+    assert_non_null(wid);
+    assert_non_null(own);
+    long yes = 0, no = 0, with_culled = 0;
+    for (int fo = 0; fo < 2; fo++) {
+        a.frustum_only = fo;
+        for (int t = 0; t < 6; t++) {
+            cam kc;
+            const double kaz = 60.0 * t + 7, kfov = t == 2 ? 12 : 35;
+            assert_int_equal(cam_turntable(&kc, 3.0, 0.5, kaz, kfov, 80, 60, &e), 0);
+            adaptive_cover cov = {0};
+            uint32_t nw;
+            const double wd = t % 2 ? 5.0 : 0.0, wr = t % 2 ? 1.05 : 1.0;
+            assert_int_equal(adaptive_select_cover(&a, &kc, 4, wd, wr, wid, np, &nw, NULL, &cov, &e), 0);
+            uint32_t nw2;
+            assert_int_equal(adaptive_select_wide(&a, &kc, 4, wd, wr, own, np, &nw2, NULL, &e), 0);
+            assert_int_equal(nw, nw2); /* the cover changes nothing */
+            assert_memory_equal(wid, own, nw * sizeof *wid);
+            with_culled += cov.nculled > 0;
+            for (int d = -4; d <= 8; d++) {
+                cam c;
+                if (d <= 4) {
+                    assert_int_equal(cam_turntable(&c, 3.0 + 0.04 * (d % 3), 0.5 + 0.02 * d, kaz + 2.5 * d * d,
+                                                   d == 1 ? 15 : 35, 80, 60, &e), 0);
+                } else { /* the key's own centre and cell, its image shifted sideways: what it culled
+                          * comes into view while every list it reads was read by the key */
+                    c = kc;
+                    c.cx += (d % 2 ? 1 : -1) * 12.0 * (d - 4);
+                }
+                uint32_t n;
+                assert_int_equal(adaptive_select(&a, &c, 4, own, np, &n, NULL, &e), 0);
+                int want = subset(own, n, wid, nw), got = -1;
+                assert_int_equal(adaptive_covers(&a, &cov, &c, 4, &got, &e), 0);
+                assert_int_equal(got, want);
+                yes += want;
+                no += !want;
+            }
+            adaptive_cover_free(&cov);
+        }
+    }
+    a.frustum_only = 0;
+    print_message("covers: %ld yes, %ld no, %ld keys with culled patches\n", yes, no, with_culled);
+    assert_true(yes > 5);
+    assert_true(no > 5);
+    assert_true(with_culled > 0);
+    /* a cover of another set is refused */
+    adaptive_cover bad = {0};
+    int y;
+    cam c;
+    assert_int_equal(cam_turntable(&c, 3.0, 0.5, 0, 35, 80, 60, &e), 0);
+    assert_int_equal(adaptive_covers(&a, &bad, &c, 4, &y, &e), LDIR_EUSAGE);
+    free(wid);
+    free(own);
+    adaptive_close(&a);
+}
+
+/* The schedule (frame.h step 2) rebuilt from its definition with the public selections, on a slow
+ * orbit whose runs are longer than the renderer's memo of selections (FRAME_MEMO): frame_key
+ * agrees frame by frame, asked in order and backwards. */
+static void test_schedule_definition(void **st)
+{
+    (void)st;
+    campath p;
+    load_path(&p, "res 96 72\nfov 40\norbit radius 2.8 height 0.45 from 20 step 0.5 frames 40\n");
+    frame_opts o = {.mode = FRAME_ADAPTIVE};
+    ldir_err e = {0};
+    frame_renderer r;
+    assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
+    const long N = p.nframes;
+    const uint32_t np = r.ad->st.npatch;
+    const int g = r.o.guard;
+    const double wd = r.o.regen_angle_deg, wr = r.o.regen_dist_ratio;
+    uint32_t *wide = calloc((size_t)N * np, sizeof *wide), *own = calloc((size_t)N * np, sizeof *own);
+    uint32_t *nwide = calloc((size_t)N, sizeof *nwide), *nown = calloc((size_t)N, sizeof *nown);
+    cam *cs = calloc((size_t)N, sizeof *cs);
+    long *key = calloc((size_t)N, sizeof *key);
+    assert_true(wide && own && nwide && nown && cs && key);
+    for (long k = 0; k < N; k++) {
+        assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
+        assert_int_equal(adaptive_select_wide(r.ad, &cs[k], g, wd, wr, wide + k * np, np, &nwide[k], NULL, &e), 0);
+        assert_int_equal(adaptive_select(r.ad, &cs[k], g, own + k * np, np, &nown[k], NULL, &e), 0);
+    }
+    const v3 centre = v3_make(0, ds.circles[0].height, 0);
+    /* does the LDI of frame m draw frame i? */
+#define COVERS(m, i) (!frame_moved(&r.o, centre, &cs[m], &cs[i]) && \
+                      subset(own + (i) * np, nown[i], wide + (m) * np, nwide[m]))
+    long s = 0, longest = 0;
+    while (s < N) {
+        long m = s;
+        for (long j = s + 1; j < N; j++) {
+            int ok = 1;
+            for (long i = s; i <= j && ok; i++) ok = COVERS(j, i);
+            if (!ok) break;
+            m = j;
+        }
+        long t = m + 1;
+        while (t < N && COVERS(m, t)) t++;
+        for (long i = s; i < t; i++) key[i] = m;
+        if (t - s > longest) longest = t - s;
+        s = t;
+    }
+#undef COVERS
+    assert_true(ds.ncircles == 1);
+    assert_true(longest > FRAME_MEMO); /* the memo is exercised past its size */
+    for (long k = 0; k < N; k++) {
+        long got;
+        assert_int_equal(frame_key(&r, k, &got, &e), 0);
+        assert_int_equal(got, key[k]);
+    }
+    frame_free(&r);
+    assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
+    for (long k = N - 1; k >= 0; k--) {
+        long got;
+        assert_int_equal(frame_key(&r, k, &got, &e), 0);
+        assert_int_equal(got, key[k]);
+    }
+    frame_free(&r);
+    free(wide);
+    free(own);
+    free(nwide);
+    free(nown);
+    free(cs);
+    free(key);
+    path_free(&p);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_select_visible),
+        cmocka_unit_test(test_select_union),
+        cmocka_unit_test(test_covers_exact),
+        cmocka_unit_test(test_schedule_definition),
         cmocka_unit_test(test_adaptive_schedule_and_cache),
         cmocka_unit_test(test_adaptive_reproduces_view),
         cmocka_unit_test(test_cache_rules),

@@ -198,6 +198,68 @@ static void test_key_runs(void **st)
     path_free(&p);
 }
 
+/* The baseline schedule (frame.h step 2) rebuilt from its definition with frame_refs and
+ * frame_moved, on a slow orbit whose runs are longer than the renderer's memo of selections
+ * (FRAME_MEMO) and whose dense reference set changes: frame_key agrees, in order and backwards. */
+static void test_schedule_definition(void **st)
+{
+    (void)st;
+    campath p;
+    load_path(&p, "res 40 30\nfov 30\norbit radius 3.2 height 0.5 from 10 step 0.75 frames 48\n");
+    int changes = 0;
+    for (int mode = FRAME_SPARSE; mode <= FRAME_DENSE; mode++) {
+        frame_opts o = {.mode = mode};
+        ldir_err e = {0};
+        frame_renderer r;
+        assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
+        enum { N = 48 };
+        static frame_ref refs[N][64];
+        int n[N];
+        cam cs[N];
+        long key[N];
+        for (long k = 0; k < N; k++) {
+            assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
+            assert_int_equal(frame_refs(&r, &cs[k], refs[k], 64, &n[k], &e), 0);
+        }
+        const v3 centre = v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0);
+#define COVERS(m, i) (!frame_moved(&r.o, centre, &cs[m], &cs[i]) && n[m] == n[i] && \
+                      !memcmp(refs[m], refs[i], (size_t)n[i] * sizeof refs[i][0]))
+        long s = 0, longest = 0;
+        while (s < N) {
+            long m = s;
+            for (long j = s + 1; j < N; j++) {
+                int ok = 1;
+                for (long i = s; i <= j && ok; i++) ok = COVERS(j, i);
+                if (!ok) break;
+                m = j;
+            }
+            long t = m + 1;
+            while (t < N && COVERS(m, t)) t++;
+            for (long i = s; i < t; i++) key[i] = m;
+            if (t - s > longest) longest = t - s;
+            changes += t < N && !frame_moved(&r.o, centre, &cs[m], &cs[t]);
+            s = t;
+        }
+#undef COVERS
+        assert_true(longest > FRAME_MEMO); /* the memo is exercised past its size */
+        for (long k = 0; k < N; k++) {
+            long got;
+            assert_int_equal(frame_key(&r, k, &got, &e), 0);
+            assert_int_equal(got, key[k]);
+        }
+        frame_free(&r);
+        assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
+        for (long k = N - 1; k >= 0; k--) {
+            long got;
+            assert_int_equal(frame_key(&r, k, &got, &e), 0);
+            assert_int_equal(got, key[k]);
+        }
+        frame_free(&r);
+    }
+    assert_true(changes > 0); /* some run ends on a reference change (dense), not a move */
+    path_free(&p);
+}
+
 static void test_moved(void **st)
 {
     (void)st;
@@ -310,6 +372,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_schedule_pure), cmocka_unit_test(test_key_runs),
+        cmocka_unit_test(test_schedule_definition),
         cmocka_unit_test(test_moved),         cmocka_unit_test(test_dense_reproduces_view),
         cmocka_unit_test(test_init_errors),
     };
