@@ -92,8 +92,9 @@ fuzz: deps
 golden: deps $(BIN)
 	@sh scripts/make-golden.sh $(BIN)
 
-# Issue 5's behavioural targets (adaptive holes < 0.1%, ...) on the golden set: not yet all met,
-# so not yet part of make test.
+# Issue 5's behavioural targets on the golden set: make test checks the three that are met
+# (adaptive holes, sparse >= 5x adaptive holes, splat fewer holes than sparse); this target also
+# runs the two that are not met yet (adaptive PSNR >= dense - 0.5 dB, wrong surface < 1 %).
 behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)

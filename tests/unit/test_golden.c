@@ -546,10 +546,15 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fresh_finite),
         cmocka_unit_test(test_fresh_match_goldens),
     };
+    /* Issue 5's behaviour checks that the method meets: they run with every fresh render (make
+     * test). The two it does not meet yet (see the issue's note) run on demand, `make behaviour`,
+     * until they do; then they move up here. */
     const struct CMUnitTest behaviour[] = {
         cmocka_unit_test(test_behaviour_adaptive_holes),
         cmocka_unit_test(test_behaviour_sparse_holes),
         cmocka_unit_test(test_behaviour_splat_holes),
+    };
+    const struct CMUnitTest behaviour_open[] = {
         cmocka_unit_test(test_behaviour_adaptive_psnr),
         cmocka_unit_test(test_behaviour_adaptive_wrong_surface),
     };
@@ -557,13 +562,12 @@ int main(int argc, char **argv)
     /* two groups, so that the report separates "pixels changed" from "the method misbehaves" */
     int r = cmocka_run_group_tests_name("golden regression (fresh renders)", regression, NULL,
                                        image_cache_free);
-    /* Issue 5's targets are not all met yet (see the issue's note): they run on demand,
-     * `make behaviour`, until they are; then this gate goes and they join make test. */
-    const char *bh = getenv("LDIR_GOLDEN_BEHAVIOUR");
-    int b = 0;
-    if (bh && *bh)
-        b = cmocka_run_group_tests_name("behaviour, issue 5 (fresh renders vs truth)", behaviour, NULL,
+    int b = cmocka_run_group_tests_name("behaviour, issue 5 (fresh renders vs truth)", behaviour, NULL,
                                         image_cache_free);
+    const char *bh = getenv("LDIR_GOLDEN_BEHAVIOUR");
+    if (bh && *bh)
+        b += cmocka_run_group_tests_name("behaviour, issue 5, not met yet", behaviour_open, NULL,
+                                         image_cache_free);
     if (r) fprintf(stderr, "test_golden: %d regression test(s) failed: pixels differ from tests/golden/\n", r);
     if (b) fprintf(stderr, "test_golden: %d behaviour assertion(s) failed (issue 5)\n", b);
     return r || b;
