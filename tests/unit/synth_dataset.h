@@ -17,6 +17,7 @@
  *   static const synth_scene S = {synth_rods_cast, synth_rods_rgb_bands};
  *   synth_opts o = synth_rods_capture(16, &S);     // or fill in a synth_opts by hand
  *   synth_dataset_write(dsdir, &o);                // rm -rf dsdir, then write it; dataset_open it
+ *   synth_dataset_prep(dsdir, &o, &r, &e);         // or: write it, then `ldir prep` it (defaults)
  * View i: id i, circle 0, azimuth i * 360 / az_turn + az0 degrees (az_turn 0 means nv; the
  * expression is evaluated in that order, so a test can recompute the exact double), sparse when
  * i % sparse_every == 0, camera cam_turntable(radius, height, azimuth, fov, w, h), file
@@ -31,6 +32,7 @@
 #include "capture/dataset.h"
 #include "core/camera.h"
 #include "core/fsutil.h"
+#include "prep/prep.h"
 
 typedef void (*synth_fill_fn)(dataset_pixels *px, const dataset_view *v, const void *ctx);
 typedef double (*synth_cast_fn)(v3 o, v3 d);          /* nearest hit t > 0, or < 0: none */
@@ -138,6 +140,17 @@ static inline void synth_dataset_write(const char *dir, const synth_opts *o)
     assert_int_equal(fs_join(path, sizeof path, dir, DATASET_INDEX, &e), 0);
     assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &w, &e), 0);
     dataset_close(&w);
+}
+
+/* synth_dataset_write(dir, o), then prep_run on it with params_defaults and no debug folder:
+ * prep_run's status (0, or its ldir_err code with e's message), its report in *r. */
+static inline int synth_dataset_prep(const char *dir, const synth_opts *o, prep_report *r,
+                                     ldir_err *e)
+{
+    synth_dataset_write(dir, o);
+    prep_params p;
+    params_defaults(&p);
+    return prep_run(dir, &p, NULL, r, e);
 }
 
 /* The box-and-rods scene: a box [-0.2, 0.2] x [0, 0.4] x [-0.2, 0.2], two vertical rods of radius

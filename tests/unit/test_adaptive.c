@@ -22,6 +22,7 @@
 #include "render/cache.h"
 #include "render/frame.h"
 #include "synth_dataset.h"
+#include "synth_render.h"
 
 #define NV 32
 #define W SYNTH_RODS_W
@@ -38,12 +39,9 @@ static int setup(void **st)
     (void)st;
     if (synth_tmpdir("adaptive", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir)) return -1;
     const synth_opts so = synth_rods_capture(NV, &rods);
-    synth_dataset_write(dsdir, &so);
-    prep_params p;
-    params_defaults(&p);
     prep_report r;
     ldir_err e = {0};
-    if (prep_run(dsdir, &p, NULL, &r, &e) || dataset_open(dsdir, &ds, &e)) {
+    if (synth_dataset_prep(dsdir, &so, &r, &e) || dataset_open(dsdir, &ds, &e)) {
         fprintf(stderr, "%s\n", e.msg);
         return -1;
     }
@@ -508,6 +506,25 @@ static void test_covers_exact(void **st)
     adaptive_close(&a);
 }
 
+/* What schedule_covers needs: frame k's camera cs[k], its wide (LDI) selection wide + k * np
+ * (nwide[k] ids) and its own selection own + k * np (nown[k] ids). */
+typedef struct schedule_ctx {
+    const frame_renderer *r;
+    v3 centre;
+    const cam *cs;
+    const uint32_t *wide, *nwide, *own, *nown;
+    uint32_t np;
+} schedule_ctx;
+
+/* synth_covers_fn: the LDI of frame m draws frame i (i within m's thresholds, i's own patches
+ * among m's wide set). */
+static int schedule_covers(long m, long i, const void *ctx)
+{
+    const schedule_ctx *c = ctx;
+    return !frame_moved(&c->r->o, c->centre, &c->cs[m], &c->cs[i]) &&
+           subset(c->own + i * c->np, c->nown[i], c->wide + m * c->np, c->nwide[m]);
+}
+
 /* The schedule (frame.h step 2) rebuilt from its definition with the public selections, on a slow
  * orbit whose runs are longer than the renderer's memo of selections (FRAME_MEMO): frame_key
  * agrees frame by frame, asked in order and backwards. */
@@ -534,41 +551,11 @@ static void test_schedule_definition(void **st)
         assert_int_equal(adaptive_select_wide(r.ad, &cs[k], g, wd, wr, wide + k * np, np, &nwide[k], NULL, &e), 0);
         assert_int_equal(adaptive_select(r.ad, &cs[k], g, own + k * np, np, &nown[k], NULL, &e), 0);
     }
-    const v3 centre = v3_make(0, ds.circles[0].height, 0);
-    /* does the LDI of frame m draw frame i? */
-#define COVERS(m, i) (!frame_moved(&r.o, centre, &cs[m], &cs[i]) && \
-                      subset(own + (i) * np, nown[i], wide + (m) * np, nwide[m]))
-    long s = 0, longest = 0;
-    while (s < N) {
-        long m = s;
-        for (long j = s + 1; j < N; j++) {
-            int ok = 1;
-            for (long i = s; i <= j && ok; i++) ok = COVERS(j, i);
-            if (!ok) break;
-            m = j;
-        }
-        long t = m + 1;
-        while (t < N && COVERS(m, t)) t++;
-        for (long i = s; i < t; i++) key[i] = m;
-        if (t - s > longest) longest = t - s;
-        s = t;
-    }
-#undef COVERS
+    const schedule_ctx sc = {&r, v3_make(0, ds.circles[0].height, 0), cs, wide, nwide, own, nown, np};
+    const long longest = synth_schedule_keys(N, schedule_covers, &sc, key);
     assert_true(ds.ncircles == 1);
     assert_true(longest > FRAME_MEMO); /* the memo is exercised past its size */
-    for (long k = 0; k < N; k++) {
-        long got;
-        assert_int_equal(frame_key(&r, k, &got, &e), 0);
-        assert_int_equal(got, key[k]);
-    }
-    frame_free(&r);
-    assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
-    for (long k = N - 1; k >= 0; k--) {
-        long got;
-        assert_int_equal(frame_key(&r, k, &got, &e), 0);
-        assert_int_equal(got, key[k]);
-    }
-    frame_free(&r);
+    synth_check_keys(&r, &ds, &p, &o, key, N);
     free(wide);
     free(own);
     free(nwide);

@@ -425,6 +425,29 @@ static char *report_row(const char *text, const char *what, char *out, size_t n)
     return out;
 }
 
+/* The report has a row `what` that contains `cells`. */
+static void assert_row(const char *text, const char *what, const char *cells)
+{
+    char row[512];
+    assert_non_null(report_row(text, what, row, sizeof row));
+    assert_non_null(strstr(row, cells));
+}
+
+/* bench_report_write r to path (in dir), read it back into text (n bytes at most, NUL-terminated),
+ * then remove the file and dir. */
+static void write_report(const bench_results *r, const char *path, const char *dir, char *text, size_t n)
+{
+    ldir_err e = {0};
+    assert_int_equal(bench_report_write(r, path, &e), 0);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    const size_t got = fread(text, 1, n - 1, f);
+    fclose(f);
+    text[got] = 0;
+    remove(path);
+    rmdir(dir);
+}
+
 static void test_report_targets_follow_numbers(void **st)
 {
     (void)st;
@@ -470,59 +493,31 @@ static void test_report_targets_follow_numbers(void **st)
     char dir[] = "/tmp/ldir_test_bench_XXXXXX", path[64];
     assert_non_null(mkdtemp(dir));
     snprintf(path, sizeof path, "%s/report.md", dir);
-    ldir_err e = {0};
-    assert_int_equal(bench_report_write(r, path, &e), 0);
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
     static char text[1 << 17];
-    const size_t n = fread(text, 1, sizeof text - 1, f);
-    fclose(f);
-    text[n] = 0;
-    remove(path);
-    rmdir(dir);
+    write_report(r, path, dir, text, sizeof text);
     assert_non_null(strstr(text, "\n## Targets\n"));
-    char row[512];
-    assert_non_null(report_row(text, "adaptive at least as fast as sparse", row, sizeof row));
-    assert_non_null(strstr(row, "| 1.25× | met | 0.50× | **not met** |"));
-    assert_non_null(report_row(text, "adaptive ≥ 1.5× sparse + splatting", row, sizeof row));
-    assert_non_null(strstr(row, "| 1.25× | **not met** | 2.00× | met |"));
-    assert_non_null(report_row(text, "adaptive ≥ 10× dense", row, sizeof row));
-    assert_non_null(strstr(row, "| 10.00× | met | 9.50× | **not met** |"));
-    assert_non_null(report_row(text, "adaptive faster than mesh", row, sizeof row));
-    assert_non_null(strstr(row, "| 1.00× | **not met** | 1.50× | met |"));
-    assert_non_null(report_row(text, "adaptive at 296x222", row, sizeof row));
-    assert_non_null(strstr(row, "| 250.0 fps | **not met** | 500.0 fps | met | Table 5.1 run"));
-    assert_non_null(report_row(text, "adaptive at 1280x720", row, sizeof row));
-    assert_non_null(strstr(row, "| 20.0 fps | **not met** | 40.0 fps | met | growth run, frames 0–29 |"));
-    assert_non_null(report_row(text, "bare warp loop within 3× of 750 M samples/s", row, sizeof row));
-    assert_non_null(strstr(row, "| 240 M/s | **not met** | 260 M/s | met |"));
+    assert_row(text, "adaptive at least as fast as sparse", "| 1.25× | met | 0.50× | **not met** |");
+    assert_row(text, "adaptive ≥ 1.5× sparse + splatting", "| 1.25× | **not met** | 2.00× | met |");
+    assert_row(text, "adaptive ≥ 10× dense", "| 10.00× | met | 9.50× | **not met** |");
+    assert_row(text, "adaptive faster than mesh", "| 1.00× | **not met** | 1.50× | met |");
+    assert_row(text, "adaptive at 296x222", "| 250.0 fps | **not met** | 500.0 fps | met | Table 5.1 run");
+    assert_row(text, "adaptive at 1280x720", "| 20.0 fps | **not met** | 40.0 fps | met | growth run, frames 0–29 |");
+    assert_row(text, "bare warp loop within 3× of 750 M samples/s", "| 240 M/s | **not met** | 260 M/s | met |");
     /* the frame-rate rows give both measures; the ratio table labels both */
-    assert_non_null(report_row(text, "fps: over the path (1000 / mean ms), by median frame", row, sizeof row));
-    assert_non_null(strstr(row, "| 250.0 fps, 500.0 fps | 200.0 fps, 1000.0 fps |"));
-    assert_non_null(report_row(text, "mean frame time / adaptive's", row, sizeof row));
-    assert_non_null(strstr(row, "| 1.00× | 1.25× | 1.25× | 10.00× | 1.00× |"));
+    assert_row(text, "fps: over the path (1000 / mean ms), by median frame", "| 250.0 fps, 500.0 fps | 200.0 fps, 1000.0 fps |");
+    assert_row(text, "mean frame time / adaptive's", "| 1.00× | 1.25× | 1.25× | 10.00× | 1.00× |");
     assert_non_null(strstr(text, "| ratio | thesis, mannequin | thesis, bear | this run, throughput (mean) | this run, median frame |"));
-    assert_non_null(report_row(text, "frame rate adaptive / dense", row, sizeof row));
-    assert_non_null(strstr(row, "| 8.23 | 4.42 | 10.00 | 9.50 |"));
+    assert_row(text, "frame rate adaptive / dense", "| 8.23 | 4.42 | 10.00 | 9.50 |");
     assert_non_null(strstr(text, "\n## Warp loop\n"));
     /* a mode without numbers gives n/a, not a verdict */
     r->mode[BENCH_MESH].run.ok = 0;
     r->warp.ok = 0;
     r->w = 64;
     r->ngrowth = 0;
-    assert_int_equal(bench_report_write(r, path, &e), 0);
-    f = fopen(path, "rb");
-    assert_non_null(f);
-    text[fread(text, 1, sizeof text - 1, f)] = 0;
-    fclose(f);
-    remove(path);
-    rmdir(dir);
-    assert_non_null(report_row(text, "adaptive faster than mesh", row, sizeof row));
-    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a |"));
-    assert_non_null(report_row(text, "adaptive at 296x222", row, sizeof row));
-    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a | not measured at 296x222 |"));
-    assert_non_null(report_row(text, "bare warp loop within 3× of 750 M samples/s", row, sizeof row));
-    assert_non_null(strstr(row, "| n/a | n/a | n/a | n/a |"));
+    write_report(r, path, dir, text, sizeof text);
+    assert_row(text, "adaptive faster than mesh", "| n/a | n/a | n/a | n/a |");
+    assert_row(text, "adaptive at 296x222", "| n/a | n/a | n/a | n/a | not measured at 296x222 |");
+    assert_row(text, "bare warp loop within 3× of 750 M samples/s", "| n/a | n/a | n/a | n/a |");
     ldir_free(r);
 }
 

@@ -16,6 +16,7 @@
 #include "render/frame.h"
 #include "render/select.h"
 #include "synth_dataset.h"
+#include "synth_render.h"
 
 #define W 40
 #define H 30
@@ -198,6 +199,25 @@ static void test_key_runs(void **st)
     path_free(&p);
 }
 
+enum { SCHED_REFS = 64 }; /* frame_refs capacity per frame in test_schedule_definition */
+
+/* What schedule_covers needs: frame k's camera cs[k] and references refs[k] (n[k] of them). */
+typedef struct schedule_ctx {
+    const frame_renderer *r;
+    v3 centre;
+    const cam *cs;
+    frame_ref (*refs)[SCHED_REFS];
+    const int *n;
+} schedule_ctx;
+
+/* synth_covers_fn: the LDI of frame m draws frame i (i within m's thresholds, the same references). */
+static int schedule_covers(long m, long i, const void *ctx)
+{
+    const schedule_ctx *c = ctx;
+    return !frame_moved(&c->r->o, c->centre, &c->cs[m], &c->cs[i]) && c->n[m] == c->n[i] &&
+           !memcmp(c->refs[m], c->refs[i], (size_t)c->n[i] * sizeof c->refs[i][0]);
+}
+
 /* The baseline schedule (frame.h step 2) rebuilt from its definition with frame_refs and
  * frame_moved, on a slow orbit whose runs are longer than the renderer's memo of selections
  * (FRAME_MEMO) and whose dense reference set changes: frame_key agrees, in order and backwards. */
@@ -213,48 +233,22 @@ static void test_schedule_definition(void **st)
         frame_renderer r;
         assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
         enum { N = 48 };
-        static frame_ref refs[N][64];
+        static frame_ref refs[N][SCHED_REFS];
         int n[N];
         cam cs[N];
         long key[N];
         for (long k = 0; k < N; k++) {
             assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
-            assert_int_equal(frame_refs(&r, &cs[k], refs[k], 64, &n[k], &e), 0);
+            assert_int_equal(frame_refs(&r, &cs[k], refs[k], SCHED_REFS, &n[k], &e), 0);
         }
-        const v3 centre = v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0);
-#define COVERS(m, i) (!frame_moved(&r.o, centre, &cs[m], &cs[i]) && n[m] == n[i] && \
-                      !memcmp(refs[m], refs[i], (size_t)n[i] * sizeof refs[i][0]))
-        long s = 0, longest = 0;
-        while (s < N) {
-            long m = s;
-            for (long j = s + 1; j < N; j++) {
-                int ok = 1;
-                for (long i = s; i <= j && ok; i++) ok = COVERS(j, i);
-                if (!ok) break;
-                m = j;
-            }
-            long t = m + 1;
-            while (t < N && COVERS(m, t)) t++;
-            for (long i = s; i < t; i++) key[i] = m;
-            if (t - s > longest) longest = t - s;
-            changes += t < N && !frame_moved(&r.o, centre, &cs[m], &cs[t]);
-            s = t;
-        }
-#undef COVERS
+        const schedule_ctx sc = {&r, v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0), cs,
+                                 refs, n};
+        const long longest = synth_schedule_keys(N, schedule_covers, &sc, key);
+        /* a run ends where the key changes: k - 1's key m, k the next run's first frame */
+        for (long k = 1; k < N; k++)
+            if (key[k] != key[k - 1]) changes += !frame_moved(&r.o, sc.centre, &cs[key[k - 1]], &cs[k]);
         assert_true(longest > FRAME_MEMO); /* the memo is exercised past its size */
-        for (long k = 0; k < N; k++) {
-            long got;
-            assert_int_equal(frame_key(&r, k, &got, &e), 0);
-            assert_int_equal(got, key[k]);
-        }
-        frame_free(&r);
-        assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
-        for (long k = N - 1; k >= 0; k--) {
-            long got;
-            assert_int_equal(frame_key(&r, k, &got, &e), 0);
-            assert_int_equal(got, key[k]);
-        }
-        frame_free(&r);
+        synth_check_keys(&r, &ds, &p, &o, key, N);
     }
     assert_true(changes > 0); /* some run ends on a reference change (dense), not a move */
     path_free(&p);

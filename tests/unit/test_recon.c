@@ -71,6 +71,62 @@ static void count_holes(const dimg *truth, const warp_out *f, int *interior_hole
         }
 }
 
+/* A random sphere scene: a sphere of radius 0.8 at the origin and five of radius 0.1..0.3 around
+ * it, 0.9..1.5 m from the axis (rnd draws: azimuth, distance, height, radius per sphere). */
+static void random_spheres(scene *S)
+{
+    *S = (scene){.nsph = 6};
+    S->c[0] = v3_make(0, 0, 0);
+    S->r[0] = 0.8;
+    for (int s = 1; s < S->nsph; s++) {
+        double a = rnd_range(0, 2 * LDIR_PI), rr = rnd_range(0.9, 1.5);
+        S->c[s] = v3_make(rr * sin(a), rnd_range(-0.5, 0.5), rr * cos(a));
+        S->r[s] = rnd_range(0.1, 0.3);
+    }
+}
+
+/* S seen from azimuths az0 -+ 12 (3 m, height 0.1, fov 45, 80 x 64) into d[0..1], both put into an
+ * LDI L at az0 grown by an 8 px guard band. The caller frees d[0], d[1] and L. */
+static void two_view_ldi(const scene *S, double az0, dimg d[2], ldi *L)
+{
+    ldir_err e = {0};
+    ldi_view v[2];
+    for (int i = 0; i < 2; i++) {
+        cam c;
+        assert_int_equal(cam_turntable(&c, 3.0, 0.1, az0 + (i ? 12 : -12), 45, 80, 64, &e), 0);
+        dimg_render(&d[i], S, &c);
+        v[i] = (ldi_view){.c = &d[i].c, .rgb = d[i].rgb, .depth = d[i].depth, .valid = d[i].valid};
+    }
+    cam base, lc;
+    assert_int_equal(cam_turntable(&base, 3.0, 0.1, az0, 45, 80, 64, &e), 0);
+    assert_int_equal(ldi_cam_guard(&base, 8, &lc, &e), 0);
+    assert_int_equal(ldi_build(L, &lc, v, 2, NULL, &e), 0);
+}
+
+/* A random output camera near the LDI of two_view_ldi(az0): 2.6..3.3 m, height -0.2..0.4, within
+ * 6 degrees of az0, fov 40..50, 80 x 64. */
+static void random_out_cam(cam *oc, double az0)
+{
+    ldir_err e = {0};
+    assert_int_equal(cam_turntable(oc, rnd_range(2.6, 3.3), rnd_range(-0.2, 0.4), az0 + rnd_range(-6, 6),
+                                   rnd_range(40, 50), 80, 64, &e), 0);
+}
+
+/* f (McMillan-ordered) against z (z-buffered, recon_zref_frame), both 80 x 64: adds the pixels
+ * whose coverage differs, those both cover, and those where f shows a farther surface (beyond a
+ * same-surface tie). With `nearest`, z's depth is never more than float rounding above f's. */
+static void compare_zref(const warp_out *f, const warp_out *z, int nearest, size_t *cover_diff,
+                         size_t *covered, size_t *wrong)
+{
+    for (size_t p = 0; p < 80 * 64; p++) {
+        if ((f->a[p] != 0) != (z->a[p] != 0)) (*cover_diff)++;
+        if (f->a[p] == 0 || z->a[p] == 0) continue;
+        (*covered)++;
+        if (f->z[p] > z->z[p] * (1 + TIE_SAME_SURFACE_REL)) (*wrong)++;
+        if (nearest) assert_true(f->z[p] >= z->z[p] * (1 - 1e-5)); /* the z-buffer holds the nearest */
+    }
+}
+
 /* Several magnifications up to ~2x: source at 45..60 degrees, LDI at 0, outputs near 0 (and
  * closer). Footprints: zero interior holes, no growth beyond 1 px; points: holes. */
 static void test_magnified_square(void **state)
@@ -83,21 +139,13 @@ static void test_magnified_square(void **state)
     int point_holes_total = 0;
     for (int a = 0; a < 3; a++)
         for (int b = 0; b < 3; b++) {
-            cam lc, oc;
-            assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-            assert_int_equal(cam_turntable(&oc, out_r[b], 0.05, out_az[b], 40, W, H, &e), 0);
-            ldi L = {0};
-            square_ldi(&L, src_az[a], &lc);
-            scene S = {.square = 1};
-            dimg truth;
-            dimg_render(&truth, &S, &oc);
-            warp_out f;
-            assert_int_equal(warp_out_init(&f, W, H, &e), 0);
+            square_case t;
+            square_case_init(&t, 0.0, src_az[a], out_r[b], 0.05, out_az[b]);
             int hp, ip, gp, hr, ir, gr, gp2, gr2;
-            assert_int_equal(warp_frame_recon(&L, &oc, RECON_POINTS, &f, &e), 0);
-            count_holes(&truth, &f, &hp, &ip, &gp, &gp2);
-            assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &f, &e), 0);
-            count_holes(&truth, &f, &hr, &ir, &gr, &gr2);
+            assert_int_equal(warp_frame_recon(&t.L, &t.oc, RECON_POINTS, &t.f, &e), 0);
+            count_holes(&t.truth, &t.f, &hp, &ip, &gp, &gp2);
+            assert_int_equal(warp_frame_recon(&t.L, &t.oc, RECON_FOOT, &t.f, &e), 0);
+            count_holes(&t.truth, &t.f, &hr, &ir, &gr, &gr2);
             printf("magnified square: source %g deg, out az %g r %g: interior %d px, holes points %d, foot %d; "
                    "grown >1px: points %d, foot %d; >2px: foot %d\n", src_az[a], out_az[b], out_r[b], ir, hp, hr, gp, gr, gr2);
             assert_true(ir > 1000);
@@ -105,9 +153,7 @@ static void test_magnified_square(void **state)
             assert_int_equal(gr2, 0);
             point_holes_total += hp;
             if (src_az[a] >= 55) assert_true(hp > 0); /* the point warp cracks at >= 1.7x */
-            warp_out_free(&f);
-            dimg_free(&truth);
-            ldi_free(&L);
+            square_case_free(&t);
         }
     assert_true(point_holes_total > 100);
 }
@@ -190,42 +236,20 @@ static void test_agrees_with_zbuffer(void **state)
     ldir_err e = {0};
     size_t covered = 0, wrong = 0, cover_diff = 0;
     for (int trial = 0; trial < 6; trial++) {
-        scene S = {.nsph = 6};
-        S.c[0] = v3_make(0, 0, 0);
-        S.r[0] = 0.8;
-        for (int s = 1; s < S.nsph; s++) {
-            double a = rnd_range(0, 2 * LDIR_PI), rr = rnd_range(0.9, 1.5);
-            S.c[s] = v3_make(rr * sin(a), rnd_range(-0.5, 0.5), rr * cos(a));
-            S.r[s] = rnd_range(0.1, 0.3);
-        }
+        scene S;
+        random_spheres(&S);
         double az0 = rnd_range(0, 360);
         dimg d[2];
-        ldi_view v[2];
-        for (int i = 0; i < 2; i++) {
-            cam c;
-            assert_int_equal(cam_turntable(&c, 3.0, 0.1, az0 + (i ? 12 : -12), 45, 80, 64, &e), 0);
-            dimg_render(&d[i], &S, &c);
-            v[i] = (ldi_view){.c = &d[i].c, .rgb = d[i].rgb, .depth = d[i].depth, .valid = d[i].valid};
-        }
-        cam base, lc, oc;
-        assert_int_equal(cam_turntable(&base, 3.0, 0.1, az0, 45, 80, 64, &e), 0);
-        assert_int_equal(ldi_cam_guard(&base, 8, &lc, &e), 0);
         ldi L = {0};
-        assert_int_equal(ldi_build(&L, &lc, v, 2, NULL, &e), 0);
-        assert_int_equal(cam_turntable(&oc, rnd_range(2.6, 3.3), rnd_range(-0.2, 0.4), az0 + rnd_range(-6, 6),
-                                       rnd_range(40, 50), 80, 64, &e), 0);
+        two_view_ldi(&S, az0, d, &L);
+        cam oc;
+        random_out_cam(&oc, az0);
         warp_out f, z;
         assert_int_equal(warp_out_init(&f, 80, 64, &e), 0);
         assert_int_equal(warp_out_init(&z, 80, 64, &e), 0);
         assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &f, &e), 0);
         assert_int_equal(recon_zref_frame(&L, &oc, &z, &e), 0);
-        for (size_t p = 0; p < 80 * 64; p++) {
-            if ((f.a[p] != 0) != (z.a[p] != 0)) cover_diff++;
-            if (f.a[p] == 0 || z.a[p] == 0) continue;
-            covered++;
-            if (f.z[p] > z.z[p] * (1 + TIE_SAME_SURFACE_REL)) wrong++;
-            assert_true(f.z[p] >= z.z[p] * (1 - 1e-5)); /* the z-buffer holds the nearest */
-        }
+        compare_zref(&f, &z, 1, &cover_diff, &covered, &wrong);
         warp_out_free(&f);
         warp_out_free(&z);
         ldi_free(&L);
@@ -295,20 +319,15 @@ static int plane_point(const cam *c, int i, int j, v3 *p)
 /* The square seen from turntable azimuth src_az, coloured by plane_colour, in an LDI at lc. */
 static void plane_ldi(ldi *L, double src_az, const cam *lc, int flat)
 {
-    ldir_err e = {0};
-    scene S = {.square = 1};
-    cam sc;
-    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, src_az, 40, W, H, &e), 0);
     dimg d;
-    dimg_render(&d, &S, &sc);
+    square_view(&d, src_az);
     for (int j = 0; j < H; j++)
         for (int i = 0; i < W; i++) {
             size_t q = (size_t)j * W + i;
             v3 p;
-            if (d.valid[q] && plane_point(&sc, i, j, &p)) plane_colour(p, flat, d.rgb + 3 * q);
+            if (d.valid[q] && plane_point(&d.c, i, j, &p)) plane_colour(p, flat, d.rgb + 3 * q);
         }
-    ldi_view v = {.c = &d.c, .rgb = d.rgb, .depth = d.depth, .valid = d.valid};
-    assert_int_equal(ldi_build(L, lc, &v, 1, NULL, &e), 0);
+    dimg_ldi(L, lc, &d);
     dimg_free(&d);
 }
 
@@ -396,6 +415,17 @@ typedef struct mag_case {
 static const mag_case MAG[] = {{0, 1.5, 0}, {0, 1.5, 4}, {0, 1.75, -3}, {50, 1.5, 0}, {50, 2.0, 3}};
 enum { NMAG = sizeof MAG / sizeof MAG[0] };
 
+/* MAG[t]'s cameras (LDI camera frontal at 3 m; *oc the output) and its plane_ldi L (flat colour
+ * or the ramp). */
+static void mag_setup(int t, int flat, cam *oc, ldi *L)
+{
+    ldir_err e = {0};
+    cam lc;
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+    assert_int_equal(cam_turntable(oc, MAG[t].out_r, 0.0, MAG[t].out_az, 40, W, H, &e), 0);
+    plane_ldi(L, MAG[t].src_az, &lc, flat);
+}
+
 /* Interior of the square in the output (3x3 neighbourhood all on the square). */
 static int plane_interior(const cam *oc, int i, int j)
 {
@@ -415,11 +445,9 @@ static void test_blend_constant_plane(void **state)
     ldir_err e = {0};
     recon_buf b = {0}; /* one scratch for every frame, as a renderer would */
     for (int t = 0; t < NMAG; t++) {
-        cam lc, oc;
-        assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-        assert_int_equal(cam_turntable(&oc, MAG[t].out_r, 0.0, MAG[t].out_az, 40, W, H, &e), 0);
+        cam oc;
         ldi L = {0};
-        plane_ldi(&L, MAG[t].src_az, &lc, 1);
+        mag_setup(t, 1, &oc, &L);
         warp_out f;
         assert_int_equal(warp_out_init(&f, W, H, &e), 0);
         assert_int_equal(warp_frame_recon_buf(&L, &oc, RECON_BLEND, &f, &b, &e), 0);
@@ -466,11 +494,9 @@ static void test_blend_ramp(void **state)
     (void)state;
     ldir_err e = {0};
     for (int t = 0; t < NMAG; t++) {
-        cam lc, oc;
-        assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-        assert_int_equal(cam_turntable(&oc, MAG[t].out_r, 0.0, MAG[t].out_az, 40, W, H, &e), 0);
+        cam oc;
         ldi L = {0};
-        plane_ldi(&L, MAG[t].src_az, &lc, 0);
+        mag_setup(t, 0, &oc, &L);
         warp_out ff, fb;
         assert_int_equal(warp_out_init(&ff, W, H, &e), 0);
         assert_int_equal(warp_out_init(&fb, W, H, &e), 0);
@@ -514,16 +540,9 @@ static void test_blend_occlusion(void **state)
     ldir_err e = {0};
     size_t covered = 0, wrong = 0, cover_diff = 0, front_z = 0, front_b = 0;
     for (int trial = 0; trial < 7; trial++) {
-        scene S = {.nsph = 6};
-        cam base, lc, oc;
+        scene S;
         if (trial < 6) {
-            S.c[0] = v3_make(0, 0, 0);
-            S.r[0] = 0.8;
-            for (int s = 1; s < S.nsph; s++) {
-                double a = rnd_range(0, 2 * LDIR_PI), rr = rnd_range(0.9, 1.5);
-                S.c[s] = v3_make(rr * sin(a), rnd_range(-0.5, 0.5), rr * cos(a));
-                S.r[s] = rnd_range(0.1, 0.3);
-            }
+            random_spheres(&S);
         } else { /* a sphere 0.6 m before the square, both magnified ~1.7x */
             S = (scene){.square = 1, .nsph = 1};
             S.c[0] = v3_make(0.1, 0.05, 0.6);
@@ -531,20 +550,11 @@ static void test_blend_occlusion(void **state)
         }
         double az0 = trial < 6 ? rnd_range(0, 360) : 0;
         dimg d[2];
-        ldi_view v[2];
-        for (int i = 0; i < 2; i++) {
-            cam c;
-            assert_int_equal(cam_turntable(&c, 3.0, 0.1, az0 + (i ? 12 : -12), 45, 80, 64, &e), 0);
-            dimg_render(&d[i], &S, &c);
-            v[i] = (ldi_view){.c = &d[i].c, .rgb = d[i].rgb, .depth = d[i].depth, .valid = d[i].valid};
-        }
-        assert_int_equal(cam_turntable(&base, 3.0, 0.1, az0, 45, 80, 64, &e), 0);
-        assert_int_equal(ldi_cam_guard(&base, 8, &lc, &e), 0);
         ldi L = {0};
-        assert_int_equal(ldi_build(&L, &lc, v, 2, NULL, &e), 0);
+        two_view_ldi(&S, az0, d, &L);
+        cam oc;
         if (trial < 6)
-            assert_int_equal(cam_turntable(&oc, rnd_range(2.6, 3.3), rnd_range(-0.2, 0.4),
-                                           az0 + rnd_range(-6, 6), rnd_range(40, 50), 80, 64, &e), 0);
+            random_out_cam(&oc, az0);
         else
             assert_int_equal(cam_turntable(&oc, 1.8, 0.1, 2.0, 45, 80, 64, &e), 0);
         warp_out f, z;
@@ -553,16 +563,13 @@ static void test_blend_occlusion(void **state)
         assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &f, &e), 0);
         assert_int_equal(recon_zref_frame(&L, &oc, &z, &e), 0);
         check_blend_frame(&f, &L);
-        for (size_t p = 0; p < 80 * 64; p++) {
-            if ((f.a[p] != 0) != (z.a[p] != 0)) cover_diff++;
+        compare_zref(&f, &z, 0, &cover_diff, &covered, &wrong);
+        for (size_t p = 0; p < 80 * 64 && trial == 6; p++) {
             if (f.a[p] == 0 || z.a[p] == 0) continue;
-            covered++;
-            if (f.z[p] > z.z[p] * (1 + TIE_SAME_SURFACE_REL)) wrong++;
-            if (trial == 6) { /* the sphere's pixels: nearer than 2.6 m, the square is at ~1.8 m + */
-                int zs = z.z[p] < 0.8 * 1.8, bs = f.z[p] < 0.8 * 1.8;
-                front_z += zs;
-                front_b += zs && bs;
-            }
+            /* the sphere's pixels: nearer than 2.6 m, the square is at ~1.8 m + */
+            int zs = z.z[p] < 0.8 * 1.8, bs = f.z[p] < 0.8 * 1.8;
+            front_z += zs;
+            front_b += zs && bs;
         }
         warp_out_free(&f);
         warp_out_free(&z);

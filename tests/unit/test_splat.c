@@ -39,6 +39,31 @@ static int count_holes_in(const dimg *truth, const warp_out *f)
     return holes;
 }
 
+/* The point warp of t's LDI to t->oc into t->f: its interior holes against t->truth. */
+static int point_holes(square_case *t)
+{
+    ldir_err e = {0};
+    assert_int_equal(warp_frame(&t->L, &t->oc, &t->f, NULL, &e), 0);
+    return count_holes_in(&t->truth, &t->f);
+}
+
+/* The splat warp of t's LDI to t->oc with lut (updated for them) into t->f: its interior holes. */
+static int splat_holes(square_case *t, const splat_lut *lut)
+{
+    ldir_err e = {0};
+    assert_int_equal(warp_frame_splat(&t->L, lut, &t->oc, &t->f, &e), 0);
+    return count_holes_in(&t->truth, &t->f);
+}
+
+/* lut's size (updated for L and oc) of the first sample of L's centre pixel. */
+static double centre_size(const ldi *L, const splat_lut *lut, const cam *oc)
+{
+    uint32_t k = L->off[(size_t)(H / 2) * W + W / 2];
+    v3 P = cam_unproject(&L->c, W / 2 + 0.5, H / 2 + 0.5, L->depth[k]);
+    double u, v, z2 = cam_project(oc, P, &u, &v);
+    return splat_size_lut(lut, k, z2);
+}
+
 static void test_lut_matches_direct(void **state)
 {
     (void)state;
@@ -137,34 +162,19 @@ static void test_near_unit_closes_cracks(void **state)
 {
     (void)state;
     ldir_err e = {0};
-    cam lc, oc;
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-    assert_int_equal(cam_turntable(&oc, 2.9, 0.0, 0.0, 40, W, H, &e), 0);
-    ldi L = {0};
-    square_ldi(&L, 0, &lc);
-    scene S = {.square = 1};
-    dimg truth;
-    dimg_render(&truth, &S, &oc);
-    warp_out f;
-    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
-    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
-    int hp = count_holes_in(&truth, &f);
+    square_case t;
+    square_case_init(&t, 0.0, 0, 2.9, 0.0, 0.0);
+    int hp = point_holes(&t);
     splat_lut lut = {0};
-    assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
-    uint32_t k = L.off[(size_t)(H / 2) * W + W / 2];
-    v3 P = cam_unproject(&L.c, W / 2 + 0.5, H / 2 + 0.5, L.depth[k]);
-    double u, v, z2 = cam_project(&oc, P, &u, &v);
-    double s = splat_size_lut(&lut, k, z2);
+    assert_int_equal(splat_lut_update(&lut, &t.L, &t.oc, &e), 0);
+    double s = centre_size(&t.L, &lut, &t.oc);
     assert_true(s > 1.0 && s < 1.25);
-    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), 0);
-    int hs = count_holes_in(&truth, &f);
+    int hs = splat_holes(&t, &lut);
     printf("magnified 1.034x: interior holes points %d, splat %d\n", hp, hs);
     assert_true(hp > 50);
     assert_int_equal(hs, 0);
     splat_lut_free(&lut);
-    warp_out_free(&f);
-    dimg_free(&truth);
-    ldi_free(&L);
+    square_case_free(&t);
 }
 
 /* The square's side is the footprint's longer axis (splat.h): the square seen at 45 degrees by the
@@ -176,31 +186,30 @@ static void test_side_covers_longer_axis(void **state)
 {
     (void)state;
     ldir_err e = {0};
-    cam lc, oc;
-    ldi L = {0};
+    square_case t;
+    square_case_init(&t, 45.0, 40.0, 3.0, 0.0, 50.0);
+    const ldi *L = &t.L;
+    const cam *oc = &t.oc;
     splat_lut lut = {0};
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 45.0, 40, W, H, &e), 0);
-    assert_int_equal(cam_turntable(&oc, 3.0, 0.0, 50.0, 40, W, H, &e), 0);
-    square_ldi(&L, 40.0, &lc);
-    assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
-    double *uv = malloc(2 * L.n * sizeof *uv);
+    assert_int_equal(splat_lut_update(&lut, L, oc, &e), 0);
+    double *uv = malloc(2 * L->n * sizeof *uv);
     assert_non_null(uv);
-    assert_int_equal(warp_trace_uv(&L, &oc, uv, &e), 0);
+    assert_int_equal(warp_trace_uv(L, oc, uv, &e), 0);
     int pairs = 0, short_sqrt = 0;
     double worst = 0;
     for (int y = 0; y + 1 < H; y++)
         for (int x = 0; x + 1 < W; x++) {
             size_t p = (size_t)y * W + x;
-            if (L.off[p + 1] != L.off[p] + 1) continue; /* one layer: the square */
-            uint32_t k = L.off[p];
-            v3 P = cam_unproject(&L.c, x + 0.5, y + 0.5, L.depth[k]);
-            double u, v, z2 = cam_project(&oc, P, &u, &v);
+            if (L->off[p + 1] != L->off[p] + 1) continue; /* one layer: the square */
+            uint32_t k = L->off[p];
+            v3 P = cam_unproject(&L->c, x + 0.5, y + 0.5, L->depth[k]);
+            double u, v, z2 = cam_project(oc, P, &u, &v);
             double s = splat_size_lut(&lut, k, z2);
             double g = sqrt(cos(50 * LDIR_PI / 180) / cos(45 * LDIR_PI / 180)) * s; /* Shade's mean */
             const size_t nb[2] = {p + 1, p + W};
             for (int a = 0; a < 2; a++) {
-                if (L.off[nb[a] + 1] != L.off[nb[a]] + 1) continue;
-                uint32_t q = L.off[nb[a]];
+                if (L->off[nb[a] + 1] != L->off[nb[a]] + 1) continue;
+                uint32_t q = L->off[nb[a]];
                 double d = fabs(uv[2 * q + a] - uv[2 * k + a]);
                 worst = fmax(worst, d / s);
                 assert_true(d <= s * SPLAT_SIZE_SLACK); /* the drawn side covers both axes */
@@ -210,24 +219,15 @@ static void test_side_covers_longer_axis(void **state)
         }
     assert_true(pairs > 1000);
     assert_true(short_sqrt > pairs / 4);
-    scene S = {.square = 1};
-    dimg truth;
-    dimg_render(&truth, &S, &oc);
-    warp_out f;
-    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
-    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
-    int hp = count_holes_in(&truth, &f);
-    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), 0);
-    int hs = count_holes_in(&truth, &f);
+    int hp = point_holes(&t);
+    int hs = splat_holes(&t, &lut);
     printf("45-degree square seen at 50: interior holes points %d, splat %d; spacing / size at most %.4f, "
            "%d of %d spacings exceed the area's square root\n", hp, hs, worst, short_sqrt, pairs);
     assert_true(hp > 10);
     assert_int_equal(hs, 0);
     free(uv);
     splat_lut_free(&lut);
-    warp_out_free(&f);
-    dimg_free(&truth);
-    ldi_free(&L);
+    square_case_free(&t);
 }
 
 /* Closer output cameras magnify: the table's sizes grow about as the distance ratio. */
@@ -246,10 +246,7 @@ static void test_sizes_grow(void **state)
         cam oc;
         assert_int_equal(cam_turntable(&oc, R[r], 0.0, 0.0, 40, W, H, &e), 0);
         assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
-        uint32_t k = L.off[(size_t)(H / 2) * W + W / 2];
-        v3 P = cam_unproject(&L.c, W / 2 + 0.5, H / 2 + 0.5, L.depth[k]);
-        double u, v, z2 = cam_project(&oc, P, &u, &v);
-        double s = splat_size_lut(&lut, k, z2);
+        double s = centre_size(&L, &lut, &oc);
         assert_true(fabs(s - 3.0 / R[r]) <= LUT_REL_TOL * (3.0 / R[r]));
         assert_true(s > prev);
         prev = s;
@@ -263,38 +260,27 @@ static void test_fills_cracks(void **state)
 {
     (void)state;
     ldir_err e = {0};
-    cam lc, oc;
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-    assert_int_equal(cam_turntable(&oc, 1.8, 0.0, 2.0, 40, W, H, &e), 0); /* 1.67x closer */
-    ldi L = {0};
-    square_ldi(&L, 0, &lc);
-    scene S = {.square = 1};
-    dimg truth;
-    dimg_render(&truth, &S, &oc);
-    warp_out f;
-    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
-    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
-    int hp = count_holes_in(&truth, &f);
+    square_case t;
+    square_case_init(&t, 0.0, 0, 1.8, 0.0, 2.0); /* 1.67x closer */
+    const ldi *L = &t.L;
+    int hp = point_holes(&t);
     splat_lut lut = {0};
-    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), LDIR_EUSAGE); /* not updated */
-    assert_int_equal(splat_lut_update(&lut, &L, &oc, &e), 0);
-    assert_int_equal(warp_frame_splat(&L, &lut, &oc, &f, &e), 0);
-    int hs = count_holes_in(&truth, &f);
+    assert_int_equal(warp_frame_splat(L, &lut, &t.oc, &t.f, &e), LDIR_EUSAGE); /* not updated */
+    assert_int_equal(splat_lut_update(&lut, L, &t.oc, &e), 0);
+    int hs = splat_holes(&t, &lut);
     printf("magnified 1.67x: interior holes points %d, splat %d\n", hp, hs);
     assert_true(hp > 100);
     assert_int_equal(hs, 0); /* 94 without SPLAT_SIZE_SLACK: the camera is 2 degrees off axis */
-    for (size_t p = 0; p < (size_t)W * H; p++) assert_true(isfinite(f.z[p]) && (f.a[p] == 0 || f.src[p] < L.n));
+    for (size_t p = 0; p < (size_t)W * H; p++) assert_true(isfinite(t.f.z[p]) && (t.f.a[p] == 0 || t.f.src[p] < L->n));
     cam other;
     assert_int_equal(cam_turntable(&other, 2.0, 0.0, 2.0, 40, W, H, &e), 0);
-    assert_int_equal(warp_frame_splat(&L, &lut, &other, &f, &e), LDIR_EUSAGE); /* table for oc */
+    assert_int_equal(warp_frame_splat(L, &lut, &other, &t.f, &e), LDIR_EUSAGE); /* table for oc */
     ldi L2 = {0};
-    square_ldi(&L2, 0, &lc);
-    assert_int_equal(warp_frame_splat(&L2, &lut, &oc, &f, &e), LDIR_EUSAGE); /* another LDI */
+    square_ldi(&L2, 0, &t.lc);
+    assert_int_equal(warp_frame_splat(&L2, &lut, &t.oc, &t.f, &e), LDIR_EUSAGE); /* another LDI */
     ldi_free(&L2);
     splat_lut_free(&lut);
-    warp_out_free(&f);
-    dimg_free(&truth);
-    ldi_free(&L);
+    square_case_free(&t);
 }
 
 /* The square seen at 60 degrees (each source pixel spans two LDI pixels across) put into a
@@ -304,26 +290,20 @@ static void test_density_closes_ldi_cracks(void **state)
 {
     (void)state;
     ldir_err e = {0};
-    cam lc;
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
-    ldi L = {0};
-    square_ldi(&L, 0, &lc);
+    square_case t; /* oc is the LDI camera itself: the same turntable pose as lc */
+    square_case_init(&t, 0.0, 0, 3.0, 0.0, 0.0);
+    const ldi *L = &t.L;
+    const cam *lc = &t.oc;
     splat_lut lut = {0};
-    assert_int_equal(splat_lut_update(&lut, &L, &lc, &e), 0);
-    for (uint32_t k = 0; k < L.n; k++) /* a frontal source: every sample is its LDI pixel */
+    assert_int_equal(splat_lut_update(&lut, L, lc, &e), 0);
+    for (uint32_t k = 0; k < L->n; k++) /* a frontal source: every sample is its LDI pixel */
         assert_true(lut.box[4 * k] == 0.5f && lut.box[4 * k + 1] == 0.5f && lut.box[4 * k + 2] == 0.0f &&
                     lut.box[4 * k + 3] == 0.0f);
-    square_ldi(&L, 60, &lc);
-    scene S = {.square = 1};
-    dimg truth;
-    dimg_render(&truth, &S, &lc);
-    warp_out f;
-    assert_int_equal(warp_out_init(&f, W, H, &e), 0);
-    assert_int_equal(warp_frame(&L, &lc, &f, NULL, &e), 0);
-    int hp = count_holes_in(&truth, &f);
-    assert_int_equal(splat_lut_update(&lut, &L, &lc, &e), 0);
+    square_ldi(&t.L, 60, &t.lc);
+    int hp = point_holes(&t);
+    assert_int_equal(splat_lut_update(&lut, L, lc, &e), 0);
     int big = 0;
-    for (uint32_t k = 0; k < L.n; k++) {
+    for (uint32_t k = 0; k < L->n; k++) {
         const float *b = lut.box + 4 * k; /* each side within [1/2, 3/2] LDI px of the centre */
         for (int a = 0; a < 2; a++) {
             assert_true(b[a] - fabsf(b[a + 2]) >= 0.5f - 1e-6f);
@@ -332,15 +312,12 @@ static void test_density_closes_ldi_cracks(void **state)
         big += b[0] > 0.5f || b[1] > 0.5f;
     }
     assert_true(big > 0);
-    assert_int_equal(warp_frame_splat(&L, &lut, &lc, &f, &e), 0);
-    int hs = count_holes_in(&truth, &f);
+    int hs = splat_holes(&t, &lut);
     printf("60-degree source in a frontal LDI: interior holes points %d, splat %d\n", hp, hs);
     assert_true(hp > 100);
     assert_true(hs < hp / 10);
     splat_lut_free(&lut);
-    warp_out_free(&f);
-    dimg_free(&truth);
-    ldi_free(&L);
+    square_case_free(&t);
 }
 
 /* A splat's fringe does not cover a nearer sample: a near sphere in front of the square, both

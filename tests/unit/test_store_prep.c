@@ -83,10 +83,7 @@ static int rods_flat_normal(v3 P, v3 *n)
 static int setup(void **st)
 {
     (void)st;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/ldir_test_store_prep_XXXXXX");
-    if (!mkdtemp(tmpdir)) return -1;
-    snprintf(dsdir, sizeof dsdir, "%s/ds", tmpdir);
-    return 0;
+    return synth_tmpdir("store_prep", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir);
 }
 
 static int teardown(void **st)
@@ -96,24 +93,28 @@ static int teardown(void **st)
     return 0;
 }
 
+/* Write the dataset o describes, `ldir prep` it (defaults; its report in *r), and open the dataset
+ * and the store prep wrote: the caller store_close()s and dataset_close()s them. */
+static void prep_and_open(const synth_opts *o, prep_report *r, dataset *ds, store *s)
+{
+    ldir_err e = {0};
+    assert_int_equal(synth_dataset_prep(dsdir, o, r, &e), 0);
+    assert_int_equal(dataset_open(dsdir, ds, &e), 0);
+    char dir[600];
+    snprintf(dir, sizeof dir, "%s/%s", dsdir, PREP_DIR);
+    assert_int_equal(store_open(dir, s, &e), 0);
+}
+
 static void test_prep_stores_sphere_normals(void **st)
 {
     (void)st;
     const synth_opts o = {.nv = NV, .w = W, .h = H, .radius = 2.5, .height = SPH_Y, .fov = 40.0,
                           .sparse_every = 4, .fill = synth_fill_raycast, .ctx = &sphere};
-    synth_dataset_write(dsdir, &o);
-    prep_params p;
-    params_defaults(&p);
     prep_report r;
-    ldir_err e = {0};
-    assert_int_equal(prep_run(dsdir, &p, NULL, &r, &e), 0);
-
     dataset ds;
-    assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
     store s;
-    char dir[600];
-    snprintf(dir, sizeof dir, "%s/%s", dsdir, PREP_DIR);
-    assert_int_equal(store_open(dir, &s, &e), 0);
+    prep_and_open(&o, &r, &ds, &s);
+    ldir_err e = {0};
     assert_int_equal(s.flags, STORE_FLAG_NORMALS);
     assert_true(s.npatch > 0);
     long nvalid = 0, known = 0, coverage_known = 0;
@@ -161,20 +162,12 @@ static void test_prep_rods_normals_every_path(void **st)
     (void)st;
     static const synth_scene rods = {synth_rods_cast, synth_rods_rgb_bands};
     const synth_opts o = synth_rods_capture(NV, &rods);
-    synth_dataset_write(dsdir, &o);
-    prep_params p;
-    params_defaults(&p);
     prep_report r;
-    ldir_err e = {0};
-    assert_int_equal(prep_run(dsdir, &p, NULL, &r, &e), 0);
-    assert_true(r.sel_moved + r.sel_found > 0 && r.coverage_patches > 0); /* every path ran */
-
     dataset ds;
-    assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
     store s;
-    char dir[600];
-    snprintf(dir, sizeof dir, "%s/%s", dsdir, PREP_DIR);
-    assert_int_equal(store_open(dir, &s, &e), 0);
+    prep_and_open(&o, &r, &ds, &s);
+    assert_true(r.sel_moved + r.sel_found > 0 && r.coverage_patches > 0); /* every path ran */
+    ldir_err e = {0};
     long nvalid = 0, known = 0, flat = 0, path_checked[3] = {0, 0, 0};
     double worst = 0;
     for (uint32_t i = 0; i < s.npatch; i++) {
