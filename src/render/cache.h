@@ -20,6 +20,18 @@
  * dropped after loading; normals kept if keep_normals, 29 bytes), patches 17 bytes a pixel. Every entry costs one lookup slot (direct
  * index by id: O(1)); not thread-safe: one cache per renderer (thread).
  * Errors: those of dataset_load_view / store_load_patch, LDIR_ERANGE for an id out of range.
+ *
+ * Surface data (render/ldi.h, ldi_src_surface): after cache_patch, the LDI view made from the
+ * patch (its camera: the view's with the principal point moved; its depth, valid and normal
+ * arrays) can ask for that view's per-pixel surface data:
+ *     const ldi_src_surface *sf;
+ *     cache_patch_surf(&c, pid, &lv, &sf, &e);  lv.surf = sf;
+ * (Not offered for whole views: measured slower for sparse and splat, frame.c.)
+ * The first call after a load computes it (ldi_src_surface_compute) and counts its bytes
+ * (sizeof(ldi_src_surface) = 160 a pixel) in the entry; later calls return the same array as long
+ * as lv's camera and arrays are the ones it was computed for (else it is recomputed). It lives and
+ * dies with the entry's pixels, and is valid under the same pinning rule. LDIR_EUSAGE if the entry
+ * was not asked for in this epoch or lv is not made from it; the errors of ldi_src_surface_compute.
  */
 #ifndef LDIR_CACHE_H
 #define LDIR_CACHE_H
@@ -30,6 +42,7 @@
 #include "capture/dataset.h"
 #include "core/err.h"
 #include "prep/store.h"
+#include "render/ldi.h"
 
 /* Default limit of `ldir render --cache-mb` (MiB). */
 #define CACHE_DEFAULT_MB 256
@@ -38,7 +51,10 @@ typedef struct cache_ent {
     int resident;           /* 1 = loaded */
     unsigned long epoch;    /* last epoch it was asked for (== cache epoch: pinned) */
     int prev, next;         /* LRU list of resident entries, head = most recent; -1 = none */
-    size_t bytes;
+    size_t bytes;           /* pixels + surface data */
+    ldi_src_surface *surf;  /* NULL until cache_patch_surf; owned */
+    cam surf_cam;           /* what surf was computed for */
+    const float *surf_nrm;
     union {
         dataset_pixels view;
         store_patch patch;
@@ -63,6 +79,7 @@ int cache_view(cache *c, const dataset *ds, int id, const dataset_pixels **px, i
                 ldir_err *e);
 int cache_patch(cache *c, const store *s, uint32_t id, const store_patch **p, int *loaded,
                  ldir_err *e);
+int cache_patch_surf(cache *c, uint32_t id, const ldi_view *v, const ldi_src_surface **sf, ldir_err *e);
 void cache_free(cache *c);
 
 #endif

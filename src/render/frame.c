@@ -253,6 +253,9 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
             views[i] = (ldi_view){.c = vc, .rgb = px->rgb, .depth = px->depth, .valid = px->valid,
                                   .x0 = f->x0, .y0 = f->y0, .x1 = f->x1, .y1 = f->y1,
                                   .normal = r->o.mode == FRAME_SPLAT ? px->nrm : NULL};
+            /* no cached surface data for whole views: computing a whole view's (cache.h) cost
+             * sparse and splat more at load (+4 ms a frame on the mannequin orbit) than it saved
+             * in their builds (-0.2 ms), which use only rectangles of each view */
             continue;
         }
         const store_patch *p = NULL;
@@ -266,6 +269,9 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
         pcams[i].cy -= p->y0;
         views[i] = (ldi_view){.c = &pcams[i], .rgb = p->rgb, .depth = p->depth, .valid = p->valid,
                               .normal = p->normal};
+        /* the patch's LDI-independent surface data, computed once per load (cache.h): a patch
+         * stays cached across many builds */
+        if ((rc = cache_patch_surf(&r->cache, (uint32_t)f->patch, &views[i], &views[i].surf, e))) break;
     }
     double t2 = now_seconds();
     if (!rc) {

@@ -229,6 +229,12 @@ static int ldi_cam_px(const cam *lc, v3 q, double *x, double *y)
     return 1;
 }
 
+/* fmin and fmax inline (glibc's are calls: ~5% of a build): NaN in one gives the other. On a tie
+ * either may be returned; every use below subtracts the result from a nonzero number or compares
+ * it, so the sign of a zero cannot matter. */
+static inline double ldi_fmin(double a, double b) { return b < a || a != a ? b : a; }
+static inline double ldi_fmax(double a, double b) { return b > a || a != a ? b : a; }
+
 static double ldi_clampd(double x, double lim)
 {
     if (!(x <= lim)) return x != x ? 0 : lim; /* NaN -> 0 */
@@ -240,12 +246,15 @@ static double ldi_clampd(double x, double lim)
  * (the point warp's pixel), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. */
 static float ldi_side(double x)
 {
-    return (float)fmin(fmax(0.5, x), LDI_FOOT_MAX_HALF);
+    return (float)ldi_fmin(ldi_fmax(0.5, x), LDI_FOOT_MAX_HALF);
 }
 
-/* Normal and footprint of input pixel (i, j) at depth d, landed in LDI pixel (qx, qy) (ldi.h,
- * "Per-sample surface data"). */
-static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, double d, int qx, int qy, ldi_raw *s)
+/* The LDI-independent half of input pixel (i, j)'s normal and footprint at depth d (ldi.h,
+ * "Per-sample surface data"; ldi_src_surface): its point, the cell's edges toward its source
+ * neighbours, the normal from them, and the cell's corners. slope_x, slope_y: LDI_FOOT_MAX_SLANT_DEG
+ * per source pixel (ldi_geo). */
+static inline void ldi_surface_src(const ldi_view *v, int i, int j, double d, double slope_x, double slope_y,
+                            ldi_src_surface *o)
 {
     const cam *c = v->c;
     size_t p = (size_t)j * (size_t)c->w + (size_t)i;
@@ -257,40 +266,65 @@ static void ldi_surface(const ldi_geo *G, const ldi_view *v, int i, int j, doubl
         nc = ldi_mdir(&c->w2c, nw);
     }
     v3 af, ab, bf, bb;
-    v3 a = ldi_cell_edge(v, i, j, 1, 0, d, G->slope_x, P, nc, &af, &ab);
-    v3 b = ldi_cell_edge(v, i, j, 0, 1, d, G->slope_y, P, nc, &bf, &bb);
+    v3 a = ldi_cell_edge(v, i, j, 1, 0, d, slope_x, P, nc, &af, &ab);
+    v3 b = ldi_cell_edge(v, i, j, 0, 1, d, slope_y, P, nc, &bf, &bb);
     v3 N = ldi_norm(v3_cross(a, b));
     if (!(v3_dot(N, N) > 0)) N = v3_scale(ldi_norm(P), -1.0);
     if (v3_dot(N, P) > 0) N = v3_scale(N, -1.0); /* face the source camera */
     if (!(v3_dot(nw, nw) > 0)) nw = ldi_mdir(&c->c2w, N);
-    s->nx = (float)nw.x;
-    s->ny = (float)nw.y;
-    s->nz = (float)nw.z;
+    o->nw[0] = (float)nw.x;
+    o->nw[1] = (float)nw.y;
+    o->nw[2] = (float)nw.z;
+    o->pad = 0;
+    o->P[0] = P.x;
+    o->P[1] = P.y;
+    o->P[2] = P.z;
+    o->N[0] = N.x;
+    o->N[1] = N.y;
+    o->N[2] = N.z;
+    /* The cell: P plus half a step toward each neighbour that exists, or half the pixel where the
+     * surface ends (ldi_cell_edge), along both source axes: a quadrilateral with the corners
+     * P +- af|ab / 2 +- bf|bb / 2. */
+    for (int sa = 0; sa < 2; sa++)
+        for (int sb = 0; sb < 2; sb++) {
+            v3 q = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
+            double *oq = o->q[2 * sa + sb];
+            oq[0] = q.x;
+            oq[1] = q.y;
+            oq[2] = q.z;
+        }
+}
+
+/* The LDI half: pixel S (ldi_surface_src) landed in LDI pixel (qx, qy), into s (normal, box,
+ * disparity gradient). */
+static inline void ldi_surface_ldi(const ldi_geo *G, const ldi_src_surface *S, int qx, int qy, ldi_raw *s)
+{
+    s->nx = S->nw[0];
+    s->ny = S->nw[1];
+    s->nz = S->nw[2];
+    v3 P = v3_make(S->P[0], S->P[1], S->P[2]), N = v3_make(S->N[0], S->N[1], S->N[2]);
     /* into the LDI camera */
     v3 PL = ldi_mpoint(&G->M, P), NL = ldi_mdir(&G->M, N);
     double x0, y0;
     s->xlo = s->xhi = s->ylo = s->yhi = 0.5f;
     s->gx = s->gy = 0;
     if (!ldi_cam_px(G->lc, PL, &x0, &y0)) return;
-    /* The cell: P plus half a step toward each neighbour that exists, or half the pixel where the
-     * surface ends (ldi_cell_edge), along both source axes: a quadrilateral with the corners
-     * P +- af|ab / 2 +- bf|bb / 2. Its LDI bounding box is the footprint, measured from the centre
-     * of the LDI pixel the sample is stored on (qx + 1/2, qy + 1/2) but placed around the point's
-     * exact projection: boxes placed so contain their cells, so they cover the surface wherever its
-     * cells tile it, with no rounding to whole pixels, and a sample at a silhouette ends where its
-     * pixel does (docs/render.md, "Crack-free reconstruction"). */
+    /* The cell's LDI bounding box is the footprint, measured from the centre of the LDI pixel the
+     * sample is stored on (qx + 1/2, qy + 1/2) but placed around the point's exact projection:
+     * boxes placed so contain their cells, so they cover the surface wherever its cells tile it,
+     * with no rounding to whole pixels, and a sample at a silhouette ends where its pixel does
+     * (docs/render.md, "Crack-free reconstruction"). */
     double xmin = x0, xmax = x0, ymin = y0, ymax = y0;
     int ok = 1;
-    for (int sa = 0; sa < 2 && ok; sa++)
-        for (int sb = 0; sb < 2 && ok; sb++) {
-            v3 q = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
-            double xc = x0, yc = y0;
-            ok = ldi_cam_px(G->lc, v3_add(PL, ldi_mdir(&G->M, q)), &xc, &yc);
-            xmin = fmin(xmin, xc);
-            xmax = fmax(xmax, xc);
-            ymin = fmin(ymin, yc);
-            ymax = fmax(ymax, yc);
-        }
+    for (int k = 0; k < 4 && ok; k++) {
+        v3 q = v3_make(S->q[k][0], S->q[k][1], S->q[k][2]);
+        double xc = x0, yc = y0;
+        ok = ldi_cam_px(G->lc, v3_add(PL, ldi_mdir(&G->M, q)), &xc, &yc);
+        xmin = ldi_fmin(xmin, xc);
+        xmax = ldi_fmax(xmax, xc);
+        ymin = ldi_fmin(ymin, yc);
+        ymax = ldi_fmax(ymax, yc);
+    }
     if (ok) {
         double cx = qx + 0.5, cy = qy + 0.5;
         s->xlo = ldi_side(cx - xmin);
@@ -427,15 +461,43 @@ static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
                           .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy};
         }
         size_t p = r->pix;
-        int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
         ldi_raw *s = &raw[cnt[r->q]++];
         s->d = r->dl;
         s->pad[0] = s->pad[1] = s->pad[2] = 0;
         s->r = v->rgb[3 * p];
         s->g = v->rgb[3 * p + 1];
         s->b = v->rgb[3 * p + 2];
-        ldi_surface(&G, v, i, j, v->depth[p], (int)(r->q % (uint32_t)L->w), (int)(r->q / (uint32_t)L->w), s);
+        const ldi_src_surface *S = v->surf ? &v->surf[p] : NULL;
+        ldi_src_surface tmp;
+        if (!S) {
+            int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
+            ldi_surface_src(v, i, j, v->depth[p], G.slope_x, G.slope_y, &tmp);
+            S = &tmp;
+        }
+        ldi_surface_ldi(&G, S, (int)(r->q % (uint32_t)L->w), (int)(r->q / (uint32_t)L->w), s);
     }
+}
+
+int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e)
+{
+    if (!v || !out || !v->c || !v->depth)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "ldi_src_surface_compute: NULL view, camera, depth or output");
+    const cam *c = v->c;
+    if (c->w <= 0 || c->h <= 0 || c->w > CAM_MAX_RES || c->h > CAM_MAX_RES)
+        return err_set(e, LDIR_ERANGE, NULL, 0, "ldi_src_surface_compute: resolution %dx%d out of range",
+                       c->w, c->h);
+    /* the slopes exactly as ldi_fill's ldi_geo has them */
+    double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
+    double slope_x = slant / c->fx, slope_y = slant / c->fy;
+    for (int j = 0; j < c->h; j++)
+        for (int i = 0; i < c->w; i++) {
+            size_t p = (size_t)j * (size_t)c->w + (size_t)i;
+            int ok, rc = ldi_pixel_valid(v, 0, i, j, &ok, e);
+            if (rc) return rc;
+            if (ok) ldi_surface_src(v, i, j, v->depth[p], slope_x, slope_y, &out[p]);
+            else memset(&out[p], 0, sizeof out[p]);
+        }
+    return 0;
 }
 
 /* Sort, merge (3.4.2 pixels c and d) and cap one pixel's k raw samples; append the layers to L at

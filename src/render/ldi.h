@@ -92,6 +92,17 @@
 /* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
 #define LDI_FOOT_N 6
 
+/* Per source pixel, the part of its normal and footprint (ldi.h, "Per-sample surface data") that
+ * depends only on the source image and its camera, not on the LDI: computed once per cached
+ * reference (render/cache.h) instead of at every build. All in source camera space except nw. */
+typedef struct ldi_src_surface {
+    double P[3];    /* the pixel centre's point d K^-1 (i + 1/2, j + 1/2, 1) */
+    double N[3];    /* unit normal of the cell (from its edges), facing the source camera */
+    double q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
+    float nw[3];    /* the sample's world normal (the view's normal where given, else N in world) */
+    float pad;
+} ldi_src_surface;
+
 /* A reference depth image, or the rectangle [x0, x1) x [y0, y1) of one (a patch). */
 typedef struct ldi_view {
     const cam *c;               /* its camera; the image is c->w x c->h, row 0 at the top */
@@ -100,6 +111,9 @@ typedef struct ldi_view {
     const unsigned char *valid; /* w * h, nonzero = a surface; NULL: valid where depth is finite > 0 */
     int x0, y0, x1, y1;         /* pixel rectangle; all four 0 = the whole image */
     const float *normal;        /* optional 3 * w * h unit world normals (0,0,0 = none); NULL = none */
+    const ldi_src_surface *surf; /* optional w * h, from ldi_src_surface_compute of this same view
+                                    (camera, depth, valid, normal): the build then reads each valid
+                                    pixel's entry instead of computing it (same bits); NULL = compute */
 } ldi_view;
 
 typedef struct ldi_opts {
@@ -151,6 +165,13 @@ typedef struct ldi {
  * not a positive finite number: the message names view and pixel), LDIR_ENOMEM. On error L is empty. */
 int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o, ldir_err *e);
 void ldi_free(ldi *L);
+
+/* Fill out[j * w + i] (w * h entries, the whole image of v: the rectangle is ignored, neighbours
+ * outside it count) for every valid pixel of v; invalid pixels get zeros. The result is what
+ * ldi_build computes for the same view, bit for bit, so ldi_view.surf = out gives the same LDI.
+ * Errors: LDIR_EUSAGE (NULL arguments), LDIR_ERANGE (resolution, or a pixel marked valid whose
+ * depth is not a positive finite number). Cost: about half of a build's per-sample work. */
+int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e);
 
 /* Camera `out` enlarged by g pixels on every side, same focal length and pose (a guard band, so
  * samples just outside the output view are kept for nearby frames). LDIR_ERANGE if too large. */

@@ -448,6 +448,135 @@ static void test_footprint_cells(void **st)
     ldi_free(&L);
 }
 
+/* Two LDIs hold the same bits (content, not capacities or serial). */
+static void assert_same_ldi(const ldi *a, const ldi *b)
+{
+    assert_int_equal(a->n, b->n);
+    assert_int_equal(a->w, b->w);
+    assert_int_equal(a->h, b->h);
+    size_t np = (size_t)a->w * (size_t)a->h, n = a->n;
+    assert_memory_equal(a->off, b->off, (np + 1) * sizeof *a->off);
+    assert_memory_equal(a->depth, b->depth, n * sizeof(float));
+    assert_memory_equal(a->disp, b->disp, n * sizeof(float));
+    assert_memory_equal(a->rgb, b->rgb, 3 * n * sizeof(float));
+    assert_memory_equal(a->nrm, b->nrm, 3 * n * sizeof(float));
+    assert_memory_equal(a->foot, b->foot, LDI_FOOT_N * n * sizeof(float));
+    assert_memory_equal(a->span, b->span, 2 * (size_t)a->h * sizeof(int32_t));
+    assert_memory_equal(&a->stats, &b->stats, sizeof a->stats);
+}
+
+/* ldi_src_surface_compute (ldi.h): an LDI built with precomputed surface data is the one built
+ * without, bit for bit. Rough data that takes every branch of the footprint: a slanted, bumpy
+ * surface with depth jumps (neighbours too steep), invalid pixels (cells that end), isolated
+ * pixels (the tangent-plane and same-depth fallbacks), normals that are given, zero or missing;
+ * the views are a rectangle of one image, a patch camera (principal point moved) and a whole
+ * image seen from the side, with and without the back-face cull. */
+static void test_src_surface_same_bits(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    enum { SW = 24, SH = 18, SN = SW * SH };
+    static float rgb[3 * SN], depth[SN], nrm[3 * SN];
+    static unsigned char valid[SN];
+    rng_state = 0x1234567u;
+    for (int j = 0; j < SH; j++)
+        for (int i = 0; i < SW; i++) {
+            int p = j * SW + i;
+            double d = 2.5 + 0.03 * i + 0.02 * j + 0.01 * rnd();
+            if (i >= 15 && j < 9) d += 0.8; /* a step: no shared surface across it */
+            depth[p] = (float)d;
+            valid[p] = (unsigned char)(rnd() > 0.15);
+            if (i == 3 && j == 3) valid[p] = 1; /* isolated valid pixel */
+            if ((i >= 2 && i <= 4 && j >= 2 && j <= 4) && !(i == 3 && j == 3)) valid[p] = 0;
+            rgb[3 * p] = (float)rnd();
+            rgb[3 * p + 1] = (float)rnd();
+            rgb[3 * p + 2] = (float)rnd();
+            double nx = rnd() - 0.5, ny = rnd() - 0.5, nz = 1.0;
+            int none = rnd() < 0.2;
+            nrm[3 * p] = none ? 0.0f : (float)nx;
+            nrm[3 * p + 1] = none ? 0.0f : (float)ny;
+            nrm[3 * p + 2] = none ? 0.0f : (float)nz;
+        }
+    cam a, b, lc;
+    assert_int_equal(cam_turntable(&a, 3.0, 0.1, 0.0, 40, SW, SH, &e), 0);
+    assert_int_equal(cam_turntable(&b, 3.0, 0.1, 25.0, 40, SW, SH, &e), 0);
+    assert_int_equal(cam_turntable(&lc, 3.2, 0.2, 8.0, 45, 40, 30, &e), 0);
+    cam pc = a; /* a patch: pixels [5, 5 + 12) x [4, 4 + 10) of a as an image of its own */
+    pc.w = 12;
+    pc.h = 10;
+    pc.cx -= 5;
+    pc.cy -= 4;
+    static float prgb[3 * 120], pdepth[120], pnrm[3 * 120];
+    static unsigned char pvalid[120];
+    for (int y = 0; y < 10; y++)
+        for (int x = 0; x < 12; x++) {
+            int q = y * 12 + x, p = (y + 4) * SW + x + 5;
+            pdepth[q] = depth[p];
+            pvalid[q] = valid[p];
+            memcpy(prgb + 3 * q, rgb + 3 * p, 3 * sizeof(float));
+            memcpy(pnrm + 3 * q, nrm + 3 * p, 3 * sizeof(float));
+        }
+    ldi_view v[3] = {
+        {.c = &a, .rgb = rgb, .depth = depth, .valid = valid, .x0 = 2, .y0 = 1, .x1 = 20, .y1 = 17},
+        {.c = &pc, .rgb = prgb, .depth = pdepth, .valid = pvalid, .normal = pnrm},
+        {.c = &b, .rgb = rgb, .depth = depth, .valid = NULL, .normal = nrm},
+    };
+    ldi_src_surface *sf[3];
+    for (int k = 0; k < 3; k++) {
+        size_t np = (size_t)v[k].c->w * (size_t)v[k].c->h;
+        sf[k] = ldir_malloc(np * sizeof *sf[k]);
+        assert_non_null(sf[k]);
+        memset(sf[k], 0xab, np * sizeof *sf[k]); /* garbage where the compute writes nothing */
+        assert_int_equal(ldi_src_surface_compute(&v[k], sf[k], &e), 0);
+    }
+    for (int cull = 0; cull < 2; cull++) {
+        ldi_opts o = {.cull_back = cull, .eye = {lc.c2w.m[0][3], lc.c2w.m[1][3], lc.c2w.m[2][3]}};
+        ldi L0 = {0}, L1 = {0};
+        assert_int_equal(ldi_build(&L0, &lc, v, 3, &o, &e), 0);
+        ldi_view w[3];
+        for (int k = 0; k < 3; k++) {
+            w[k] = v[k];
+            w[k].surf = sf[k];
+        }
+        assert_int_equal(ldi_build(&L1, &lc, w, 3, &o, &e), 0);
+        assert_true(L0.n > 100); /* the views do land */
+        assert_same_ldi(&L0, &L1);
+        ldi_free(&L0);
+        ldi_free(&L1);
+    }
+    /* invalid pixels are zeroed; the isolated pixel's cell is not degenerate */
+    const ldi_src_surface *z = &sf[0][0 * SW + 3 * SW + 2], *iso = &sf[0][3 * SW + 3];
+    assert_true(!valid[3 * SW + 2] && z->P[2] == 0 && z->N[0] == 0 && z->q[3][0] == 0 && z->nw[2] == 0);
+    assert_true(iso->P[2] == depth[3 * SW + 3] && fabs(iso->q[3][0]) > 0 && fabs(iso->q[3][1]) > 0);
+    for (int k = 0; k < 3; k++) ldir_free(sf[k]);
+}
+
+static void test_src_surface_errors(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    cam c = cam_front(W, H);
+    flat f;
+    flat_fill(&f, 2.0f, 0.5f);
+    unsigned char valid[N];
+    memset(valid, 1, sizeof valid);
+    ldi_src_surface out[N];
+    ldi_view v = {.c = &c, .rgb = f.rgb, .depth = f.depth, .valid = valid};
+    assert_int_equal(ldi_src_surface_compute(NULL, out, &e), LDIR_EUSAGE);
+    assert_int_equal(ldi_src_surface_compute(&v, NULL, &e), LDIR_EUSAGE);
+    ldi_view nd = v;
+    nd.depth = NULL;
+    assert_int_equal(ldi_src_surface_compute(&nd, out, &e), LDIR_EUSAGE);
+    f.depth[7] = -1.0f; /* marked valid, unusable depth */
+    assert_int_equal(ldi_src_surface_compute(&v, out, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "(1,1)"));
+    valid[7] = 0; /* not valid any more: fine, and zeroed */
+    assert_int_equal(ldi_src_surface_compute(&v, out, &e), 0);
+    assert_true(out[7].P[2] == 0 && out[8].P[2] == 2.0);
+    /* a flat frontal view: normals face the camera (-z in camera space), world +z */
+    assert_true(fabs(out[8].N[2] + 1.0) < 1e-12 && fabs(out[8].nw[2] - 1.0f) < 1e-6f);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -455,7 +584,8 @@ int main(void)
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
-        cmocka_unit_test(test_footprint_cells),
+        cmocka_unit_test(test_footprint_cells), cmocka_unit_test(test_src_surface_same_bits),
+        cmocka_unit_test(test_src_surface_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
