@@ -450,7 +450,7 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
         return err_set(e, LDIR_EUSAGE, NULL, 0, "bad regeneration thresholds");
     if (o->recon < 0 || o->recon > RECON_NMODES)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: unknown reconstruction %d", o->recon);
-    r->recon = o->recon ? o->recon - 1 : o->mode == FRAME_ADAPTIVE ? RECON_FOOT : RECON_POINTS;
+    r->recon = o->recon ? o->recon - 1 : o->mode == FRAME_ADAPTIVE ? RECON_BLEND : RECON_POINTS;
     if (o->cull < -1 || o->cull > 1)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: cull %d is not -1, 0 or 1", o->cull);
     r->cull = o->cull ? o->cull > 0 : o->mode == FRAME_ADAPTIVE;

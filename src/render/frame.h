@@ -41,8 +41,10 @@
  *     LDI as a depth image of its own: the view's camera with the principal point moved by
  *     (-x0, -y0) and the patch's size (so eq. 3.4's C_view is the view's pose and intrinsics);
  *  4. warp into the frame's own camera: RECON_POINTS is warp_frame (the thesis's point warp),
- *     RECON_FOOT warp_frame_recon's crack-free footprints (the adaptive default: patches cut from
- *     views at other angles are magnified in the frame); FRAME_SPLAT (the sparse set with normals)
+ *     RECON_FOOT warp_frame_recon's crack-free footprints, RECON_BLEND the same footprints of one
+ *     surface blended (the adaptive default: patches cut from views at other angles are magnified
+ *     in the frame; blending gained 0.16 dB over foot on the mannequin orbit for +0.1 ms a
+ *     frame, docs/adaptive-quality.md); FRAME_SPLAT (the sparse set with normals)
  *     draws Shade et al.'s splats (render/splat.h). A pixel nothing reached is a hole (a = 0).
  * FRAME_MESH has no LDI: every frame draws its own proximal sparse views (step 1 at the frame's
  * camera) as depth meshes (render/meshmode.h); key(k) = k, regenerated = 1. Its GL context is the
@@ -100,7 +102,7 @@ typedef struct frame_opts {
     const adaptive_set *adaptive; /* FRAME_ADAPTIVE: shared patch set (threads); NULL = frame_init
                                      opens DATASET/adaptive itself */
     int adaptive_frustum;    /* 1: the own patch set selects by the frustum alone (frustum_only) */
-    int recon;               /* 0 = the mode's default (adaptive: RECON_FOOT, others RECON_POINTS),
+    int recon;               /* 0 = the mode's default (adaptive: RECON_BLEND, others RECON_POINTS),
                                 else 1 + RECON_* (render/recon.h); splat and mesh ignore it */
     ldi_opts ldi;            /* merging options (0 = ldi.h defaults); cull_back and eye are set by
                                 the renderer from `cull` below */
