@@ -215,26 +215,9 @@ static inline __attribute__((always_inline)) void recon_walk(const warp_plan *P,
                                                              const warp_sheet_range *r, const recon_acc *A,
                                                              int blend)
 {
-    const double(*T)[4] = P->T;
-    double i0 = r->xs * T[0][0], i1 = r->xs * T[1][0], i2 = r->xs * T[2][0]; /* eq. 3.7 */
-    for (int y = r->y0; y != r->y1; y += r->ys) {
-        int xa = r->x0, xb = r->x1;
-        if (!warp_row_clip(L, y, r->xs, &xa, &xb)) continue; /* empty row ends skipped */
-        double xc = xa + 0.5, yc = y + 0.5;
-        double s0 = T[0][0] * xc + T[0][1] * yc + T[0][2];
-        double s1 = T[1][0] * xc + T[1][1] * yc + T[1][2];
-        double s2 = T[2][0] * xc + T[2][1] * yc + T[2][2];
-        const uint32_t *off = L->off + (size_t)y * (size_t)L->w;
-        for (int x = xa; x != xb; x += r->xs, s0 += i0, s1 += i1, s2 += i2) {
-            uint32_t k0 = off[x], k1 = off[x + 1];
-            if (k0 == k1) continue;
-            if (s2 > 0) {
-                for (uint32_t k = k1; k-- > k0;) recon_sample(P, L, k, s0, s1, s2, A, blend);
-            } else {
-                for (uint32_t k = k0; k < k1; k++) recon_sample(P, L, k, s0, s1, s2, A, blend);
-            }
-        }
-    }
+#define RECON_SAMPLE(k, s0, s1, s2) recon_sample(P, L, k, s0, s1, s2, A, blend)
+    WARP_WALK_SHEET(P, L, r, RECON_SAMPLE);
+#undef RECON_SAMPLE
 }
 
 static void recon_sheet_foot(const warp_plan *P, const ldi *L, const warp_sheet_range *r, const recon_acc *A)

@@ -241,26 +241,9 @@ static inline __attribute__((always_inline)) void splat_sample(const warp_plan *
 static void splat_sheet(const warp_plan *P, const ldi *L, const splat_lut *lut, const warp_sheet_range *r,
                         uint32_t *src, float *zb)
 {
-    const double(*T)[4] = P->T;
-    double i0 = r->xs * T[0][0], i1 = r->xs * T[1][0], i2 = r->xs * T[2][0]; /* eq. 3.7 */
-    for (int y = r->y0; y != r->y1; y += r->ys) {
-        int xa = r->x0, xb = r->x1;
-        if (!warp_row_clip(L, y, r->xs, &xa, &xb)) continue; /* empty row ends skipped */
-        double xc = xa + 0.5, yc = y + 0.5;
-        double s0 = T[0][0] * xc + T[0][1] * yc + T[0][2];
-        double s1 = T[1][0] * xc + T[1][1] * yc + T[1][2];
-        double s2 = T[2][0] * xc + T[2][1] * yc + T[2][2];
-        const uint32_t *off = L->off + (size_t)y * (size_t)L->w;
-        for (int x = xa; x != xb; x += r->xs, s0 += i0, s1 += i1, s2 += i2) {
-            uint32_t k0 = off[x], k1 = off[x + 1];
-            if (k0 == k1) continue;
-            if (s2 > 0) {
-                for (uint32_t k = k1; k-- > k0;) splat_sample(P, L, lut, k, s0, s1, s2, src, zb);
-            } else {
-                for (uint32_t k = k0; k < k1; k++) splat_sample(P, L, lut, k, s0, s1, s2, src, zb);
-            }
-        }
-    }
+#define SPLAT_SAMPLE(k, s0, s1, s2) splat_sample(P, L, lut, k, s0, s1, s2, src, zb)
+    WARP_WALK_SHEET(P, L, r, SPLAT_SAMPLE);
+#undef SPLAT_SAMPLE
 }
 
 int warp_frame_splat(const ldi *L, const splat_lut *lut, const cam *oc, warp_out *f, ldir_err *e)

@@ -96,6 +96,38 @@ static inline int warp_row_clip(const ldi *L, int y, int xs, int *xa, int *xb)
     return *xa > *xb;
 }
 
+/* McMillan's walk over one sheet r of plan P (thesis 3.4.3, eqs. 3.6 and 3.7): per row one
+ * matrix-row product, per pixel a vector add, the layers of a pixel far to near (the order follows
+ * the sign of w). SAMPLE(k, s0, s1, s2) is the caller's per-sample code, a function-like macro, so
+ * that it inlines into this loop in each kernel (recon.c, splat.c); warp.c's point kernel keeps a
+ * hand-tuned copy of the same walk. */
+#define WARP_WALK_SHEET(P, L, r, SAMPLE)                                                           \
+    do {                                                                                           \
+        const double(*ww_T)[4] = (P)->T;                                                           \
+        const double ww_i0 = (r)->xs * ww_T[0][0], ww_i1 = (r)->xs * ww_T[1][0],                   \
+                     ww_i2 = (r)->xs * ww_T[2][0]; /* eq. 3.7 */                                    \
+        for (int ww_y = (r)->y0; ww_y != (r)->y1; ww_y += (r)->ys) {                               \
+            int ww_xa = (r)->x0, ww_xb = (r)->x1;                                                  \
+            if (!warp_row_clip((L), ww_y, (r)->xs, &ww_xa, &ww_xb)) continue; /* empty row ends */ \
+            double ww_xc = ww_xa + 0.5, ww_yc = ww_y + 0.5;                                        \
+            double ww_s0 = ww_T[0][0] * ww_xc + ww_T[0][1] * ww_yc + ww_T[0][2];                   \
+            double ww_s1 = ww_T[1][0] * ww_xc + ww_T[1][1] * ww_yc + ww_T[1][2];                   \
+            double ww_s2 = ww_T[2][0] * ww_xc + ww_T[2][1] * ww_yc + ww_T[2][2];                   \
+            const uint32_t *ww_off = (L)->off + (size_t)ww_y * (size_t)(L)->w;                     \
+            for (int ww_x = ww_xa; ww_x != ww_xb;                                                  \
+                 ww_x += (r)->xs, ww_s0 += ww_i0, ww_s1 += ww_i1, ww_s2 += ww_i2) {                \
+                uint32_t ww_k0 = ww_off[ww_x], ww_k1 = ww_off[ww_x + 1];                           \
+                if (ww_k0 == ww_k1) continue;                                                      \
+                if (ww_s2 > 0) {                                                                   \
+                    for (uint32_t ww_k = ww_k1; ww_k-- > ww_k0;) SAMPLE(ww_k, ww_s0, ww_s1, ww_s2); \
+                } else {                                                                           \
+                    for (uint32_t ww_k = ww_k0; ww_k < ww_k1; ww_k++)                              \
+                        SAMPLE(ww_k, ww_s0, ww_s1, ww_s2);                                         \
+                }                                                                                  \
+            }                                                                                      \
+        }                                                                                          \
+    } while (0)
+
 /* Fill P for warping L into out_cam (LDIR_EUSAGE for an unbuilt LDI, LDIR_EDEGENERATE). */
 int warp_plan_make(const ldi *L, const cam *out_cam, warp_plan *P, ldir_err *e);
 /* Check o is an allocated out_cam->w x out_cam->h frame (LDIR_EUSAGE naming `who` otherwise). */
