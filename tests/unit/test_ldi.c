@@ -13,6 +13,7 @@
 #include "core/alloc.h"
 #include "core/camera.h"
 #include "render/ldi.h"
+#include "synth_quarter.h"
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
 static double rnd(void)
@@ -413,23 +414,10 @@ static void test_backface_cull(void **st)
 static void test_footprint_cells(void **st)
 {
     (void)st;
-    ldir_err e = {0};
-    enum { SW = 40, LW = 80 };
-    cam sc, lc;
-    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, 0.0, 40, SW, SW, &e), 0);
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, LW, LW, &e), 0);
-    lc.cx += 0.25;
-    lc.cy += 0.25;
-    static float rgb[3 * SW * SW], depth[SW * SW];
-    static unsigned char valid[SW * SW];
-    for (int p = 0; p < SW * SW; p++) {
-        depth[p] = 3.0f; /* the plane z = 0 through the turntable axis: camera depth 3 everywhere */
-        rgb[3 * p] = rgb[3 * p + 1] = rgb[3 * p + 2] = 0.5f;
-        valid[p] = (unsigned char)(p % SW >= 10 && p % SW < 30);
-    }
-    ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
+    enum { SW = SYNTH_QSW, LW = SYNTH_QLW };
+    cam lc;
     ldi L = {0};
-    assert_int_equal(ldi_build(&L, &lc, &v, 1, NULL, &e), 0);
+    synth_quarter_ldi(&L, &lc);
     assert_int_equal(L.n, (size_t)20 * SW);
     for (int y = 0; y < LW; y++)
         for (int x = 0; x < LW; x++) {

@@ -38,6 +38,7 @@ static double rnd(void)
 static double rnd_range(double a, double b) { return a + (b - a) * rnd(); }
 
 #include "synth_square.h"
+#include "synth_quarter.h"
 
 /* Holes in the interior of the truth's coverage (pixels whose 3x3 neighbourhood is all square),
  * and frame pixels covered farther than 1 px (Chebyshev) from any truth pixel. */
@@ -168,22 +169,10 @@ static void test_silhouette_not_grown(void **state)
 {
     (void)state;
     ldir_err e = {0};
-    enum { SW = 40, LW = 80 };
-    cam sc, lc;
-    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, 0.0, 40, SW, SW, &e), 0);
-    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, LW, LW, &e), 0);
-    lc.cx += 0.25;
-    lc.cy += 0.25;
-    static float rgb[3 * SW * SW], depth[SW * SW];
-    static unsigned char valid[SW * SW];
-    for (int p = 0; p < SW * SW; p++) {
-        depth[p] = 3.0f;
-        rgb[3 * p] = rgb[3 * p + 1] = rgb[3 * p + 2] = 0.5f;
-        valid[p] = (unsigned char)(p % SW >= 10 && p % SW < 30);
-    }
-    ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
+    enum { LW = SYNTH_QLW };
+    cam lc;
     ldi L = {0};
-    assert_int_equal(ldi_build(&L, &lc, &v, 1, NULL, &e), 0);
+    synth_quarter_ldi(&L, &lc);
     warp_out f;
     assert_int_equal(warp_out_init(&f, LW, LW, &e), 0);
     for (int mode = RECON_FOOT; mode <= RECON_BLEND; mode++) {
