@@ -57,6 +57,7 @@ static void cache_drop(cache *c, int i)
     ldir_free(x->surf);
     x->surf = NULL;
     x->surf_nrm = NULL;
+    x->has_cone = 0;
     c->bytes -= x->bytes;
     x->bytes = 0;
     x->resident = 0;
@@ -196,6 +197,28 @@ int cache_patch_surf(cache *c, uint32_t id, const ldi_view *v, const ldi_src_sur
     int i = c->nviews + (int)id;
     const store_patch *p = &c->ent[i].u.patch;
     return cache_surf(c, i, p->depth, p->valid, p->w, p->h, v, sf, e);
+}
+
+int cache_patch_cone(cache *c, uint32_t id, const ldi_view *v, const ldi_cone **k, ldir_err *e)
+{
+    if (id >= c->npatch) return err_set(e, LDIR_ERANGE, NULL, 0, "patch %u outside 0..%u", id, c->npatch - 1);
+    int i = c->nviews + (int)id;
+    cache_ent *x = &c->ent[i];
+    const store_patch *p = &x->u.patch;
+    if (!x->resident || x->epoch != c->epoch)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "cache: the cone of entry %d, which is not pinned", i);
+    if (!v || !v->c || v->depth != p->depth || v->valid != p->valid || v->c->w != p->w || v->c->h != p->h ||
+        v->x0 || v->y0 || v->x1 || v->y1)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "cache: the LDI view is not made from entry %d", i);
+    if (!x->has_cone || x->cone_nrm != v->normal || memcmp(&x->cone_cam, v->c, sizeof(cam))) {
+        int rc = ldi_cone_compute(v, &x->cone, e);
+        if (rc) return rc;
+        x->has_cone = 1;
+        x->cone_cam = *v->c;
+        x->cone_nrm = v->normal;
+    }
+    *k = &x->cone;
+    return 0;
 }
 
 void cache_free(cache *c)

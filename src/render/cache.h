@@ -32,6 +32,11 @@
  * as lv's camera and arrays are the ones it was computed for (else it is recomputed). It lives and
  * dies with the entry's pixels, and is valid under the same pinning rule. LDIR_EUSAGE if the entry
  * was not asked for in this epoch or lv is not made from it; the errors of ldi_src_surface_compute.
+ *
+ * Back-face bound (render/ldi.h, ldi_cone): cache_patch_cone(&c, pid, &lv, &k, &e) gives the
+ * whole-patch view lv's cone, computed once per load under the same rules (no bytes counted). A
+ * renderer asks for the cone first and for the surface data only of patches ldi_cone_back does
+ * not drop: the build never reads a dropped view's surface data.
  */
 #ifndef LDIR_CACHE_H
 #define LDIR_CACHE_H
@@ -55,6 +60,10 @@ typedef struct cache_ent {
     ldi_src_surface *surf;  /* NULL until cache_patch_surf; owned */
     cam surf_cam;           /* what surf was computed for */
     const float *surf_nrm;
+    int has_cone;           /* cone valid (cache_patch_cone), computed for cone_cam, cone_nrm */
+    ldi_cone cone;
+    cam cone_cam;
+    const float *cone_nrm;
     union {
         dataset_pixels view;
         store_patch patch;
@@ -80,6 +89,7 @@ int cache_view(cache *c, const dataset *ds, int id, const dataset_pixels **px, i
 int cache_patch(cache *c, const store *s, uint32_t id, const store_patch **p, int *loaded,
                  ldir_err *e);
 int cache_patch_surf(cache *c, uint32_t id, const ldi_view *v, const ldi_src_surface **sf, ldir_err *e);
+int cache_patch_cone(cache *c, uint32_t id, const ldi_view *v, const ldi_cone **k, ldir_err *e);
 void cache_free(cache *c);
 
 #endif

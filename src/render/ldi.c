@@ -3,9 +3,13 @@
  * contiguous per-pixel ranges without linked lists: one pass over the input pixels lands each one
  * (eq. 3.4) and counts it in its LDI pixel, remembering where it landed; a prefix sum turns counts
  * into offsets; a second pass over the landed records only (not the input images) computes each
- * sample's colour, normal and footprint straight into its slot. Every array lives in the ldi and is
- * reused build after build (grow only): a fresh allocation per build cost ~20% of render time in
- * page faults (docs/render.md). */
+ * sample's colour, normal and disparity gradient straight into its slot, and its footprint box when
+ * it lands next to an empty LDI pixel; a third pass sorts each pixel's 8-byte keys (not the samples)
+ * and merges; the last gives a box to the samples that keep one (ldi_foot_refine), from the boxes
+ * the fill computed or, for the few it did not foresee, on the spot. Views whose every pixel faces
+ * away (ldi_cone_back) are skipped whole. Every array lives in the ldi and is reused build after
+ * build (grow only): a fresh allocation per build cost ~20% of render time in page faults
+ * (docs/render.md). */
 #include "render/ldi.h"
 
 #include <math.h>
@@ -16,16 +20,24 @@
 
 /* Below this many samples in a pixel, insertion sort beats qsort's call overhead. */
 #define LDI_INSERTION_SORT_MAX 32
+/* ldi_cone_back's safety margin, relative to the eye's distance from the ball: the bound must say
+ * "back" by more than this, far above the rounding of the per-pixel test (~1e-15 relative). */
+#define LDI_CONE_MARGIN 1e-9
+/* Cones wider than this cosine (~87 deg) are not worth a bound: they almost never cull. */
+#define LDI_CONE_COS_MIN 0.05
 /* A ray within this cosine of parallel to a tangent plane does not meet it usefully (~89.4 deg). */
 #define LDI_FOOT_RAY_COS_MIN 0.01
 
-/* One not-yet-merged sample (AoS: it is sorted as a unit). */
+/* One not-yet-merged sample (AoS: it is sorted as a unit). Its footprint box is not here: most
+ * samples end with the 1-pixel box whatever their source cell says (ldi_foot_refine), so the box
+ * is computed after the merge, from (view, pix), only for the samples that keep one. */
 typedef struct ldi_raw {
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
     float gx, gy;         /* disparity gradient (ldi.h) */
-    float xlo, xhi, ylo, yhi; /* box sides from the LDI pixel centre (ldi.h), each >= 1/2 */
-    float pad[3];         /* 64 bytes: the compiler copies it with vector moves, not rep movs */
+    int32_t view;         /* its input: view index and pixel j * w + i */
+    uint32_t pix;
+    float boxed;          /* 1: the fill computed its box into L->box (4 floats at 4 * its index) */
 } ldi_raw;
 
 /* One valid input pixel that landed in the LDI: written by the landing pass in input order (view,
@@ -62,6 +74,11 @@ void ldi_free(ldi *L)
     ldir_free(L->span);
     ldir_free(L->in);
     ldir_free(L->raw);
+    ldir_free(L->geo);
+    ldir_free(L->mref);
+    ldir_free(L->keys);
+    ldir_free(L->colx);
+    ldir_free(L->box);
     memset(L, 0, sizeof *L);
 }
 
@@ -295,9 +312,9 @@ static inline void ldi_surface_src(const ldi_view *v, int i, int j, double d, do
         }
 }
 
-/* The LDI half: pixel S (ldi_surface_src) landed in LDI pixel (qx, qy), into s (normal, box,
- * disparity gradient). */
-static inline void ldi_surface_ldi(const ldi_geo *G, const ldi_src_surface *S, int qx, int qy, ldi_raw *s)
+/* The LDI half, part 1 (every input): pixel S (ldi_surface_src) into s's normal and disparity
+ * gradient. */
+static inline void ldi_surface_grad(const ldi_geo *G, const ldi_src_surface *S, ldi_raw *s)
 {
     s->nx = S->nw[0];
     s->ny = S->nw[1];
@@ -305,9 +322,22 @@ static inline void ldi_surface_ldi(const ldi_geo *G, const ldi_src_surface *S, i
     v3 P = v3_make(S->P[0], S->P[1], S->P[2]), N = v3_make(S->N[0], S->N[1], S->N[2]);
     /* into the LDI camera */
     v3 PL = ldi_mpoint(&G->M, P), NL = ldi_mdir(&G->M, N);
-    double x0, y0;
-    s->xlo = s->xhi = s->ylo = s->yhi = 0.5f;
     s->gx = s->gy = 0;
+    if (!(PL.z > 0)) return; /* as ldi_cam_px: no projection, no plane */
+    /* plane NL . X = cpl; X = depth * K^-1 (x, y, 1) gives disparity affine in (x, y) */
+    double cpl = v3_dot(NL, PL), disp = 1.0 / PL.z, lim = LDI_FOOT_MAX_DGRAD * disp;
+    s->gx = (float)ldi_clampd(NL.x / (G->lc->fx * cpl), lim);
+    s->gy = (float)ldi_clampd(NL.y / (G->lc->fy * cpl), lim);
+}
+
+/* The LDI half, part 2 (only for samples that keep a box, ldi_foot_refine): the box sides
+ * side[0..3] = (xlo, xhi, ylo, yhi) of pixel S landed in LDI pixel (qx, qy). */
+static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, int qy, float side[4])
+{
+    v3 P = v3_make(S->P[0], S->P[1], S->P[2]);
+    v3 PL = ldi_mpoint(&G->M, P);
+    double x0, y0;
+    side[0] = side[1] = side[2] = side[3] = 0.5f;
     if (!ldi_cam_px(G->lc, PL, &x0, &y0)) return;
     /* The cell's LDI bounding box is the footprint, measured from the centre of the LDI pixel the
      * sample is stored on (qx + 1/2, qy + 1/2) but placed around the point's exact projection:
@@ -327,40 +357,56 @@ static inline void ldi_surface_ldi(const ldi_geo *G, const ldi_src_surface *S, i
     }
     if (ok) {
         double cx = qx + 0.5, cy = qy + 0.5;
-        s->xlo = ldi_side(cx - xmin);
-        s->xhi = ldi_side(xmax - cx);
-        s->ylo = ldi_side(cy - ymin);
-        s->yhi = ldi_side(ymax - cy);
+        side[0] = ldi_side(cx - xmin);
+        side[1] = ldi_side(xmax - cx);
+        side[2] = ldi_side(cy - ymin);
+        side[3] = ldi_side(ymax - cy);
     }
-    /* plane NL . X = cpl; X = depth * K^-1 (x, y, 1) gives disparity affine in (x, y) */
-    double cpl = v3_dot(NL, PL), disp = 1.0 / PL.z, lim = LDI_FOOT_MAX_DGRAD * disp;
-    s->gx = (float)ldi_clampd(NL.x / (G->lc->fx * cpl), lim);
-    s->gy = (float)ldi_clampd(NL.y / (G->lc->fy * cpl), lim);
 }
 
-static int ldi_raw_cmp(const void *a, const void *b)
+/* A raw sample's sort key: its depth and its index in raw. Sorting these 8-byte keys instead of
+ * the 48-byte samples moves a sixth of the bytes; the order is the one a stable sort of the samples
+ * by (d, r, g, b) gives (equal keys keep the input order), so the merged sums are the same. */
+typedef struct ldi_key {
+    float d;
+    uint32_t i;
+} ldi_key;
+
+/* The sort's order: depth, then colour, then input order. */
+static inline int ldi_key_cmp3(const ldi_key *x, const ldi_key *y, const ldi_raw *raw)
 {
-    const ldi_raw *x = a, *y = b;
     if (x->d < y->d) return -1;
     if (x->d > y->d) return 1;
-    /* equal depths: order by colour so the result does not depend on qsort's whims */
-    if (x->r != y->r) return x->r < y->r ? -1 : 1;
-    if (x->g != y->g) return x->g < y->g ? -1 : 1;
-    if (x->b != y->b) return x->b < y->b ? -1 : 1;
-    return 0;
+    /* equal depths: order by colour so the result does not depend on the sort's whims */
+    const ldi_raw *a = &raw[x->i], *b = &raw[y->i];
+    if (a->r != b->r) return a->r < b->r ? -1 : 1;
+    if (a->g != b->g) return a->g < b->g ? -1 : 1;
+    if (a->b != b->b) return a->b < b->b ? -1 : 1;
+    return (x->i > y->i) - (x->i < y->i);
 }
 
-static void ldi_sort(ldi_raw *s, size_t k)
+/* qsort has no context argument: the raw array of the sort in progress, per thread (renderers
+ * build LDIs on several threads at once). */
+static _Thread_local const ldi_raw *ldi_qsort_ctx;
+
+static int ldi_key_cmp(const void *a, const void *b)
+{
+    return ldi_key_cmp3(a, b, ldi_qsort_ctx);
+}
+
+/* Sort the k keys of one pixel (insertion sort below LDI_INSERTION_SORT_MAX, else qsort). */
+static void ldi_sort(ldi_key *s, size_t k, const ldi_raw *raw)
 {
     if (k > LDI_INSERTION_SORT_MAX) {
-        qsort(s, k, sizeof *s, ldi_raw_cmp);
+        ldi_qsort_ctx = raw;
+        qsort(s, k, sizeof *s, ldi_key_cmp);
         return;
     }
     for (size_t i = 1; i < k; i++) {
-        if (ldi_raw_cmp(&s[i - 1], &s[i]) <= 0) continue; /* in order already: no copy */
-        ldi_raw t = s[i];
+        if (ldi_key_cmp3(&s[i - 1], &s[i], raw) <= 0) continue; /* in order already */
+        ldi_key t = s[i];
         size_t j = i;
-        while (j > 0 && ldi_raw_cmp(&s[j - 1], &t) > 0) {
+        while (j > 0 && ldi_key_cmp3(&s[j - 1], &t, raw) > 0) {
             s[j] = s[j - 1];
             j--;
         }
@@ -388,13 +434,96 @@ static int ldi_count_inputs(const ldi_view *views, int n, size_t *total, ldir_er
  * record per landed pixel (*nin of them), drop statistics. Validation happens here, once. */
 /* The back-face test of ldi.h in source camera space: E is the eye there, R the world -> camera
  * rotation. n . (E - P) < 0 with P = d K^-1 (u, v, 1); a zero or non-finite normal never culls. */
-static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, int i, int j, size_t p, double d)
+static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, double rx, double ry, size_t p, double d)
 {
     const float *nw = v->normal + 3 * p;
     v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
-    const cam *c = v->c;
-    v3 P = v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d);
+    v3 P = v3_make(rx * d, ry * d, d); /* rx = (i + 1/2 - cx) / fx, ry likewise: the ray at depth 1 */
     return v3_dot(n, v3_sub(E, P)) < 0; /* NaN compares false: kept */
+}
+
+int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e)
+{
+    if (!v || !k) return err_set(e, LDIR_EUSAGE, NULL, 0, "ldi_cone_compute: NULL view or cone");
+    int r[4] = {0, 0, 0, 0}, rc = ldi_view_rect(v, 0, r, e);
+    if (rc) return rc;
+    memset(k, 0, sizeof *k);
+    const cam *c = v->c;
+    const m4 *R = &c->w2c;
+    v3 sa = v3_make(0, 0, 0), sp = sa;
+    int usable = v->normal != NULL;
+    /* pass 1: count, validate, sum the unit normals and points */
+    for (int j = r[1]; j < r[3]; j++)
+        for (int i = r[0]; i < r[2]; i++) {
+            int ok;
+            if ((rc = ldi_pixel_valid(v, 0, i, j, &ok, e))) return rc;
+            if (!ok) continue;
+            size_t p = (size_t)j * (size_t)c->w + (size_t)i;
+            double d = v->depth[p];
+            k->nvalid++;
+            sp = v3_add(sp, v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d));
+            if (!usable) continue;
+            const float *nw = v->normal + 3 * p;
+            v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
+            double l = sqrt(v3_dot(n, n));
+            if (!(l > 0) || !isfinite(l)) usable = 0; /* the cull keeps such a pixel */
+            else sa = v3_add(sa, v3_scale(n, 1.0 / l));
+        }
+    if (!k->nvalid) return 0;
+    double la = sqrt(v3_dot(sa, sa));
+    if (!usable || !(la > 0)) return 0;
+    v3 a = v3_scale(sa, 1.0 / la), ctr = v3_scale(sp, 1.0 / (double)k->nvalid);
+    double cmin = 1.0, r2 = 0.0;
+    /* pass 2: the cone's half-angle and the ball's radius */
+    for (int j = r[1]; j < r[3]; j++)
+        for (int i = r[0]; i < r[2]; i++) {
+            int ok;
+            if ((rc = ldi_pixel_valid(v, 0, i, j, &ok, e))) return rc;
+            if (!ok) continue;
+            size_t p = (size_t)j * (size_t)c->w + (size_t)i;
+            double d = v->depth[p];
+            v3 P = v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d);
+            v3 q = v3_sub(P, ctr);
+            double qq = v3_dot(q, q);
+            if (qq > r2) r2 = qq;
+            const float *nw = v->normal + 3 * p;
+            v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
+            double cs = v3_dot(n, a) / sqrt(v3_dot(n, n));
+            if (cs < cmin) cmin = cs;
+        }
+    if (!(cmin > LDI_CONE_COS_MIN)) return 0;
+    k->c[0] = ctr.x;
+    k->c[1] = ctr.y;
+    k->c[2] = ctr.z;
+    k->r = sqrt(r2) * (1.0 + LDI_CONE_MARGIN); /* the sum's rounding: every point strictly inside */
+    k->a[0] = a.x;
+    k->a[1] = a.y;
+    k->a[2] = a.z;
+    /* loosened by the margin: every normal strictly inside */
+    k->cos_t = cmin - LDI_CONE_MARGIN;
+    k->sin_t = sqrt(1.0 - k->cos_t * k->cos_t);
+    k->usable = 1;
+    return 0;
+}
+
+int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
+{
+    if (!k || !vc || !eye || !k->usable) return 0;
+    /* n . (E - P) = n . D + n . (c - P) <= n . D + r, D = E - c; with phi the angle between a and D
+     * and theta the cone's half-angle, n . D <= |D| cos(max(0, phi - theta)). All back when that
+     * bound plus r is below zero by the margin. */
+    v3 E = ldi_mpoint(&vc->w2c, v3_make(eye[0], eye[1], eye[2]));
+    v3 D = v3_sub(E, v3_make(k->c[0], k->c[1], k->c[2]));
+    double l = sqrt(v3_dot(D, D));
+    if (!(l > k->r) || !isfinite(l)) return 0; /* the eye inside the ball (or NaN): no bound */
+    double cphi = v3_dot(D, v3_make(k->a[0], k->a[1], k->a[2])) / l;
+    if (cphi > 1.0) cphi = 1.0;
+    if (cphi < -1.0) cphi = -1.0;
+    double sphi = sqrt(1.0 - cphi * cphi);
+    /* phi <= theta: some normal may point at the eye */
+    if (!(cphi < k->cos_t)) return 0;
+    double cdiff = cphi * k->cos_t + sphi * k->sin_t; /* cos(phi - theta), phi - theta in (0, pi] */
+    return l * cdiff + k->r < -LDI_CONE_MARGIN * (l + k->r);
 }
 
 static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
@@ -413,16 +542,26 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
             return err_set(e, LDIR_EDEGENERATE, NULL, 0, "ldi_build: view %d: singular camera", vi);
         m4 T = m4_mul(CL, Cinv); /* eq. 3.4: T = C_L * C_i^-1 */
         const int cull = o && o->cull_back && v->normal;
+        if (cull && v->cone && ldi_cone_back(v->cone, v->c, o->eye)) { /* the whole view faces away */
+            L->stats.in_valid += v->cone->nvalid;
+            L->stats.dropped_back += v->cone->nvalid;
+            continue;
+        }
         const v3 E = ldi_mpoint(&v->c->w2c, v3_make(o ? o->eye[0] : 0, o ? o->eye[1] : 0,
                                                     o ? o->eye[2] : 0));
+        /* the cull's rays per column and row, so no pixel divides (the same doubles as dividing
+         * per pixel) */
+        double *rx = L->colx - r[0];
+        for (int i = r[0]; cull && i < r[2]; i++) rx[i] = (i + 0.5 - v->c->cx) / v->c->fx;
         for (int j = r[1]; j < r[3]; j++) {
+            const double ry = (j + 0.5 - v->c->cy) / v->c->fy;
             for (int i = r[0]; i < r[2]; i++) {
                 int ok;
                 if ((rc = ldi_pixel_valid(v, vi, i, j, &ok, e))) return rc;
                 if (!ok) continue;
                 size_t p = (size_t)j * (size_t)v->c->w + (size_t)i;
                 L->stats.in_valid++;
-                if (cull && ldi_is_back(v, &v->c->w2c, E, i, j, p, v->depth[p])) {
+                if (cull && ldi_is_back(v, &v->c->w2c, E, rx[i], ry, p, v->depth[p])) {
                     L->stats.dropped_back++;
                     continue;
                 }
@@ -442,39 +581,69 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
     return 0;
 }
 
-/* Fill pass: each landed record's sample (colour, normal, footprint) into its slot; cnt[q] holds
- * q's start on entry and its end on exit. */
+/* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp. */
+static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
+                                                 ldi_src_surface *tmp)
+{
+    if (v->surf) return &v->surf[p];
+    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
+    ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, tmp);
+    return tmp;
+}
+
+/* Is LDI pixel q's 4-neighbour (qx + dx, qy + dy) without any input (or outside the image)? off
+ * holds the pixels' raw start offsets during the fill. */
+static inline int ldi_empty_near(const ldi *L, int qx, int qy, int dx, int dy)
+{
+    int x = qx + dx, y = qy + dy;
+    if (x < 0 || y < 0 || x >= L->w || y >= L->h) return 1;
+    size_t p = (size_t)y * (size_t)L->w + (size_t)x;
+    return L->off[p + 1] == L->off[p];
+}
+
+/* Fill pass: each landed record's sample (colour, normal, disparity gradient) into its slot; cnt[q]
+ * holds q's start on entry and its end on exit, off[q] its start throughout. geo[view] is filled for
+ * every view that landed a pixel. The box (ldi_foot_refine) is computed here, while the input's
+ * surface data is read in order anyway, for inputs next to an empty LDI pixel: their samples
+ * certainly keep a box, and they are most of those that do; the refine computes the rest. */
 static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
 {
     const ldi_in *in = L->in;
     ldi_raw *raw = L->raw;
     uint32_t *cnt = L->cnt;
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
-    ldi_geo G = {0};
+    ldi_geo *geo = L->geo;
+    const ldi_geo *G = NULL;
     int gv = -1;
     for (size_t t = 0; t < nin; t++) {
         const ldi_in *r = &in[t];
         const ldi_view *v = &views[r->view];
-        if (r->view != gv) { /* records come view by view */
+        if (r->view != gv) { /* records come view by view; the refine pass reuses geo[view] */
             gv = r->view;
-            G = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
-                          .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy};
+            geo[gv] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
+                                .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy};
+            G = &geo[gv];
         }
         size_t p = r->pix;
-        ldi_raw *s = &raw[cnt[r->q]++];
+        uint32_t slot = cnt[r->q]++;
+        ldi_raw *s = &raw[slot];
+        ((ldi_key *)L->keys)[slot] = (ldi_key){.d = r->dl, .i = slot};
         s->d = r->dl;
-        s->pad[0] = s->pad[1] = s->pad[2] = 0;
+        s->view = r->view;
+        s->pix = r->pix;
         s->r = v->rgb[3 * p];
         s->g = v->rgb[3 * p + 1];
         s->b = v->rgb[3 * p + 2];
-        const ldi_src_surface *S = v->surf ? &v->surf[p] : NULL;
         ldi_src_surface tmp;
-        if (!S) {
-            int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
-            ldi_surface_src(v, i, j, v->depth[p], G.slope_x, G.slope_y, &tmp);
-            S = &tmp;
+        const ldi_src_surface *S = ldi_surf_of(v, G, p, &tmp);
+        ldi_surface_grad(G, S, s);
+        int qx = (int)(r->q % (uint32_t)L->w), qy = (int)(r->q / (uint32_t)L->w);
+        s->boxed = 0;
+        if (ldi_empty_near(L, qx, qy, -1, 0) || ldi_empty_near(L, qx, qy, 1, 0) || ldi_empty_near(L, qx, qy, 0, -1) ||
+            ldi_empty_near(L, qx, qy, 0, 1)) {
+            ldi_surface_box(G, S, qx, qy, L->box + 4 * (size_t)slot);
+            s->boxed = 1;
         }
-        ldi_surface_ldi(&G, S, (int)(r->q % (uint32_t)L->w), (int)(r->q / (uint32_t)L->w), s);
     }
 }
 
@@ -502,29 +671,21 @@ int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e
 
 /* Sort, merge (3.4.2 pixels c and d) and cap one pixel's k raw samples; append the layers to L at
  * L->n. */
-static void ldi_merge_pixel(ldi *L, ldi_raw *s, size_t k, double merge_rel, int max_layers)
+static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_layers)
 {
-    ldi_sort(s, k);
+    const ldi_raw *raw = L->raw;
+    ldi_sort(ks, k, raw);
+#define s(t) raw[ks[t].i]
     int layers = 0;
     size_t i = 0;
     while (i < k) {
         /* running means in double: a cluster can average many inputs */
-        double sd = s[i].d, sr = s[i].r, sg = s[i].g, sb = s[i].b, cnt = 1;
-        double nx = s[i].nx, ny = s[i].ny, nz = s[i].nz, gx = s[i].gx, gy = s[i].gy;
-        /* footprint sides are averaged like the point they belong to: the merged sample is the
-         * mean of its inputs, and its box the mean of theirs. The union (max) is the safe bound
-         * for coverage but puts a merged silhouette at its outermost input: measured on the
-         * mannequin orbit (docs/render.md) the mean gives +0.2 dB and fewer wrong-surface pixels
-         * for 0.013 % more holes. */
-        double xlo = s[i].xlo, xhi = s[i].xhi, ylo = s[i].ylo, yhi = s[i].yhi;
+        double sd = s(i).d, sr = s(i).r, sg = s(i).g, sb = s(i).b, cnt = 1;
+        double nx = s(i).nx, ny = s(i).ny, nz = s(i).nz, gx = s(i).gx, gy = s(i).gy;
         size_t j = i + 1;
-        while (j < k && merge_rel >= 0 && fabs(s[j].d - sd / cnt) <= merge_rel * (sd / cnt)) {
-            sd += s[j].d; sr += s[j].r; sg += s[j].g; sb += s[j].b; cnt += 1;
-            nx += s[j].nx; ny += s[j].ny; nz += s[j].nz; gx += s[j].gx; gy += s[j].gy;
-            xlo += s[j].xlo;
-            xhi += s[j].xhi;
-            ylo += s[j].ylo;
-            yhi += s[j].yhi;
+        while (j < k && merge_rel >= 0 && fabs(s(j).d - sd / cnt) <= merge_rel * (sd / cnt)) {
+            sd += s(j).d; sr += s(j).r; sg += s(j).g; sb += s(j).b; cnt += 1;
+            nx += s(j).nx; ny += s(j).ny; nz += s(j).nz; gx += s(j).gx; gy += s(j).gy;
             j++;
         }
         if (layers == max_layers) {
@@ -540,24 +701,21 @@ static void ldi_merge_pixel(ldi *L, ldi_raw *s, size_t k, double merge_rel, int 
         L->rgb[3 * o + 1] = (float)(sg / cnt);
         L->rgb[3 * o + 2] = (float)(sb / cnt);
         v3 nm = v3_norm(v3_make(nx, ny, nz)); /* opposite normals cancel to 0: keep the nearest's */
-        if (!(v3_len(nm) > 0)) nm = v3_make(s[i].nx, s[i].ny, s[i].nz);
+        if (!(v3_len(nm) > 0)) nm = v3_make(s(i).nx, s(i).ny, s(i).nz);
         L->nrm[3 * o] = (float)nm.x;
         L->nrm[3 * o + 1] = (float)nm.y;
         L->nrm[3 * o + 2] = (float)nm.z;
         float *fo = L->foot + LDI_FOOT_N * o; /* ldi.h: half-extents, gradient, centre offset */
-        xlo /= cnt;
-        xhi /= cnt;
-        ylo /= cnt;
-        yhi /= cnt;
-        fo[0] = (float)(0.5 * (xlo + xhi));
-        fo[1] = (float)(0.5 * (ylo + yhi));
+        fo[0] = fo[1] = 0.5f;             /* the box: ldi_foot_refine */
         fo[2] = (float)(gx / cnt);
         fo[3] = (float)(gy / cnt);
-        fo[4] = (float)(0.5 * (xhi - xlo));
-        fo[5] = (float)(0.5 * (yhi - ylo));
+        fo[4] = fo[5] = 0.0f;
+        L->mref[2 * o] = (uint32_t)(ks + i - (ldi_key *)L->keys); /* its inputs (keys), for the box */
+        L->mref[2 * o + 1] = (uint32_t)(j - i);
         layers++;
         i = j;
     }
+#undef s
     if (layers > 0) L->stats.pixels_used++;
     if (layers > L->stats.max_layers_seen) L->stats.max_layers_seen = layers;
 }
@@ -576,24 +734,59 @@ static int ldi_has_neighbour(const ldi *L, int x, int y, double d, double slope)
 /* A sample whose LDI neighbours on both sides along an axis hold its surface is in a densely
  * sampled region: its LDI cell (half-extent 1/2) tiles with theirs, whatever its source cell says.
  * Only samples next to an empty LDI pixel (a crack in the LDI, or the surface's edge) keep the
- * larger extent that bridges the crack. This keeps most samples on the 1-pixel fast path. */
-static void ldi_foot_refine(ldi *L)
+ * larger extent that bridges the crack. This keeps most samples on the 1-pixel fast path, and it
+ * is why the boxes are computed here and only for those samples (ldi_surface_box; the 4 corner
+ * projections were ~40 % of a build when every input paid for them): a kept box is the mean of its
+ * inputs' boxes, summed in their merged (sorted) order. Footprint sides are averaged like the point
+ * they belong to: the union (max) is the safe bound for coverage but puts a merged silhouette at
+ * its outermost input; measured on the mannequin orbit (docs/render.md) the mean gives +0.2 dB and
+ * fewer wrong-surface pixels for 0.013 % more holes. */
+static void ldi_foot_refine(ldi *L, const ldi_view *views)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     double sx = slant / L->c.fx, sy = slant / L->c.fy;
+    const ldi_raw *raw = L->raw;
+    const ldi_geo *geo = L->geo;
     for (int y = 0; y < L->h; y++)
         for (int x = L->span[2 * y]; x <= L->span[2 * y + 1]; x++) { /* the row's non-empty span */
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
-                float *f = L->foot + LDI_FOOT_N * (size_t)k;
                 double d = L->depth[k];
-                if (f[0] > 0.5f && ldi_has_neighbour(L, x - 1, y, d, sx) && ldi_has_neighbour(L, x + 1, y, d, sx)) {
-                    f[0] = 0.5f;
-                    f[4] = 0.0f;
+                int tx = ldi_has_neighbour(L, x - 1, y, d, sx) && ldi_has_neighbour(L, x + 1, y, d, sx);
+                int ty = ldi_has_neighbour(L, x, y - 1, d, sy) && ldi_has_neighbour(L, x, y + 1, d, sy);
+                if (tx && ty) continue; /* the 1-pixel box ldi_merge_pixel left */
+                double xlo = 0, xhi = 0, ylo = 0, yhi = 0;
+                uint32_t r0 = L->mref[2 * (size_t)k], nr = L->mref[2 * (size_t)k + 1];
+                for (uint32_t t = r0; t < r0 + nr; t++) {
+                    uint32_t ri = ((const ldi_key *)L->keys)[t].i;
+                    const ldi_raw *in = &raw[ri];
+                    float side[4];
+                    if (in->boxed) {
+                        memcpy(side, L->box + 4 * (size_t)ri, sizeof side);
+                    } else {
+                        const ldi_view *v = &views[in->view];
+                        const ldi_geo *G = &geo[in->view];
+                        ldi_src_surface tmp;
+                        ldi_surface_box(G, ldi_surf_of(v, G, in->pix, &tmp), x, y, side);
+                    }
+                    xlo += side[0];
+                    xhi += side[1];
+                    ylo += side[2];
+                    yhi += side[3];
                 }
-                if (f[1] > 0.5f && ldi_has_neighbour(L, x, y - 1, d, sy) && ldi_has_neighbour(L, x, y + 1, d, sy)) {
-                    f[1] = 0.5f;
-                    f[5] = 0.0f;
+                double cnt = nr;
+                xlo /= cnt;
+                xhi /= cnt;
+                ylo /= cnt;
+                yhi /= cnt;
+                float *f = L->foot + LDI_FOOT_N * (size_t)k;
+                if (!tx) {
+                    f[0] = (float)(0.5 * (xlo + xhi));
+                    f[4] = (float)(0.5 * (xhi - xlo));
+                }
+                if (!ty) {
+                    f[1] = (float)(0.5 * (ylo + yhi));
+                    f[5] = (float)(0.5 * (yhi - ylo));
                 }
             }
         }
@@ -646,6 +839,10 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             goto cleanup;
         }
     }
+    if (ldi_grow((void **)&L->colx, &L->cap_colx, CAM_MAX_RES, sizeof(double))) {
+        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for a row of rays");
+        goto cleanup;
+    }
     memset(L->cnt, 0, (np + 1) * sizeof *L->cnt);
     /* pass 1: land and count */
     if ((rc = ldi_land_all(L, lcam, views, n, o, &nin, e))) goto cleanup;
@@ -680,7 +877,17 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         }
         L->cap_n = c1;
     }
-    /* pass 2: fill from the landed records (validated in pass 1) */
+    /* per-view geometry (fill, refine) and per-sample input ranges (merge, refine) */
+    if (ldi_grow(&L->geo, &L->cap_geo, (size_t)n, sizeof(ldi_geo)) ||
+        ldi_grow((void **)&L->mref, &L->cap_mref, 2 * total, sizeof(uint32_t)) ||
+        ldi_grow(&L->keys, &L->cap_keys, total, sizeof(ldi_key)) ||
+        ldi_grow((void **)&L->box, &L->cap_box, 4 * total, sizeof(float))) {
+        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %d views' geometry", n);
+        goto cleanup;
+    }
+    /* pass 2: fill from the landed records (validated in pass 1); off holds the starts until the
+     * merge pass rewrites it */
+    memcpy(L->off, L->cnt, (np + 1) * sizeof *L->off);
     ldi_fill(L, lcam, views, nin);
     /* pass 3: per pixel sort, merge and cap into the final arrays; after the fill cnt[p] is p's
      * end, so p's raw samples are cnt[p - 1] .. cnt[p] - 1 */
@@ -695,7 +902,6 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     }
     L->n = 0;
     uint32_t start = 0;
-    ldi_raw *raw = L->raw;
     for (int y = 0; y < L->h; y++) {
         int32_t lo = L->w, hi = -1; /* the row's first and last non-empty pixel */
         for (int x = 0; x < L->w; x++) {
@@ -703,7 +909,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             uint32_t end = L->cnt[p];
             L->off[p] = (uint32_t)L->n;
             if (end > start) {
-                ldi_merge_pixel(L, raw + start, end - start, merge_rel, max_layers);
+                ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers);
                 if (lo > x) lo = x;
                 hi = x;
             }
@@ -713,7 +919,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         L->span[2 * y + 1] = hi;
     }
     L->off[np] = (uint32_t)L->n;
-    ldi_foot_refine(L);
+    ldi_foot_refine(L, views);
     L->serial = atomic_fetch_add(&ldi_serial_next, 1);
 cleanup:
     if (rc) {

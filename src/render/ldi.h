@@ -96,12 +96,27 @@
  * depends only on the source image and its camera, not on the LDI: computed once per cached
  * reference (render/cache.h) instead of at every build. All in source camera space except nw. */
 typedef struct ldi_src_surface {
+    /* what every landed sample reads first, in one 64-byte line: */
     double P[3];    /* the pixel centre's point d K^-1 (i + 1/2, j + 1/2, 1) */
     double N[3];    /* unit normal of the cell (from its edges), facing the source camera */
-    double q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
     float nw[3];    /* the sample's world normal (the view's normal where given, else N in world) */
     float pad;
+    /* only samples that keep a footprint box read the rest: */
+    double q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
 } ldi_src_surface;
+
+/* A bound on a view's back-face test (ldi_opts.cull_back), so that a patch whose every pixel faces
+ * away from the eye is dropped without visiting its pixels (about half of an adaptive frame's
+ * patches: the lookup lists both sides of thin parts). In the view's camera space: every valid
+ * pixel's point lies in the ball (c, r), and its unit normal within the angle acos(cos_t) of the
+ * unit axis a. usable = 0: no bound (a valid pixel without a normal, which the cull keeps, or a
+ * cone of 90 degrees or more). nvalid: the view's valid pixels in its rectangle. */
+typedef struct ldi_cone {
+    double c[3], r;
+    double a[3], cos_t, sin_t;
+    int usable;
+    size_t nvalid;
+} ldi_cone;
 
 /* A reference depth image, or the rectangle [x0, x1) x [y0, y1) of one (a patch). */
 typedef struct ldi_view {
@@ -114,6 +129,9 @@ typedef struct ldi_view {
     const ldi_src_surface *surf; /* optional w * h, from ldi_src_surface_compute of this same view
                                     (camera, depth, valid, normal): the build then reads each valid
                                     pixel's entry instead of computing it (same bits); NULL = compute */
+    const ldi_cone *cone;       /* optional, from ldi_cone_compute of this same view: with cull_back,
+                                   a view ldi_cone_back says faces away is skipped whole (its pixels
+                                   counted in in_valid and dropped_back, as the per-pixel test would) */
 } ldi_view;
 
 typedef struct ldi_opts {
@@ -158,6 +176,16 @@ typedef struct ldi {
     uint32_t *cnt;   /* per-pixel counts, then cursors */
     void *in;        /* landed inputs (private layout) */
     void *raw;       /* unmerged samples (private layout) */
+    size_t cap_geo;  /* per-view geometry records */
+    void *geo;       /* per-view geometry (private layout) */
+    size_t cap_mref; /* entries of mref */
+    uint32_t *mref;  /* per sample: its merged inputs, first key and count */
+    size_t cap_keys; /* sort keys */
+    void *keys;      /* one per unmerged sample (private layout) */
+    size_t cap_box;  /* floats in box */
+    float *box;      /* 4 per unmerged sample: footprint box sides computed by the fill */
+    size_t cap_colx; /* doubles in colx */
+    double *colx;    /* CAM_MAX_RES: the back-face test's rays per column of a view */
 } ldi;
 
 /* Build L for camera lcam from n views (n may be 0: an empty LDI). Errors: LDIR_EUSAGE (NULL or
@@ -172,6 +200,15 @@ void ldi_free(ldi *L);
  * Errors: LDIR_EUSAGE (NULL arguments), LDIR_ERANGE (resolution, or a pixel marked valid whose
  * depth is not a positive finite number). Cost: about half of a build's per-sample work. */
 int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e);
+
+/* The cone of view v (its rectangle; v->normal as the cull reads it). Errors: LDIR_EUSAGE (NULL
+ * arguments), LDIR_ERANGE (a bad rectangle, or a pixel marked valid whose depth is not a positive
+ * finite number). */
+int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e);
+/* 1 when every valid pixel of the view k was computed for (camera vc) faces away from world point
+ * eye by the cull's test, with a margin (LDI_CONE_MARGIN): never 1 for a view the per-pixel test
+ * would keep a pixel of. 0 otherwise (also when unusable or not sure). */
+int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3]);
 
 /* Camera `out` enlarged by g pixels on every side, same focal length and pose (a guard band, so
  * samples just outside the output view are kept for nearby frames). LDIR_ERANGE if too large. */
