@@ -9,6 +9,7 @@
  *     if (crack_buf_init(&b, f.w, &e)) ...      // LDIR_ERANGE (bad width), LDIR_ENOMEM; b owns O(w)
  *     crack_stats st;
  *     crack_fill(&f, &b, 0, &st);               // per frame, in place; no allocation; st may be NULL
+ *     crack_fill_rows(&f, &b, 0, span, &st);    // the same, given f's row spans (warp.h), faster
  *     crack_buf_free(&b);
  * One crack_buf serves every frame up to its width (b.w >= f.w, asserted); not shareable between
  * threads at the same time.
@@ -54,11 +55,12 @@ typedef struct crack_stats {
     size_t replaced; /* covered far pixels overwritten (rule 2) */
 } crack_stats;
 
-/* Scratch: copies of two input rows (rgb, a, z, src), memory O(w). */
+/* Scratch: copies of two input rows (rgb, a, z, src) and one row of flags, memory O(w). */
 typedef struct crack_buf {
     int w;          /* capacity: frames up to w pixels wide */
     float *f;       /* 2 rows x (3 + 1 + 1) floats */
     uint32_t *src;  /* 2 rows */
+    int32_t *flag;  /* 1 row: the pixels the fast rejects let through */
 } crack_buf;
 
 /* Allocate scratch for frames up to w pixels wide (1..CAM_MAX_RES, else LDIR_ERANGE; LDIR_ENOMEM). */
@@ -69,5 +71,19 @@ void crack_buf_free(crack_buf *b);
  * finite and >= 0 (a bug otherwise, asserted). st (may be NULL) is overwritten with this frame's
  * counts. */
 void crack_fill(warp_out *f, crack_buf *b, double rel_tol, crack_stats *st);
+/* crack_fill for a frame whose row spans (warp.h: pixels of row y outside [span[2y], span[2y + 1])
+ * are holes; 2 * f->h entries, e.g. recon_buf.span after RECON_BLEND) are known: the same result,
+ * bit for bit, visiting only the pixels the rules can change (within one pixel of the spans of the
+ * row and its two neighbours: crack_rows_reach). span NULL = crack_fill. span is not updated:
+ * pixels the fill closes may lie outside it (a hole between covered pixels of the rows above and
+ * below), though always inside crack_rows_reach. Spans wrong for f (a covered
+ * pixel outside them) are a caller bug the pass cannot see: the result may then differ from
+ * crack_fill's (it reads and writes only inside the frame and the scratch either way). */
+void crack_fill_rows(warp_out *f, crack_buf *b, double rel_tol, const int32_t *span, crack_stats *st);
+/* The pixels [*x0, *x1) of row y (0 <= y < h) that crack_fill_rows on a w x h frame with these
+ * spans visits (x0 >= x1: none): every pixel it may change, so every pixel that may be covered
+ * afterwards lies in it (span NULL: the whole row). A pass over the filled frame (frame.c's hole
+ * count) can skip the rest. */
+void crack_rows_reach(const int32_t *span, int w, int h, int y, int *x0, int *x1);
 
 #endif

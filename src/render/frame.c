@@ -301,16 +301,20 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
 }
 
 /* Holes and the covered pixels' bounding box in one pass: every covered pixel lies in the box,
- * so the holes inside it are its area minus the covered count. */
-static void frame_count(const frame_renderer *r, const warp_out *f, frame_stats *st)
+ * so the holes inside it are its area minus the covered count. span (may be NULL: every pixel):
+ * the warp's row spans (warp.h) from before the crack fill; every pixel covered after the fill lies
+ * in its row's crack_rows_reach (crack.h), so the rest of each row is not read. */
+static void frame_count(const frame_renderer *r, const warp_out *f, const int32_t *span, frame_stats *st)
 {
     int i0 = f->w, i1 = -1, j0 = f->h, j1 = -1;
     size_t covered = 0;
     for (int j = 0; j < f->h; j++) {
+        int x0, x1;
+        crack_rows_reach(span, f->w, f->h, j, &x0, &x1);
         const float *a = f->a + (size_t)j * (size_t)f->w;
         int lo = -1, hi = -1;
         size_t c = 0;
-        for (int i = 0; i < f->w; i++)
+        for (int i = x0; i < x1; i++)
             if (a[i] > 0.0f) {
                 if (lo < 0) lo = i;
                 hi = i;
@@ -399,9 +403,12 @@ int frame_render(frame_renderer *r, long k, warp_out *f, frame_stats *stp, ldir_
     } else if ((rc = warp_frame_recon_buf(&r->L, &c, r->recon, f, &r->rb, e))) {
         return rc;
     }
+    /* the blend kernel's row spans (recon.h): the fill and the count skip the empty part of rows */
+    const int32_t *span = r->o.mode != FRAME_SPLAT && r->recon == RECON_BLEND && r->rb.span_h == f->h
+                              ? r->rb.span : NULL;
     if (r->fill) {
         crack_stats cs;
-        crack_fill(f, &r->crack, 0, &cs);
+        crack_fill_rows(f, &r->crack, 0, span, &cs);
         st->filled = cs.filled;
         st->replaced = cs.replaced;
     }
@@ -410,7 +417,7 @@ int frame_render(frame_renderer *r, long k, warp_out *f, frame_stats *stp, ldir_
     st->key = key;
     st->refs = r->ldi_nrefs;
     st->cache_bytes = r->cache.bytes;
-    frame_count(r, f, st);
+    frame_count(r, f, span, st);
     st->ms_total = (now_seconds() - t0) * 1e3;
     return 0;
 }

@@ -22,14 +22,20 @@ static inline long recon_floor(double x)
     return t - (x < (double)t);
 }
 
-/* The output pixel box [b[0], b[1]) x [b[2], b[3]) of a sample at (u, v) with 1 / h2 = inv and
- * footprint f (ldi.h, LDI_FOOT_N floats); unclipped; h = its half-extents (hu, hv), capped, and the
- * box's centre (h[2], h[3]): (u, v) moved by the footprint's centre offset (ox, oy) through the
- * Jacobian. The pixel containing (u, v) itself is always included. Returns 0 when neither the box
- * nor (u, v) meets [lo, ow) x [lo, oh), or u, v are not finite (lo = 0 for a frame). */
-static inline __attribute__((always_inline)) int recon_box(const double T[3][4], double u, double v, double inv,
-                                                           const float *f, double lo, double ow, double oh,
-                                                           long b[4], double h[4])
+/* A sample's footprint in the output before it is rounded to pixels: half-extents (hu, hv),
+ * capped, the box's centre (bu, bv), and the pixel (fu, fv) containing (u, v). */
+typedef struct recon_geo {
+    double hu, hv, bu, bv;
+    long fu, fv;
+} recon_geo;
+
+/* The footprint of a sample at (u, v) with 1 / h2 = inv and footprint f (ldi.h, LDI_FOOT_N floats):
+ * the half-extents from the Jacobian, the centre (u, v) moved by the footprint's centre offset
+ * (ox, oy) through the Jacobian. Returns 0 when neither the box nor (u, v) meets [lo, ow) x
+ * [lo, oh), or u, v are not finite (lo = 0 for a frame). */
+static inline __attribute__((always_inline)) int recon_geom(const double T[3][4], double u, double v, double inv,
+                                                            const float *f, double lo, double ow, double oh,
+                                                            recon_geo *g)
 {
     const double maxh = 0.5 * RECON_MAX_FOOT;
     double gx = f[2], gy = f[3];
@@ -49,22 +55,57 @@ static inline __attribute__((always_inline)) int recon_box(const double T[3][4],
     double bu = u + du, bv = v + dv;
     int in_box = bu + hu > lo && bu - hu < ow && bv + hv > lo && bv - hv < oh;
     int in_pt = u >= lo && u < ow && v >= lo && v < oh;
-    /* rejects NaN and anything far outside, so the conversions below stay in range (|u - bu| < hu) */
+    /* rejects NaN and anything far outside, so the conversions stay in range (|u - bu| < hu) */
     if (!in_box && !in_pt) return 0;
-    /* pixel centres i + 0.5 in [bu - hu, bu + hu): i = ceil(bu - hu - 0.5) .. ceil(bu + hu - 0.5) - 1 */
-    b[0] = -recon_floor(-(bu - hu - 0.5));
-    b[1] = -recon_floor(-(bu + hu - 0.5));
-    b[2] = -recon_floor(-(bv - hv - 0.5));
-    b[3] = -recon_floor(-(bv + hv - 0.5));
-    long fu = recon_floor(u), fv = recon_floor(v); /* the containing pixel, as the point warp */
-    if (fu < b[0]) b[0] = fu;
-    if (fu + 1 > b[1]) b[1] = fu + 1;
-    if (fv < b[2]) b[2] = fv;
-    if (fv + 1 > b[3]) b[3] = fv + 1;
-    h[0] = hu;
-    h[1] = hv;
-    h[2] = bu;
-    h[3] = bv;
+    g->hu = hu;
+    g->hv = hv;
+    g->bu = bu;
+    g->bv = bv;
+    g->fu = recon_floor(u); /* the containing pixel, as the point warp */
+    g->fv = recon_floor(v);
+    return 1;
+}
+
+/* The pixel box [b[0], b[1]) x [b[2], b[3]) of g (unclipped): the pixel centres i + 0.5 in
+ * [bu - hu, bu + hu), i = ceil(bu - hu - 0.5) .. ceil(bu + hu - 0.5) - 1 (v likewise), and always
+ * the containing pixel (fu, fv). */
+static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo *g, long b[4])
+{
+    b[0] = -recon_floor(-(g->bu - g->hu - 0.5));
+    b[1] = -recon_floor(-(g->bu + g->hu - 0.5));
+    b[2] = -recon_floor(-(g->bv - g->hv - 0.5));
+    b[3] = -recon_floor(-(g->bv + g->hv - 0.5));
+    if (g->fu < b[0]) b[0] = g->fu;
+    if (g->fu + 1 > b[1]) b[1] = g->fu + 1;
+    if (g->fv < b[2]) b[2] = g->fv;
+    if (g->fv + 1 > b[3]) b[3] = g->fv + 1;
+}
+
+/* 1 when recon_geo_box(g) is the single pixel (fu, fv), decided on the same doubles without the
+ * four conversions (the common case: 87 % of the mannequin's samples, and the conversions were the
+ * tail of the kernel's dependency chain). For integer n, ceil(y) >= n iff y > n - 1 and
+ * ceil(y) <= n iff y <= n, exactly; fu - 1 and fu + 1 are exact in double. So this is
+ * b[0] >= fu && b[1] <= fu + 1 (and v likewise), i.e. b[1] - b[0] == 1 after the union. */
+static inline __attribute__((always_inline)) int recon_geo_one(const recon_geo *g)
+{
+    double fu = (double)g->fu, fv = (double)g->fv;
+    return (g->bu - g->hu - 0.5 > fu - 1) & (g->bu + g->hu - 0.5 <= fu + 1) & (g->bv - g->hv - 0.5 > fv - 1) &
+           (g->bv + g->hv - 0.5 <= fv + 1);
+}
+
+/* The output pixel box [b[0], b[1]) x [b[2], b[3]) of a sample (recon_geom, recon_geo_box); h = its
+ * half-extents (hu, hv) and the box's centre (h[2], h[3]). Returns 0 as recon_geom. */
+static inline __attribute__((always_inline)) int recon_box(const double T[3][4], double u, double v, double inv,
+                                                           const float *f, double lo, double ow, double oh,
+                                                           long b[4], double h[4])
+{
+    recon_geo g;
+    if (!recon_geom(T, u, v, inv, f, lo, ow, oh, &g)) return 0;
+    recon_geo_box(&g, b);
+    h[0] = g.hu;
+    h[1] = g.hv;
+    h[2] = g.bu;
+    h[3] = g.bv;
     return 1;
 }
 
@@ -77,7 +118,18 @@ typedef struct recon_acc {
     uint32_t *src;
     float *wmax;
     unsigned char *cov;
+    int32_t *span; /* 2 per row: [lo, hi) holds every pixel the pass touched (lo >= hi: none) */
 } recon_acc;
+
+/* Record that the pass touches pixels [x0, x1) of row y (x0 < x1, inside the frame), so that the
+ * resolve visits only the touched part of each row: on the mannequin the object covers ~13 % of
+ * the frame, and the per-pixel resolve over the rest cost more than the kernel. */
+static inline __attribute__((always_inline)) void recon_span_add(const recon_acc *A, long y, long x0, long x1)
+{
+    int32_t *s = A->span + 2 * y;
+    if (x0 < s[0]) s[0] = (int32_t)x0;
+    if (x1 > s[1]) s[1] = (int32_t)x1;
+}
 
 /* One weighted contribution of sample k (colour c, output depth Z) to pixel p; box = 1 when p is in
  * the sample's footprint box. McMillan's order is the visibility rule (recon.h). */
@@ -126,30 +178,27 @@ double recon_blend_weight(double du, double dv, double hu, double hv)
     return (1.0 - fabs(du) / recon_blend_radius(hu)) * (1.0 - fabs(dv) / recon_blend_radius(hv));
 }
 
-/* One sample of the footprint kernel: eq. 3.6, the divide, the box, the writes. RECON_FOOT writes
- * src and h2 (the resolve finishes); RECON_BLEND adds weighted contributions over its support. */
+/* One sample of the footprint kernel after eq. 3.6 and the divide (recon_walk): the box, the
+ * writes. RECON_FOOT writes src and h2 (the resolve finishes); RECON_BLEND adds weighted
+ * contributions over its support. */
 static inline __attribute__((always_inline)) void recon_sample(const warp_plan *P, const ldi *L, uint32_t k,
-                                                               double s0, double s1, double s2,
+                                                               double u, double v, double inv, double h2,
                                                                const recon_acc *A, int blend)
 {
-    double dl = L->disp[k];
-    double h2 = s2 + dl * P->T[2][3];
-    if (!(h2 > 0)) return; /* behind the output camera */
-    double inv = 1.0 / h2;
-    double u = (s0 + dl * P->T[0][3]) * inv, v = (s1 + dl * P->T[1][3]) * inv;
-    long b[4];
-    double hh[4];
-    if (!recon_box(P->T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, 0, P->ow, P->oh, b, hh)) return;
+    recon_geo g;
+    if (!recon_geom(P->T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, 0, P->ow, P->oh, &g)) return;
     float Z = 0;
     const float *c = NULL;
     if (blend) {
         Z = (float)(h2 * L->depth[k]);
         c = L->rgb + 3 * (size_t)k;
     }
-    if (b[1] - b[0] == 1 && b[3] - b[2] == 1) { /* the point warp's case (blend: weight 1, no fringe) */
-        if (b[0] >= 0 && b[0] < P->ow && b[2] >= 0 && b[2] < P->oh) {
-            size_t p = (size_t)b[2] * (size_t)P->ow + (size_t)b[0];
+    if (recon_geo_one(&g)) { /* the point warp's case (blend: weight 1, no fringe) */
+        long fu = g.fu, fv = g.fv;
+        if (fu >= 0 && fu < P->ow && fv >= 0 && fv < P->oh) {
+            size_t p = (size_t)fv * (size_t)P->ow + (size_t)fu;
             if (blend) {
+                recon_span_add(A, fv, fu, fu + 1);
                 recon_blend_add(A, p, k, 1.0f, Z, c, 1);
             } else {
                 A->src[p] = k;
@@ -158,6 +207,9 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
         }
         return;
     }
+    long b[4];
+    recon_geo_box(&g, b);
+    double hh[4] = {g.hu, g.hv, g.bu, g.bv};
     if (!blend) {
         long x0 = b[0] < 0 ? 0 : b[0], x1 = b[1] > P->ow ? P->ow : b[1];
         long y0 = b[2] < 0 ? 0 : b[2], y1 = b[3] > P->oh ? P->oh : b[3];
@@ -194,7 +246,9 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     if (y0 < 0) y0 = 0;
     if (y1 > P->oh) y1 = P->oh;
     double iru = 1.0 / ru, irv = 1.0 / rv;
+    if (x0 >= x1) return; /* clipped away: nothing to add (the loop below would add nothing) */
     for (long y = y0; y < y1; y++) {
+        recon_span_add(A, y, x0, x1);
         double wv = 1.0 - fabs(y + 0.5 - v) * irv;
         int iny = y >= b[2] && y < b[3];
         size_t row = (size_t)y * (size_t)P->ow;
@@ -210,14 +264,50 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     }
 }
 
-/* One sheet in McMillan's order (warp.h's warp_plan comment); blend is a constant per kernel. */
-static inline __attribute__((always_inline)) void recon_walk(const warp_plan *P, const ldi *L,
-                                                             const warp_sheet_range *r, const recon_acc *A,
-                                                             int blend)
+/* Samples projected by the walk, waiting for recon_sample: (u, v), 1 / h2 and h2 of sample k. */
+#define RECON_CHUNK 256 /* per flush: 10 kB of stack, a few LDI rows */
+typedef struct recon_pend {
+    double u, v, inv, h2;
+    uint32_t k;
+} recon_pend;
+
+/* recon_sample for pend[0 .. n-1], in order. A function of its own, so that the walk's loop keeps
+ * its state (the row start, eq. 3.7) in registers instead of sharing them with the footprint's
+ * two dozen live values: RECON_BLEND measured ~8 % faster on the mannequin orbit than one loop. */
+static __attribute__((noinline)) void recon_flush(const warp_plan *P, const ldi *L, const recon_acc *A,
+                                                  const recon_pend *pend, int n, int blend)
 {
-#define RECON_SAMPLE(k, s0, s1, s2) recon_sample(P, L, k, s0, s1, s2, A, blend)
+    if (blend) {
+        for (int i = 0; i < n; i++) recon_sample(P, L, pend[i].k, pend[i].u, pend[i].v, pend[i].inv, pend[i].h2, A, 1);
+    } else {
+        for (int i = 0; i < n; i++) recon_sample(P, L, pend[i].k, pend[i].u, pend[i].v, pend[i].inv, pend[i].h2, A, 0);
+    }
+}
+
+/* One sheet in McMillan's order (warp.h's warp_plan comment): eq. 3.6 and the divide per sample
+ * (behind the output camera: skipped), then recon_sample in chunks, in the walk's order. */
+static void recon_walk(const warp_plan *P, const ldi *L, const warp_sheet_range *r, const recon_acc *A, int blend)
+{
+    recon_pend pend[RECON_CHUNK];
+    int n = 0;
+    const double t03 = P->T[0][3], t13 = P->T[1][3], t23 = P->T[2][3];
+    const float *disp = L->disp;
+#define RECON_SAMPLE(k, s0, s1, s2)                                                                \
+    do {                                                                                           \
+        double dl_ = disp[k];                                                                      \
+        double h2_ = (s2) + dl_ * t23;                                                             \
+        if (h2_ > 0) {                                                                             \
+            double inv_ = 1.0 / h2_;                                                               \
+            pend[n] = (recon_pend){((s0) + dl_ * t03) * inv_, ((s1) + dl_ * t13) * inv_, inv_, h2_, (k)}; \
+            if (++n == RECON_CHUNK) {                                                              \
+                recon_flush(P, L, A, pend, n, blend);                                              \
+                n = 0;                                                                             \
+            }                                                                                      \
+        }                                                                                          \
+    } while (0)
     WARP_WALK_SHEET(P, L, r, RECON_SAMPLE);
 #undef RECON_SAMPLE
+    if (n) recon_flush(P, L, A, pend, n, blend);
 }
 
 static void recon_sheet_foot(const warp_plan *P, const ldi *L, const warp_sheet_range *r, const recon_acc *A)
@@ -230,41 +320,74 @@ static void recon_sheet_blend(const warp_plan *P, const ldi *L, const warp_sheet
     recon_walk(P, L, r, A, 1);
 }
 
-/* RECON_BLEND's end: weighted means where a box covers the accumulation, holes elsewhere. */
-static void recon_blend_resolve(const recon_acc *A, size_t np)
+/* Pixels [p, p + n) of a row are holes (recon.h): rgb = 0, z = 0, src = WARP_NONE; a is 0
+ * already (cleared before the pass, never touched outside the spans). */
+static void recon_hole_run(const recon_acc *A, size_t p, size_t n)
 {
-    for (size_t p = 0; p < np; p++) {
-        float W = A->a[p];
-        if (W > 0 && A->cov[p]) {
-            float iw = 1.0f / W;
-            A->rgb[3 * p] *= iw;
-            A->rgb[3 * p + 1] *= iw;
-            A->rgb[3 * p + 2] *= iw;
-            A->z[p] *= iw;
-            A->a[p] = 1;
-        } else {
-            A->rgb[3 * p] = A->rgb[3 * p + 1] = A->rgb[3 * p + 2] = 0;
-            A->a[p] = 0;
-            A->z[p] = 0;
-            A->src[p] = WARP_NONE;
+    if (!n) return;
+    memset(A->rgb + 3 * p, 0, 3 * n * sizeof *A->rgb);
+    memset(A->z + p, 0, n * sizeof *A->z);
+    memset(A->src + p, 0xff, n * sizeof *A->src); /* WARP_NONE */
+}
+
+/* RECON_BLEND's end: weighted means where a box covers the accumulation, holes elsewhere. Only the
+ * touched span of each row holds accumulations; the rest of the row is cleared as a run. The span
+ * is then narrowed to the covered pixels ([0, 0) for none): the contract of recon_buf.span. */
+static void recon_blend_resolve(const recon_acc *A, int w, int h)
+{
+    for (int y = 0; y < h; y++) {
+        int32_t *sp = A->span + 2 * y;
+        size_t row = (size_t)y * (size_t)w;
+        int lo = sp[0], hi = sp[1];
+        if (lo >= hi) lo = hi = 0; /* untouched */
+        LDIR_ASSERT(lo >= 0 && hi <= w);
+        recon_hole_run(A, row, (size_t)lo);
+        int c0 = hi, c1 = lo; /* covered pixels: first and one past the last */
+        for (size_t p = row + (size_t)lo; p < row + (size_t)hi; p++) {
+            float W = A->a[p];
+            if (W > 0 && A->cov[p]) {
+                float iw = 1.0f / W;
+                A->rgb[3 * p] *= iw;
+                A->rgb[3 * p + 1] *= iw;
+                A->rgb[3 * p + 2] *= iw;
+                A->z[p] *= iw;
+                A->a[p] = 1;
+                int x = (int)(p - row);
+                if (x < c0) c0 = x;
+                c1 = x + 1;
+            } else {
+                A->rgb[3 * p] = A->rgb[3 * p + 1] = A->rgb[3 * p + 2] = 0;
+                A->a[p] = 0;
+                A->z[p] = 0;
+                A->src[p] = WARP_NONE;
+            }
         }
+        recon_hole_run(A, row + (size_t)hi, (size_t)(w - hi));
+        if (c0 >= c1) c0 = c1 = 0;
+        sp[0] = c0;
+        sp[1] = c1;
     }
 }
 
-static int recon_buf_reserve(recon_buf *b, size_t np, ldir_err *e)
+static int recon_buf_reserve(recon_buf *b, size_t np, int h, ldir_err *e)
 {
-    if (b->cap >= np) return 0;
-    size_t nw;
-    if (alloc_size3(np, 1, sizeof(float), &nw))
+    b->span_h = 0; /* describes no frame until this one is resolved */
+    if (b->cap >= np && b->cap_rows >= (size_t)h) return 0;
+    if (np < b->cap) np = b->cap; /* grow only: frames of other shapes keep fitting */
+    if ((size_t)h < b->cap_rows) h = (int)b->cap_rows;
+    size_t nw, ns;
+    if (alloc_size3(np, 1, sizeof(float), &nw) || alloc_size3((size_t)h, 2, sizeof(int32_t), &ns))
         return err_set(e, LDIR_ENOMEM, NULL, 0, "recon: scratch for %zu pixels too large", np);
     recon_buf_free(b);
     b->wmax = ldir_malloc(nw);
     b->cov = ldir_malloc(np);
-    if (!b->wmax || !b->cov) {
+    b->span = ldir_malloc(ns);
+    if (!b->wmax || !b->cov || !b->span) {
         recon_buf_free(b);
         return err_set(e, LDIR_ENOMEM, NULL, 0, "recon: out of memory for %zu pixels of scratch", np);
     }
     b->cap = np;
+    b->cap_rows = (size_t)h;
     return 0;
 }
 
@@ -273,6 +396,7 @@ void recon_buf_free(recon_buf *b)
     if (!b) return;
     ldir_free(b->wmax);
     ldir_free(b->cov);
+    ldir_free(b->span);
     memset(b, 0, sizeof *b);
 }
 
@@ -302,6 +426,7 @@ static int recon_check(const ldi *L, const cam *oc, const warp_out *f, const cha
 
 int warp_frame_recon_buf(const ldi *L, const cam *oc, int mode, warp_out *f, recon_buf *b, ldir_err *e)
 {
+    if (b) b->span_h = 0; /* only a RECON_BLEND frame that completes describes its spans */
     if (mode == RECON_POINTS) return warp_frame(L, oc, f, NULL, e);
     if (mode != RECON_FOOT && mode != RECON_BLEND)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "warp_frame_recon: unknown mode %d", mode);
@@ -318,12 +443,18 @@ int warp_frame_recon_buf(const ldi *L, const cam *oc, int mode, warp_out *f, rec
         warp_resolve(L, f);
         return 0;
     }
-    if ((rc = recon_buf_reserve(b, np, e))) return rc;
+    if ((rc = recon_buf_reserve(b, np, f->h, e))) return rc;
     A.wmax = b->wmax;
     A.cov = b->cov;
+    A.span = b->span;
+    for (int y = 0; y < f->h; y++) { /* every row untouched */
+        b->span[2 * y] = f->w;
+        b->span[2 * y + 1] = 0;
+    }
     memset(f->a, 0, np * sizeof *f->a); /* W = 0: empty; the other arrays are written before read */
     for (int s = 0; s < P.nsheets; s++) recon_sheet_blend(&P, L, &P.sheet[s], &A);
-    recon_blend_resolve(&A, np);
+    recon_blend_resolve(&A, f->w, f->h);
+    b->span_h = f->h;
     return 0;
 }
 

@@ -12,9 +12,15 @@
  * on every call; a renderer that warps frame after frame keeps one recon_buf instead:
  *     recon_buf b = {0};
  *     warp_frame_recon_buf(&L, &out_cam, RECON_BLEND, &f, &b, &e);  // per frame: grows b if needed
- *     recon_buf_free(&b);                                           // b owns its two arrays
+ *     recon_buf_free(&b);                                           // b owns its arrays
  * A recon_buf serves frames of any size (it only grows), one frame at a time (not shared between
- * threads). The other modes do not touch it.
+ * threads). The other modes only reset its span_h to 0.
+ * After a successful RECON_BLEND call, b.span_h = f.h and b.span describes the frame's covered
+ * rows (the row spans of warp.h): every pixel of row y outside [b.span[2y], b.span[2y + 1]) is a
+ * hole, and the two bounds are the first covered pixel and one past the last ([0, 0): no covered
+ * pixel). Consumers (crack_fill_rows, render/crack.h) can then skip the empty part of each row; the
+ * spans are valid for f as the call left it, until the next call with b (or a change to f that
+ * covers pixels outside them). Every other outcome sets span_h = 0 (no description).
  *
  * The footprint (docs/render.md, "Crack-free reconstruction"): sample k at LDI pixel centre
  * (x, y), disparity delta, footprint (ex, ey, gx, gy, ox, oy) (render/ldi.h) lies on the plane
@@ -81,6 +87,9 @@ typedef struct recon_buf {
     size_t cap;         /* pixels wmax and cov hold */
     float *wmax;        /* the largest weight of the pixel's accumulation */
     unsigned char *cov; /* 1: a footprint box of the accumulation covers the pixel */
+    size_t cap_rows;    /* rows span holds */
+    int32_t *span;      /* 2 per row: the last RECON_BLEND frame's covered span (see Usage) */
+    int span_h;         /* rows span describes; 0: none (see Usage) */
 } recon_buf;
 
 /* "points" -> RECON_POINTS, "foot" -> RECON_FOOT, "blend" -> RECON_BLEND; LDIR_EUSAGE for anything

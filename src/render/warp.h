@@ -14,6 +14,11 @@
  * projection (u, v) lies in [i, i+1) x [j, j+1) lands in pixel (i, j): pixel centres at (i + 0.5,
  * j + 0.5), the camera.h convention. Samples behind the output camera (w <= 0) are skipped.
  *
+ * Row spans (render/recon.h produces them, render/crack.h and frame.c consume them): int32_t
+ * span[2 * h] describes a frame whose pixels of row y outside [span[2y], span[2y + 1]) are all holes
+ * (a = 0, rgb = 0, z = 0, src = WARP_NONE); lo >= hi: the whole row. Half-open, unlike the
+ * inclusive LDI spans of ldi.h. A pass that knows them can skip the empty part of every row.
+ *
  * The maths (docs/render.md): with T = C_out * C_L^-1 (eq. 3.4, cam_proj_matrix in double) and the
  * generalised disparity delta = 1 / depth of a sample at LDI pixel centre (x, y),
  *     T (x, y, 1, delta) = start + delta * T[:,3]                 (eq. 3.6, exact: affine in delta)

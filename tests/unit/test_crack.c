@@ -1,5 +1,6 @@
-/* test_crack.c: the crack fill's rules (render/crack.h) on small frames built by hand, and the
- * row-ring kernel against a plain reference that reads every decision from a copy of the input. */
+/* test_crack.c: the crack fill's rules (render/crack.h) on small frames built by hand, the
+ * row-ring kernel against a plain reference that reads every decision from a copy of the input, and
+ * crack_fill_rows (given the frame's row spans) against crack_fill, with poisoned scratch. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -507,6 +508,145 @@ static void test_counts_and_finite(void **state)
     warp_out_free(&f);
 }
 
+/* --- row spans: crack_fill_rows against crack_fill ---------------------------------------------- */
+
+/* A frame whose coverage lies in one random interval per row (some rows empty), with holes inside;
+ * span gets the intervals: tight (first covered .. last + 1) when tight, else the generating
+ * intervals widened by up to 3 (possibly past the frame), empty rows as (w, 0) or (0, 0). */
+static void random_span_frame(warp_out *f, int w, int h, double ph, int tight, int32_t *span)
+{
+    frame_new(f, w, h);
+    for (int j = 0; j < h; j++) {
+        int lo = 0, hi = 0;
+        if (rnd() >= 0.3) {
+            lo = (int)(rnd() * w);
+            hi = lo + 1 + (int)(rnd() * (w - lo));
+        }
+        int c0 = w, c1 = 0;
+        for (int i = lo; i < hi; i++) {
+            if (rnd() < ph) continue;
+            size_t p = idx(f, i, j);
+            static const float base[2] = {2.0f, 3.0f};
+            f->z[p] = base[(int)(rnd() * 2) % 2] * (float)(1.0 + 0.02 * (rnd() - 0.5));
+            f->a[p] = 1;
+            for (int c = 0; c < 3; c++) f->rgb[3 * p + c] = (float)rnd();
+            f->src[p] = (uint32_t)(rnd() * 1e6);
+            if (i < c0) c0 = i;
+            c1 = i + 1;
+        }
+        if (tight) {
+            span[2 * j] = c0 < c1 ? c0 : 0;
+            span[2 * j + 1] = c0 < c1 ? c1 : 0;
+        } else if (lo < hi) {
+            span[2 * j] = lo - (int)(rnd() * 4);
+            span[2 * j + 1] = hi + (int)(rnd() * 4);
+        } else {
+            span[2 * j] = rnd() < 0.5 ? w : 0;
+            span[2 * j + 1] = 0;
+        }
+    }
+}
+
+/* Scratch rows full of values that look covered and agreeing: a read of a slot entry the pass did
+ * not copy this frame would fill or replace pixels crack_fill leaves alone. */
+static void poison(crack_buf *b)
+{
+    size_t w = (size_t)b->w;
+    for (int s = 0; s < 2; s++) {
+        float *r = b->f + 5 * w * (size_t)s;
+        for (size_t i = 0; i < 5 * w; i++) r[i] = i >= 3 * w && i < 4 * w ? 1.0f : 2.0f;
+        for (size_t i = 0; i < w; i++) b->src[w * (size_t)s + i] = 7;
+    }
+}
+
+static void test_rows_match_whole(void **state)
+{
+    (void)state;
+    rng_state = 99;
+    static const int sizes[][2] = {{23, 17}, {1, 9}, {9, 1}, {2, 2}, {3, 7}, {64, 5}, {40, 40}};
+    size_t total = 0;
+    for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++)
+        for (int rep = 0; rep < 8; rep++) {
+            int w = sizes[s][0], h = sizes[s][1];
+            int32_t *span = ldir_malloc(2 * (size_t)h * sizeof *span);
+            assert_non_null(span);
+            warp_out f, g;
+            random_span_frame(&f, w, h, 0.1 + 0.08 * rep, rep % 2, span);
+            frame_copy(&g, &f);
+            crack_buf b = {0}, bg = {0};
+            ldir_err e = {0};
+            assert_int_equal(crack_buf_init(&b, w + 2, &e), 0);
+            assert_int_equal(crack_buf_init(&bg, w, &e), 0);
+            poison(&b);
+            crack_stats st, sg;
+            warp_out in;
+            frame_copy(&in, &f);
+            crack_fill_rows(&f, &b, 0, span, &st);
+            crack_fill(&g, &bg, 0, &sg);
+            assert_true(frame_eq(&f, &g));
+            /* crack_rows_reach holds every pixel covered after the fill and every changed one */
+            for (int j = 0; j < h; j++) {
+                int x0, x1;
+                crack_rows_reach(span, w, h, j, &x0, &x1);
+                for (int i = 0; i < w; i++) {
+                    if (i >= x0 && i < x1) continue;
+                    size_t q = idx(&f, i, j);
+                    assert_true(f.a[q] == 0 && in.a[q] == 0 && f.src[q] == WARP_NONE);
+                }
+            }
+            warp_out_free(&in);
+            assert_int_equal(st.filled, sg.filled);
+            assert_int_equal(st.replaced, sg.replaced);
+            total += sg.filled + sg.replaced;
+            crack_buf_free(&b);
+            crack_buf_free(&bg);
+            warp_out_free(&f);
+            warp_out_free(&g);
+            ldir_free(span);
+        }
+    assert_true(total > 200); /* the frames do exercise the rules */
+}
+
+/* A hole row with an empty span between two covered rows closes: its pixels lie outside their own
+ * span but within the neighbours' (crack.h), so the row pass must visit them. */
+static void test_rows_fill_outside_own_span(void **state)
+{
+    (void)state;
+    warp_out f, g;
+    plane(&f, W, 3, 2.0f);
+    for (int i = 0; i < W; i++) px_hole(&f, i, 1);
+    px_hole(&f, 0, 2); /* row 2 covers 1 .. W - 1 only */
+    frame_copy(&g, &f);
+    int32_t span[6] = {0, W, W, 0, 1, W};
+    crack_buf b = {0};
+    ldir_err e = {0};
+    assert_int_equal(crack_buf_init(&b, W, &e), 0);
+    poison(&b);
+    crack_stats st, sg;
+    crack_fill_rows(&f, &b, 0, span, &st);
+    poison(&b);
+    crack_fill_rows(&g, &b, 0, NULL, &sg);
+    crack_buf_free(&b);
+    assert_true(frame_eq(&f, &g));
+    /* (0, 1), a border column, has only the up/down pair, which the hole (0, 2) breaks; the rest close */
+    assert_int_equal(st.filled, W - 1);
+    assert_int_equal(sg.filled, W - 1);
+    assert_true(f.a[idx(&f, 0, 1)] == 0);
+    for (int i = 1; i < W; i++) assert_plane_px(&f, i, 1, 2.0f);
+    int x0, x1; /* the reach: the two neighbours' spans widened by one, intersected */
+    crack_rows_reach(span, W, 3, 1, &x0, &x1);
+    assert_int_equal(x0, 0);
+    assert_int_equal(x1, W);
+    crack_rows_reach(span, W, 3, 2, &x0, &x1); /* the last row: its own span only */
+    assert_int_equal(x0, 1);
+    assert_int_equal(x1, W);
+    crack_rows_reach(NULL, W, 3, 0, &x0, &x1);
+    assert_int_equal(x0, 0);
+    assert_int_equal(x1, W);
+    warp_out_free(&f);
+    warp_out_free(&g);
+}
+
 static void test_buf_errors(void **state)
 {
     (void)state;
@@ -518,8 +658,10 @@ static void test_buf_errors(void **state)
     assert_int_equal(crack_buf_init(&b, 100, &e), LDIR_ENOMEM);
     alloc_fail_at(2);
     assert_int_equal(crack_buf_init(&b, 100, &e), LDIR_ENOMEM);
+    alloc_fail_at(3);
+    assert_int_equal(crack_buf_init(&b, 100, &e), LDIR_ENOMEM);
     alloc_fail_at(0);
-    assert_true(b.f == NULL && b.src == NULL);
+    assert_true(b.f == NULL && b.src == NULL && b.flag == NULL);
     crack_buf_free(&b);
     crack_buf_free(NULL);
 }
@@ -536,6 +678,8 @@ int main(void)
         cmocka_unit_test(test_matches_reference),
         cmocka_unit_test(test_transpose_invariant),
         cmocka_unit_test(test_counts_and_finite),
+        cmocka_unit_test(test_rows_match_whole),
+        cmocka_unit_test(test_rows_fill_outside_own_span),
         cmocka_unit_test(test_buf_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -5,7 +5,8 @@
  * reference on random sphere scenes; boxes are well formed. RECON_BLEND: equal to RECON_FOOT on an
  * unmagnified warp wherever one box covers a pixel; a magnified constant plane stays constant
  * without holes; a magnified colour ramp is closer to the analytic ramp than RECON_FOOT's blocks;
- * occlusion agrees with the z-buffered footprints; weights are positive on the support. */
+ * occlusion agrees with the z-buffered footprints; weights are positive on the support; its row
+ * spans bound the covered pixels exactly and the frame does not depend on stale frame contents. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -16,6 +17,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "core/alloc.h"
 #include "core/camera.h"
 #include "render/ldi.h"
 #include "render/recon.h"
@@ -578,6 +580,76 @@ static void test_blend_occlusion(void **state)
 
 /* The weight: 1 at the centre, strictly positive over the footprint box and the containing pixel
  * (|d| <= max(h, 1/2)), falling off with distance, 0 at the tent's rim. */
+/* RECON_BLEND's row spans (recon.h): b.span bounds each row's covered pixels exactly (first
+ * covered, one past the last) with holes everywhere else, and the frame does not depend on what f
+ * or b held before (the resolve visits only the spans and clears the rest of each row as runs). */
+static void test_blend_spans(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    rng_state = 0x5EED5EEDull;
+    recon_buf b = {0};
+    size_t nonempty = 0, rows_with_gap = 0;
+    for (int t = 0; t < 6; t++) {
+        scene S;
+        random_spheres(&S);
+        double az0 = rnd_range(0, 360);
+        dimg d[2];
+        ldi L = {0};
+        two_view_ldi(&S, az0, d, &L);
+        cam oc;
+        random_out_cam(&oc, az0);
+        warp_out f, g;
+        assert_int_equal(warp_out_init(&f, 80, 64, &e), 0);
+        assert_int_equal(warp_out_init(&g, 80, 64, &e), 0);
+        size_t np = 80 * 64;
+        for (size_t p = 0; p < np; p++) { /* a stale frame that looks covered everywhere */
+            f.rgb[3 * p] = f.rgb[3 * p + 1] = f.rgb[3 * p + 2] = 0.3f;
+            f.a[p] = 1;
+            f.z[p] = 5;
+            f.src[p] = 7;
+        }
+        /* g: fresh scratch; f: the scratch of the previous scene's frame */
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &g, &e), 0);
+        assert_int_equal(warp_frame_recon_buf(&L, &oc, RECON_BLEND, &f, &b, &e), 0);
+        assert_memory_equal(f.rgb, g.rgb, 3 * np * sizeof(float));
+        assert_memory_equal(f.a, g.a, np * sizeof(float));
+        assert_memory_equal(f.z, g.z, np * sizeof(float));
+        assert_memory_equal(f.src, g.src, np * sizeof(uint32_t));
+        assert_int_equal(b.span_h, 64);
+        for (int j = 0; j < 64; j++) {
+            int lo = b.span[2 * j], hi = b.span[2 * j + 1];
+            assert_true(lo >= 0 && lo <= hi && hi <= 80);
+            if (lo == hi) assert_int_equal(lo, 0);
+            else {
+                nonempty++;
+                assert_true(f.a[(size_t)j * 80 + (size_t)lo] == 1 && f.a[(size_t)j * 80 + (size_t)hi - 1] == 1);
+            }
+            int gap = 0;
+            for (int i = 0; i < 80; i++) {
+                size_t p = (size_t)j * 80 + (size_t)i;
+                if (i >= lo && i < hi) {
+                    gap |= f.a[p] == 0;
+                    continue;
+                }
+                assert_true(f.a[p] == 0 && f.z[p] == 0 && f.src[p] == WARP_NONE);
+                assert_true(f.rgb[3 * p] == 0 && f.rgb[3 * p + 1] == 0 && f.rgb[3 * p + 2] == 0);
+            }
+            rows_with_gap += gap;
+        }
+        /* another mode leaves no description behind */
+        assert_int_equal(warp_frame_recon_buf(&L, &oc, RECON_FOOT, &g, &b, &e), 0);
+        assert_int_equal(b.span_h, 0);
+        warp_out_free(&f);
+        warp_out_free(&g);
+        ldi_free(&L);
+        dimg_free(&d[0]);
+        dimg_free(&d[1]);
+    }
+    recon_buf_free(&b);
+    assert_true(nonempty > 100 && rows_with_gap > 10); /* spheres apart: holes inside the spans */
+}
+
 static void test_blend_weight(void **state)
 {
     (void)state;
@@ -633,9 +705,35 @@ static void test_errors(void **state)
     assert_non_null(strstr(e.msg, "scratch"));
     assert_int_equal(warp_frame_recon(&L, &lc, RECON_BLEND, &f, &e), 0);
     for (int p = 0; p < 16 * 12; p++) assert_true(f.a[p] == 0 && f.src[p] == WARP_NONE && f.z[p] == 0);
+    /* each of RECON_BLEND's three scratch arrays failing: ENOMEM, the buffer empty, no spans */
+    for (long n = 1; n <= 3; n++) {
+        recon_buf b = {0};
+        alloc_fail_at(n);
+        assert_int_equal(warp_frame_recon_buf(&L, &lc, RECON_BLEND, &f, &b, &e), LDIR_ENOMEM);
+        alloc_fail_at(0);
+        assert_true(b.wmax == NULL && b.cov == NULL && b.span == NULL && b.cap == 0 && b.span_h == 0);
+        recon_buf_free(&b);
+    }
     warp_out g;
     assert_int_equal(warp_out_init(&g, 8, 8, &e), 0);
     assert_int_equal(recon_zref_frame(&L, &lc, &g, &e), LDIR_EUSAGE); /* wrong size */
+    /* one buffer for frames of other shapes: it only grows (16 x 12, then 8 x 8 fits) */
+    recon_buf b = {0};
+    assert_int_equal(warp_frame_recon_buf(&L, &lc, RECON_BLEND, &f, &b, &e), 0);
+    size_t cap = b.cap, rows = b.cap_rows;
+    cam sc;
+    assert_int_equal(cam_turntable(&sc, 3.0, 0.0, 0.0, 40, 8, 8, &e), 0);
+    assert_int_equal(warp_frame_recon_buf(&L, &sc, RECON_BLEND, &g, &b, &e), 0);
+    assert_true(b.cap == cap && b.cap_rows == rows && b.span_h == 8);
+    cam tc; /* 4 x 20: fewer pixels, more rows */
+    assert_int_equal(cam_turntable(&tc, 3.0, 0.0, 0.0, 40, 4, 20, &e), 0);
+    warp_out t;
+    assert_int_equal(warp_out_init(&t, 4, 20, &e), 0);
+    assert_int_equal(warp_frame_recon_buf(&L, &tc, RECON_BLEND, &t, &b, &e), 0);
+    assert_true(b.cap >= cap && b.cap_rows >= 20 && b.span_h == 20);
+    for (int p = 0; p < 4 * 20; p++) assert_true(t.a[p] == 0 && t.src[p] == WARP_NONE);
+    warp_out_free(&t);
+    recon_buf_free(&b);
     warp_out_free(&g);
     warp_out_free(&f);
     ldi_free(&L);
@@ -653,6 +751,7 @@ int main(void)
         cmocka_unit_test(test_blend_constant_plane),
         cmocka_unit_test(test_blend_ramp),
         cmocka_unit_test(test_blend_occlusion),
+        cmocka_unit_test(test_blend_spans),
         cmocka_unit_test(test_blend_weight),
         cmocka_unit_test(test_errors),
     };
