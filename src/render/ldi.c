@@ -241,8 +241,11 @@ static v3 ldi_cell_edge(const ldi_view *v, int i, int j, int di, int dj, double 
 static int ldi_cam_px(const cam *lc, v3 q, double *x, double *y)
 {
     if (!(q.z > 0)) return 0;
-    *x = lc->fx * q.x / q.z + lc->cx;
-    *y = lc->fy * q.y / q.z + lc->cy;
+    /* one divide, not two (this runs five times per footprint box): within an ulp of dividing,
+     * far below the float the box side is stored in */
+    const double iz = 1.0 / q.z;
+    *x = lc->fx * q.x * iz + lc->cx;
+    *y = lc->fy * q.y * iz + lc->cy;
     return 1;
 }
 
