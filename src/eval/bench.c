@@ -601,7 +601,7 @@ static int bench_sweep_adaptive(bench_ctx *c, ldir_err *e)
     p0->run = c->r->mode[BENCH_ADAPTIVE].run;
     p0->bytes = c->r->mode[BENCH_ADAPTIVE].bytes;
     if (!p0->run.ok) return 0; /* no adaptive renderer: preps for it would measure nothing */
-    const int nv = c->o->quick ? 1 : 2;
+    const int nv = c->o->quick ? 1 : 3;
     int rc = 0;
     for (int k = 0; k < nv && !rc; k++) {
         prep_params pp;
@@ -612,10 +612,14 @@ static int bench_sweep_adaptive(bench_ctx *c, ldir_err *e)
             pp.coverage_pass = 0;
             p = bench_point_new(s, 1, "coverage_pass 0 (thesis)");
             snprintf(name, sizeof name, "prep_nocover");
-        } else {
+        } else if (k == 1) {
             pp.merge_voxel_scale = 1.0; /* the default until session 2: one sample per footprint */
             p = bench_point_new(s, 2, "merge_voxel_scale 1");
             snprintf(name, sizeof name, "prep_voxel1");
+        } else {
+            pp.merge_voxel_scale = 0.5; /* session 2's default: fewer holes, slower builds */
+            p = bench_point_new(s, 3, "merge_voxel_scale 0.5");
+            snprintf(name, sizeof name, "prep_voxel05");
         }
         double secs;
         dataset ds;
