@@ -55,6 +55,7 @@ typedef struct ldi_geo {
     const cam *src, *lc;
     m4 M;             /* source camera space -> LDI camera space */
     double slope_x, slope_y; /* allowed |depth step| / depth between horizontal / vertical neighbours */
+    double ifx, ify;         /* 1 / the LDI camera's focal lengths */
 } ldi_geo;
 
 /* Serial numbers of builds (process-unique; ldi_build is not called concurrently on one L, and
@@ -143,7 +144,10 @@ static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *
     double hz = T->m[2][0] * x + T->m[2][1] * y + T->m[2][2] * d + T->m[2][3];
     *dl = hz;
     if (!(hz > 0)) return -2;
-    double ul = hx / hz, vl = hy / hz;
+    /* one divide: within an ulp of hx / hz, which moves a landing only for a point within an ulp
+     * of a pixel edge */
+    const double iz = 1.0 / hz;
+    double ul = hx * iz, vl = hy * iz;
     /* Half-open pixel [x, x+1): the comparisons also reject NaN and inf. */
     if (!(ul >= 0 && ul < L->w && vl >= 0 && vl < L->h)) return -1;
     return (long)vl * L->w + (long)ul;
@@ -328,9 +332,16 @@ static inline void ldi_surface_grad(const ldi_geo *G, const ldi_src_surface *S, 
     s->gx = s->gy = 0;
     if (!(PL.z > 0)) return; /* as ldi_cam_px: no projection, no plane */
     /* plane NL . X = cpl; X = depth * K^-1 (x, y, 1) gives disparity affine in (x, y) */
-    double cpl = v3_dot(NL, PL), disp = 1.0 / PL.z, lim = LDI_FOOT_MAX_DGRAD * disp;
-    s->gx = (float)ldi_clampd(NL.x / (G->lc->fx * cpl), lim);
-    s->gy = (float)ldi_clampd(NL.y / (G->lc->fy * cpl), lim);
+    double cpl = v3_dot(NL, PL), ic = 1.0 / cpl; /* one divide for both (within an ulp each) */
+    double gx = NL.x * ic * G->ifx, gy = NL.y * ic * G->ify;
+    /* the bound, |g| <= LDI_FOOT_MAX_DGRAD / PL.z, tested without dividing; rarely reached */
+    if (!(fabs(gx) * PL.z <= LDI_FOOT_MAX_DGRAD) || !(fabs(gy) * PL.z <= LDI_FOOT_MAX_DGRAD)) {
+        double lim = LDI_FOOT_MAX_DGRAD / PL.z;
+        gx = ldi_clampd(gx, lim);
+        gy = ldi_clampd(gy, lim);
+    }
+    s->gx = (float)gx;
+    s->gy = (float)gy;
 }
 
 /* The LDI half, part 2 (only for samples that keep a box, ldi_foot_refine): the box sides
@@ -624,7 +635,8 @@ static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
         if (r->view != gv) { /* records come view by view; the refine pass reuses geo[view] */
             gv = r->view;
             geo[gv] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
-                                .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy};
+                                .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
+                                .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
             G = &geo[gv];
         }
         size_t p = r->pix;
