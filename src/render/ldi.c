@@ -617,10 +617,10 @@ static inline int ldi_empty_near(const ldi *L, int qx, int qy, int dx, int dy)
 
 /* Fill pass: each landed record's sample (colour, normal, disparity gradient) into its slot; cnt[q]
  * holds q's start on entry and its end on exit, off[q] its start throughout. geo[view] is filled for
- * every view that landed a pixel. The box (ldi_foot_refine) is computed here, while the input's
- * surface data is read in order anyway, for inputs next to an empty LDI pixel: their samples
+ * every view that landed a pixel. The box (ldi_foot_refine) is computed here (boxes != 0), while the
+ * input's surface data is read in order anyway, for inputs next to an empty LDI pixel: their samples
  * certainly keep a box, and they are most of those that do; the refine computes the rest. */
-static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
+static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin, int boxes)
 {
     const ldi_in *in = L->in;
     ldi_raw *raw = L->raw;
@@ -654,8 +654,8 @@ static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin)
         ldi_surface_grad(G, S, s);
         int qx = (int)(r->q % (uint32_t)L->w), qy = (int)(r->q / (uint32_t)L->w);
         s->boxed = 0;
-        if (ldi_empty_near(L, qx, qy, -1, 0) || ldi_empty_near(L, qx, qy, 1, 0) || ldi_empty_near(L, qx, qy, 0, -1) ||
-            ldi_empty_near(L, qx, qy, 0, 1)) {
+        if (boxes && (ldi_empty_near(L, qx, qy, -1, 0) || ldi_empty_near(L, qx, qy, 1, 0) || ldi_empty_near(L, qx, qy, 0, -1) ||
+            ldi_empty_near(L, qx, qy, 0, 1))) {
             ldi_surface_box(G, S, qx, qy, L->box + 4 * (size_t)slot);
             s->boxed = 1;
         }
@@ -903,7 +903,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     /* pass 2: fill from the landed records (validated in pass 1); off holds the starts until the
      * merge pass rewrites it */
     memcpy(L->off, L->cnt, (np + 1) * sizeof *L->off);
-    ldi_fill(L, lcam, views, nin);
+    ldi_fill(L, lcam, views, nin, !(o && o->boxes_in_refine));
     /* pass 3: per pixel sort, merge and cap into the final arrays; after the fill cnt[p] is p's
      * end, so p's raw samples are cnt[p - 1] .. cnt[p] - 1 */
     {

@@ -139,6 +139,8 @@ typedef struct ldi_opts {
     int max_layers;   /* 0 = LDI_MAX_LAYERS; at most LDI_MAX_LAYERS_LIMIT */
     int cull_back;    /* 1: back-face cull against eye (below) */
     double eye[3];    /* world point the cull tests against (the LDI camera's centre, usually) */
+    int boxes_in_refine; /* for tests: 1 = compute every kept footprint box in the refine pass
+                            instead of most of them in the fill (the same bits either way) */
 } ldi_opts;
 
 typedef struct ldi_stats {
