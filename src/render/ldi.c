@@ -456,29 +456,39 @@ static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, double rx, double r
     return v3_dot(n, v3_sub(E, P)) < 0; /* NaN compares false: kept */
 }
 
+/* Valid pixel (i, j) of v for the cone: its camera-space point, as the cull computes it, and its
+ * normal in camera space (not unit; zero without normals). */
+static void ldi_cone_pixel(const ldi_view *v, int i, int j, v3 *P, v3 *n)
+{
+    const cam *c = v->c;
+    size_t p = (size_t)j * (size_t)c->w + (size_t)i;
+    double d = v->depth[p];
+    *P = v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d);
+    *n = v3_make(0, 0, 0);
+    if (v->normal) {
+        const float *nw = v->normal + 3 * p;
+        *n = ldi_mdir(&c->w2c, v3_make(nw[0], nw[1], nw[2]));
+    }
+}
+
 int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e)
 {
     if (!v || !k) return err_set(e, LDIR_EUSAGE, NULL, 0, "ldi_cone_compute: NULL view or cone");
     int r[4] = {0, 0, 0, 0}, rc = ldi_view_rect(v, 0, r, e);
     if (rc) return rc;
     memset(k, 0, sizeof *k);
-    const cam *c = v->c;
-    const m4 *R = &c->w2c;
-    v3 sa = v3_make(0, 0, 0), sp = sa;
+    v3 sa = v3_make(0, 0, 0), sp = sa, P, n;
     int usable = v->normal != NULL;
     /* pass 1: count, validate, sum the unit normals and points */
     for (int j = r[1]; j < r[3]; j++)
         for (int i = r[0]; i < r[2]; i++) {
-            int ok;
+            int ok = 0;
             if ((rc = ldi_pixel_valid(v, 0, i, j, &ok, e))) return rc;
             if (!ok) continue;
-            size_t p = (size_t)j * (size_t)c->w + (size_t)i;
-            double d = v->depth[p];
+            ldi_cone_pixel(v, i, j, &P, &n);
             k->nvalid++;
-            sp = v3_add(sp, v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d));
+            sp = v3_add(sp, P);
             if (!usable) continue;
-            const float *nw = v->normal + 3 * p;
-            v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
             double l = sqrt(v3_dot(n, n));
             if (!(l > 0) || !isfinite(l)) usable = 0; /* the cull keeps such a pixel */
             else sa = v3_add(sa, v3_scale(n, 1.0 / l));
@@ -488,20 +498,16 @@ int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e)
     if (!usable || !(la > 0)) return 0;
     v3 a = v3_scale(sa, 1.0 / la), ctr = v3_scale(sp, 1.0 / (double)k->nvalid);
     double cmin = 1.0, r2 = 0.0;
-    /* pass 2: the cone's half-angle and the ball's radius */
+    /* pass 2: the cone's half-angle and the ball's radius (pass 1 validated every pixel) */
     for (int j = r[1]; j < r[3]; j++)
         for (int i = r[0]; i < r[2]; i++) {
-            int ok;
+            int ok = 0;
             if ((rc = ldi_pixel_valid(v, 0, i, j, &ok, e))) return rc;
             if (!ok) continue;
-            size_t p = (size_t)j * (size_t)c->w + (size_t)i;
-            double d = v->depth[p];
-            v3 P = v3_make((i + 0.5 - c->cx) / c->fx * d, (j + 0.5 - c->cy) / c->fy * d, d);
+            ldi_cone_pixel(v, i, j, &P, &n);
             v3 q = v3_sub(P, ctr);
             double qq = v3_dot(q, q);
             if (qq > r2) r2 = qq;
-            const float *nw = v->normal + 3 * p;
-            v3 n = ldi_mdir(R, v3_make(nw[0], nw[1], nw[2]));
             double cs = v3_dot(n, a) / sqrt(v3_dot(n, n));
             if (cs < cmin) cmin = cs;
         }
