@@ -153,6 +153,30 @@ static inline int synth_dataset_prep(const char *dir, const synth_opts *o, prep_
     return prep_run(dir, &p, NULL, r, e);
 }
 
+/* A group setup's common case: a fresh folder NAME (synth_tmpdir), the dataset o describes written
+ * and prepped there (synth_dataset_prep), then opened into *ds. 0, or -1 with the message printed
+ * (cmocka then fails the group). The group teardown is synth_dataset_done. */
+static inline int synth_dataset_setup(const char *name, const synth_opts *o, char *tmp, size_t ntmp, char *dir,
+                                      size_t ndir, dataset *ds)
+{
+    if (synth_tmpdir(name, tmp, ntmp, dir, ndir)) return -1;
+    prep_report r;
+    ldir_err e = {0};
+    if (synth_dataset_prep(dir, o, &r, &e) || dataset_open(dir, ds, &e)) {
+        fprintf(stderr, "%s\n", e.msg);
+        return -1;
+    }
+    return 0;
+}
+
+/* Close ds and remove the group's folder tmp. */
+static inline int synth_dataset_done(dataset *ds, const char *tmp)
+{
+    dataset_close(ds);
+    fs_remove_tree(tmp);
+    return 0;
+}
+
 /* The box-and-rods scene: a box [-0.2, 0.2] x [0, 0.4] x [-0.2, 0.2], two vertical rods of radius
  * SYNTH_ROD_R at (+-SYNTH_ROD_X, SYNTH_ROD_Z) for y in [0, 1], and a wall z = SYNTH_WALL_Z,
  * |x| <= 1.2, y in [0, 1.2], seen from its front (+Z) side only. The rods hide parts of the wall

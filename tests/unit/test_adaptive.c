@@ -37,23 +37,14 @@ static const synth_scene rods = {synth_rods_cast, synth_rods_rgb_smooth};
 static int setup(void **st)
 {
     (void)st;
-    if (synth_tmpdir("adaptive", tmpdir, sizeof tmpdir, dsdir, sizeof dsdir)) return -1;
     const synth_opts so = synth_rods_capture(NV, &rods);
-    prep_report r;
-    ldir_err e = {0};
-    if (synth_dataset_prep(dsdir, &so, &r, &e) || dataset_open(dsdir, &ds, &e)) {
-        fprintf(stderr, "%s\n", e.msg);
-        return -1;
-    }
-    return 0;
+    return synth_dataset_setup("adaptive", &so, tmpdir, sizeof tmpdir, dsdir, sizeof dsdir, &ds);
 }
 
 static int teardown(void **st)
 {
     (void)st;
-    dataset_close(&ds);
-    fs_remove_tree(tmpdir);
-    return 0;
+    return synth_dataset_done(&ds, tmpdir);
 }
 
 static int has_id(const uint32_t *ids, uint32_t n, uint32_t id)

@@ -67,9 +67,7 @@ static int setup(void **st)
 static int teardown(void **st)
 {
     (void)st;
-    dataset_close(&ds);
-    fs_remove_tree(tmpdir);
-    return 0;
+    return synth_dataset_done(&ds, tmpdir);
 }
 
 static void load_path(campath *p, const char *text)

@@ -115,6 +115,20 @@ static void random_out_cam(cam *oc, double az0)
                                    rnd_range(40, 50), 80, 64, &e), 0);
 }
 
+/* One random trial: random spheres, their two-view LDI at a random azimuth (d keeps the views), a
+ * random output camera near it, and two 80x64 frames to warp into. */
+static void random_trial(dimg d[2], ldi *L, cam *oc, warp_out *f, warp_out *g)
+{
+    ldir_err e = {0};
+    scene S;
+    random_spheres(&S);
+    double az0 = rnd_range(0, 360);
+    two_view_ldi(&S, az0, d, L);
+    random_out_cam(oc, az0);
+    assert_int_equal(warp_out_init(f, 80, 64, &e), 0);
+    assert_int_equal(warp_out_init(g, 80, 64, &e), 0);
+}
+
 /* f (McMillan-ordered) against z (z-buffered, recon_zref_frame), both 80 x 64: adds the pixels
  * whose coverage differs, those both cover, and those where f shows a farther surface (beyond a
  * same-surface tie). With `nearest`, z's depth is never more than float rounding above f's. */
@@ -227,17 +241,11 @@ static void test_agrees_with_zbuffer(void **state)
     ldir_err e = {0};
     size_t covered = 0, wrong = 0, cover_diff = 0;
     for (int trial = 0; trial < 6; trial++) {
-        scene S;
-        random_spheres(&S);
-        double az0 = rnd_range(0, 360);
         dimg d[2];
         ldi L = {0};
-        two_view_ldi(&S, az0, d, &L);
         cam oc;
-        random_out_cam(&oc, az0);
         warp_out f, z;
-        assert_int_equal(warp_out_init(&f, 80, 64, &e), 0);
-        assert_int_equal(warp_out_init(&z, 80, 64, &e), 0);
+        random_trial(d, &L, &oc, &f, &z);
         assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &f, &e), 0);
         assert_int_equal(recon_zref_frame(&L, &oc, &z, &e), 0);
         compare_zref(&f, &z, 1, &cover_diff, &covered, &wrong);
@@ -591,17 +599,11 @@ static void test_blend_spans(void **state)
     recon_buf b = {0};
     size_t nonempty = 0, rows_with_gap = 0;
     for (int t = 0; t < 6; t++) {
-        scene S;
-        random_spheres(&S);
-        double az0 = rnd_range(0, 360);
         dimg d[2];
         ldi L = {0};
-        two_view_ldi(&S, az0, d, &L);
         cam oc;
-        random_out_cam(&oc, az0);
         warp_out f, g;
-        assert_int_equal(warp_out_init(&f, 80, 64, &e), 0);
-        assert_int_equal(warp_out_init(&g, 80, 64, &e), 0);
+        random_trial(d, &L, &oc, &f, &g);
         size_t np = 80 * 64;
         for (size_t p = 0; p < np; p++) { /* a stale frame that looks covered everywhere */
             f.rgb[3 * p] = f.rgb[3 * p + 1] = f.rgb[3 * p + 2] = 0.3f;
