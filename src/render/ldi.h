@@ -106,8 +106,9 @@ typedef struct ldi_src_surface {
 } ldi_src_surface;
 
 /* A bound on a view's back-face test (ldi_opts.cull_back), so that a patch whose every pixel faces
- * away from the eye is dropped without visiting its pixels (about half of an adaptive frame's
- * patches: the lookup lists both sides of thin parts). In the view's camera space: every valid
+ * away from the eye is dropped without visiting its pixels (about a fifth of the patches an
+ * adaptive frame lists on the mannequin orbit; half of their pixels face away, most in patches
+ * that mix facings). In the view's camera space: every valid
  * pixel's point lies in the ball (c, r), and its unit normal within the angle acos(cos_t) of the
  * unit axis a. usable = 0: no bound (a valid pixel without a normal, which the cull keeps, or a
  * cone of 90 degrees or more). nvalid: the view's valid pixels in its rectangle. */
