@@ -4,23 +4,25 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/hugeheap.h"
 #include "core/log.h"
 
 typedef struct command {
     const char *name;
     int (*fn)(int, char **);
     const char *summary;
+    int hugeheap; /* 1: the heap on huge pages first (core/hugeheap.h): the timed commands */
 } command;
 
 static const command commands[] = {
-    {"capture", cmd_capture, "scan a scene with the virtual range scanner into a dataset"},
-    {"import", cmd_import, "build a dataset from the thesis's PPM + range-map files and poses"},
-    {"truth", cmd_truth, "render the scene itself along a camera path (ground truth)"},
-    {"arc", cmd_arc, "sampling arcs of one edge (thesis 3.3.3, appendix A)"},
-    {"prep", cmd_prep, "adaptive sampling: patches, arcs, samples, lookup table"},
-    {"render", cmd_render, "render a camera path from a dataset with LDIs"},
-    {"eval", cmd_eval, "compare rendered frames with the ground truth"},
-    {"bench", cmd_bench, "capture, prep, render every mode, evaluate, write a report"},
+    {"capture", cmd_capture, "scan a scene with the virtual range scanner into a dataset", 0},
+    {"import", cmd_import, "build a dataset from the thesis's PPM + range-map files and poses", 0},
+    {"truth", cmd_truth, "render the scene itself along a camera path (ground truth)", 0},
+    {"arc", cmd_arc, "sampling arcs of one edge (thesis 3.3.3, appendix A)", 0},
+    {"prep", cmd_prep, "adaptive sampling: patches, arcs, samples, lookup table", 0},
+    {"render", cmd_render, "render a camera path from a dataset with LDIs", 1},
+    {"eval", cmd_eval, "compare rendered frames with the ground truth", 0},
+    {"bench", cmd_bench, "capture, prep, render every mode, evaluate, write a report", 1},
 };
 #define NCOMMANDS (int)(sizeof commands / sizeof commands[0])
 
@@ -50,8 +52,16 @@ int main(int argc, char **argv)
         usage(stdout);
         return EXIT_OK;
     }
-    for (int i = 0; i < NCOMMANDS; i++)
-        if (strcmp(argv[1], commands[i].name) == 0) return commands[i].fn(argc - 1, argv + 1);
+    for (int i = 0; i < NCOMMANDS; i++) {
+        if (strcmp(argv[1], commands[i].name) != 0) continue;
+        if (commands[i].hugeheap) {
+            const char *why = NULL;
+            size_t adv = hugeheap_reserve(HUGEHEAP_DEFAULT_BYTES, &why);
+            if (adv) log_verbose("heap: %zu MiB advised for transparent huge pages", adv >> 20);
+            else log_verbose("heap: no huge pages (%s)", why ? why : "?");
+        }
+        return commands[i].fn(argc - 1, argv + 1);
+    }
     fprintf(stderr, "ldir: unknown command '%s'\n", argv[1]);
     usage(stderr);
     return EXIT_USAGE;

@@ -1,7 +1,7 @@
 #!/bin/sh
 # render.sh: `ldir render` end to end on a captured (and prepped) test sphere and paths/tiny.path:
 # every mode to EXR and PNG, channels, --stats lines, --chunk 0/2 + 1/2 equal to the whole,
-# --frames, --resume, --discard, --threads 1 vs 2 and --cache-mb 1 giving the same pixels,
+# --frames, --resume, --discard, --threads 1 vs 2, --cache-mb 1 and no huge-page heap giving the same pixels,
 # --recon, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
 set -u
 T=$(mktemp -d)
@@ -67,6 +67,21 @@ for m in adaptive sparse; do
   for k in 0000 0001 0002 0003; do
     idiff -q -fail 0 "$T/$m/f.$k.exr" "$T/th$m/f.$k.exr" >/dev/null || fail "$m: --threads 2 frame $k differs"
     idiff -q -fail 0 "$T/$m/f.$k.exr" "$T/cm$m/f.$k.exr" >/dev/null || fail "$m: --cache-mb 1 frame $k differs"
+  done
+done
+# the heap on huge pages (core/hugeheap.h): said in the verbose log, and the same pixels without it
+"$LDIR" --verbose render "$D" "$P" --mode sparse --discard > /dev/null 2> "$T/hh.log" || fail "--verbose render"
+if grep -qE '\[(always|madvise)\]' /sys/kernel/mm/transparent_hugepage/enabled 2>/dev/null; then
+  grep -qE '^heap: [1-9][0-9]* MiB advised for transparent huge pages' "$T/hh.log" || fail "no huge-page heap: $(grep heap "$T/hh.log")"
+else
+  grep -q '^heap: no huge pages' "$T/hh.log" || fail "huge pages claimed without THP"
+fi
+LDIR_HUGEHEAP=0 "$LDIR" --verbose render "$D" "$P" --mode sparse --discard > /dev/null 2> "$T/hh0.log" || fail "LDIR_HUGEHEAP=0 render"
+grep -q '^heap: no huge pages (LDIR_HUGEHEAP=0)' "$T/hh0.log" || fail "LDIR_HUGEHEAP=0 not honoured"
+for m in adaptive sparse; do
+  LDIR_HUGEHEAP=0 "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/hh$m/f.####.exr" || fail "$m LDIR_HUGEHEAP=0"
+  for k in 0000 0001 0002 0003; do
+    idiff -q -fail 0 "$T/$m/f.$k.exr" "$T/hh$m/f.$k.exr" >/dev/null || fail "$m: frame $k differs without huge pages"
   done
 done
 # frame order of the stats with threads
