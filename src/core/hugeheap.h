@@ -9,8 +9,9 @@
  * (17 MB on the mannequin orbit, 160 bytes of surface data a pixel) in an order no prefetcher
  * follows, and its first frame allocates and touches all of them. On 4 KiB pages that is a TLB
  * miss per read and a page fault per 4 KiB, and both are dear in a virtual machine (nested page
- * walks, paravirtual faults): measured on this project's 2-core VM, frame 0 of the orbit 77 -> 24 ms
- * and the mean frame 3.1 -> 2.3 ms with the heap on 2 MiB pages, the same pixels.
+ * walks, paravirtual faults): measured on this project's 2-core VM (mannequin orbit, adaptive),
+ * frame 0 about 78 -> 23 ms and the mean frame about 3.05 -> 2.5 ms on 2 MiB pages, the same pixels
+ * (docs/render.md, "Huge pages").
  *
  * How: glibc takes no such option at run time (its glibc.malloc.hugetlb tunable is read from the
  * environment before main), so this grows the main heap once by `bytes` (in blocks below the mmap
