@@ -92,9 +92,10 @@ fuzz: deps
 golden: deps $(BIN)
 	@sh scripts/make-golden.sh $(BIN)
 
-# Issue 5's behavioural targets on the golden set: make test checks the three that are met
-# (adaptive holes, sparse >= 5x adaptive holes, splat fewer holes than sparse); this target also
-# runs the two that are not met yet (adaptive PSNR >= dense - 0.5 dB, wrong surface < 1 %).
+# Issue 5's behavioural targets on the golden set: make test checks the four that are met
+# (adaptive holes, sparse >= 5x adaptive holes, splat fewer holes than sparse, the mannequin's
+# adaptive PSNR >= dense - 0.5 dB); this target also runs the two that are not met yet (the bear's
+# adaptive PSNR >= dense - 0.5 dB, wrong surface < 1 %).
 behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)

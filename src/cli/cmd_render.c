@@ -64,6 +64,9 @@ static void render_usage(FILE *f)
             "                        (default: on for adaptive, off for the baselines)\n"
             "      --cull on|off     back-face cull of samples with stored normals at LDI build\n"
             "                        (default: on for adaptive, off for the baselines)\n"
+            "      --grad on|off     blend: each sample's colour stepped along its LDI colour\n"
+            "                        gradient to the pixel centre (default: on for adaptive,\n"
+            "                        off for the baselines; the blend kernel only)\n"
             "      --select SEL      adaptive patches: lookup (default, thesis 3.4.1) or frustum\n"
             "                        (every patch in view: diagnostics)\n"
             "  -h, --help            this text\n",
@@ -290,7 +293,7 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD
     };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
@@ -305,6 +308,7 @@ int cmd_render(int argc, char **argv)
         {"recon", required_argument, NULL, OPT_RECON},
         {"cull", required_argument, NULL, OPT_CULL},
         {"fill", required_argument, NULL, OPT_FILL},
+        {"grad", required_argument, NULL, OPT_GRAD},
         {"dump-ldi", required_argument, NULL, OPT_DUMP},
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
@@ -375,6 +379,11 @@ int cmd_render(int argc, char **argv)
             if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
                 return cli_usage_error("render", "--fill wants on or off, got '%s'", optarg);
             fo.fill = strcmp(optarg, "on") == 0 ? 1 : -1;
+            break;
+        case OPT_GRAD:
+            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
+                return cli_usage_error("render", "--grad wants on or off, got '%s'", optarg);
+            fo.grad = strcmp(optarg, "on") == 0 ? 1 : -1;
             break;
         case OPT_SELECT:
             if (strcmp(optarg, "lookup") != 0 && strcmp(optarg, "frustum") != 0)

@@ -114,6 +114,9 @@ typedef struct frame_opts {
                                 mode's default (on for adaptive; off for the thesis's baselines
                                 and mesh, so they stay what they were), 1 = on, -1 = off (mesh
                                 ignores it) */
+    int grad;                /* the blend kernel's colour step (render/recon.h; ldi.h "Colour
+                                gradients"): 0 = the mode's default (on for adaptive, off for the
+                                baselines), 1 = on, -1 = off; only RECON_BLEND uses it */
 } frame_opts;
 
 typedef struct frame_stats {
@@ -172,6 +175,7 @@ typedef struct frame_renderer {
     int recon;             /* RECON_* resolved */
     int cull;              /* 1: back-face cull at LDI build (resolved frame_opts.cull) */
     int fill;              /* 1: crack fill after the warp (resolved frame_opts.fill) */
+    int grad;              /* 1: LDIs with colour gradients for RECON_BLEND (resolved frame_opts.grad) */
     crack_buf crack;       /* its scratch (fill) */
     recon_buf rb;          /* RECON_BLEND's scratch */
     adaptive_stats ad_last; /* of the last adaptive_select in frame_refs */

@@ -80,6 +80,7 @@ void ldi_free(ldi *L)
     ldir_free(L->keys);
     ldir_free(L->colx);
     ldir_free(L->box);
+    ldir_free(L->cg_buf);
     memset(L, 0, sizeof *L);
 }
 
@@ -741,15 +742,27 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
     if (layers > L->stats.max_layers_seen) L->stats.max_layers_seen = layers;
 }
 
-/* Does LDI pixel (x, y) hold a layer on the surface of a sample at depth d, within the slope
- * allowed between neighbours? */
-static int ldi_has_neighbour(const ldi *L, int x, int y, double d, double slope)
+/* The nearest layer of LDI pixel (x, y) on the surface of a sample at depth d, within the slope
+ * allowed between neighbours: its index, or LDI_NO_NEIGHBOUR (also outside the image). */
+#define LDI_NO_NEIGHBOUR UINT32_MAX
+static uint32_t ldi_neighbour_at(const ldi *L, int x, int y, double d, double slope)
 {
-    if (x < 0 || y < 0 || x >= L->w || y >= L->h) return 0;
+    if (x < 0 || y < 0 || x >= L->w || y >= L->h) return LDI_NO_NEIGHBOUR;
     size_t p = (size_t)y * (size_t)L->w + (size_t)x;
     for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++)
-        if (fabs(L->depth[k] - d) <= slope * d) return 1;
-    return 0;
+        if (fabs(L->depth[k] - d) <= slope * d) return k;
+    return LDI_NO_NEIGHBOUR;
+}
+
+/* Colour gradient of sample k along one axis from its neighbours a (before) and b (after) on its
+ * surface (ldi.h, "Colour gradients"): central, one-sided or none. */
+static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, float *g)
+{
+    const float *c = L->rgb + 3 * (size_t)k;
+    const float *ca = a != LDI_NO_NEIGHBOUR ? L->rgb + 3 * (size_t)a : NULL;
+    const float *cb = b != LDI_NO_NEIGHBOUR ? L->rgb + 3 * (size_t)b : NULL;
+    for (int ch = 0; ch < 3; ch++)
+        g[ch] = ca && cb ? 0.5f * (cb[ch] - ca[ch]) : cb ? cb[ch] - c[ch] : ca ? c[ch] - ca[ch] : 0.0f;
 }
 
 /* A sample whose LDI neighbours on both sides along an axis hold its surface is in a densely
@@ -761,7 +774,8 @@ static int ldi_has_neighbour(const ldi *L, int x, int y, double d, double slope)
  * inputs' boxes, summed in their merged (sorted) order. Footprint sides are averaged like the point
  * they belong to: the union (max) is the safe bound for coverage but puts a merged silhouette at
  * its outermost input; measured on the mannequin orbit (docs/render.md) the mean gives +0.2 dB and
- * fewer wrong-surface pixels for 0.013 % more holes. */
+ * fewer wrong-surface pixels for 0.013 % more holes. The same neighbour lookups give the colour
+ * gradients (cgrad, when allocated). */
 static void ldi_foot_refine(ldi *L, const ldi_view *views)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
@@ -773,8 +787,14 @@ static void ldi_foot_refine(ldi *L, const ldi_view *views)
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
                 double d = L->depth[k];
-                int tx = ldi_has_neighbour(L, x - 1, y, d, sx) && ldi_has_neighbour(L, x + 1, y, d, sx);
-                int ty = ldi_has_neighbour(L, x, y - 1, d, sy) && ldi_has_neighbour(L, x, y + 1, d, sy);
+                uint32_t nl = ldi_neighbour_at(L, x - 1, y, d, sx), nrt = ldi_neighbour_at(L, x + 1, y, d, sx);
+                uint32_t nu = ldi_neighbour_at(L, x, y - 1, d, sy), nd = ldi_neighbour_at(L, x, y + 1, d, sy);
+                if (L->cgrad) {
+                    ldi_cgrad_axis(L, k, nl, nrt, L->cgrad + LDI_CGRAD_N * (size_t)k);
+                    ldi_cgrad_axis(L, k, nu, nd, L->cgrad + LDI_CGRAD_N * (size_t)k + 3);
+                }
+                int tx = nl != LDI_NO_NEIGHBOUR && nrt != LDI_NO_NEIGHBOUR;
+                int ty = nu != LDI_NO_NEIGHBOUR && nd != LDI_NO_NEIGHBOUR;
                 if (tx && ty) continue; /* the 1-pixel box ldi_merge_pixel left */
                 double xlo = 0, xhi = 0, ylo = 0, yhi = 0;
                 uint32_t r0 = L->mref[2 * (size_t)k], nr = L->mref[2 * (size_t)k + 1];
@@ -940,7 +960,15 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         L->span[2 * y + 1] = hi;
     }
     L->off[np] = (uint32_t)L->n;
-    ldi_foot_refine(L, views);
+    L->cgrad = NULL;
+    if (o && o->color_grad) {
+        if (ldi_grow((void **)&L->cg_buf, &L->cap_cg, L->n, LDI_CGRAD_N * sizeof(float))) {
+            rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu colour gradients", L->n);
+            goto cleanup;
+        }
+        L->cgrad = L->cg_buf;
+    }
+    ldi_foot_refine(L, views); /* also the colour gradients (cgrad) */
     L->serial = atomic_fetch_add(&ldi_serial_next, 1);
 cleanup:
     if (rc) {

@@ -55,6 +55,16 @@
  *   two LDI neighbours along an axis hold its surface gets ex = 1/2, ox = 0 on that axis (its LDI
  *   cell tiles with theirs): only samples next to an empty LDI pixel keep a larger box.
 
+ * Colour gradients (color_grad; render/recon.h, RECON_BLEND): cgrad[6k .. 6k + 5] = d(r, g, b)/dx
+ * and d(r, g, b)/dy of sample k per LDI pixel, from its LDI neighbours on its surface: along each
+ * axis the nearest-to-the-camera layer of each 4-neighbour pixel whose depth is within the
+ * neighbour slope of LDI_FOOT_MAX_SLANT_DEG (the test that gives ex = 1/2 above); the central
+ * difference when both exist, the one-sided difference when one does, 0 when none. A warp that
+ * lands the sample off an output pixel centre evaluates its colour there to first order (a
+ * Taylor step) instead of copying it: the LDI is a resampling of its inputs, and each frame that
+ * reuses it resamples it again. On the mannequin orbit reuse frames were 1.4 dB below key frames;
+ * the step gains 0.45 dB of it (docs/adaptive-quality.md, session 4).
+
  * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
  * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
  * away from eye. Patches of a closed surface seen from the far side would otherwise show through
@@ -91,6 +101,8 @@
 #define LDI_FOOT_MAX_HALF 4.0
 /* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
 #define LDI_FOOT_N 6
+/* Floats per sample in ldi.cgrad: d(r, g, b)/dx, then d(r, g, b)/dy (see "Colour gradients"). */
+#define LDI_CGRAD_N 6
 
 /* Per source pixel, the part of its normal and footprint (ldi.h, "Per-sample surface data") that
  * depends only on the source image and its camera, not on the LDI: computed once per cached
@@ -142,6 +154,7 @@ typedef struct ldi_opts {
     double eye[3];    /* world point the cull tests against (the LDI camera's centre, usually) */
     int boxes_in_refine; /* for tests: 1 = compute every kept footprint box in the refine pass
                             instead of most of them in the fill (the same bits either way) */
+    int color_grad;   /* 1: also fill ldi.cgrad (below: the blend kernel's colour gradients) */
 } ldi_opts;
 
 typedef struct ldi_stats {
@@ -165,6 +178,8 @@ typedef struct ldi {
     float *rgb;      /* 3 * n */
     float *nrm;      /* 3 * n unit world normals (see above) */
     float *foot;     /* LDI_FOOT_N * n footprints (ex, ey, gx, gy, ox, oy) (see above) */
+    float *cgrad;    /* LDI_CGRAD_N * n colour gradients when built with ldi_opts.color_grad (see
+                        "Colour gradients" above), else NULL */
     uint64_t serial; /* unique per successful ldi_build; 0 = empty */
     ldi_stats stats;
     int32_t *span;   /* 2 * h: first and last x of row y holding samples (span[2y] > span[2y+1]: none);
@@ -187,6 +202,8 @@ typedef struct ldi {
     void *keys;      /* one per unmerged sample (private layout) */
     size_t cap_box;  /* floats in box */
     float *box;      /* 4 per unmerged sample: footprint box sides computed by the fill */
+    size_t cap_cg;   /* samples cgrad holds (kept when a build has no color_grad) */
+    float *cg_buf;   /* cgrad's storage */
     size_t cap_colx; /* doubles in colx */
     double *colx;    /* CAM_MAX_RES: the back-face test's rays per column of a view */
 } ldi;

@@ -27,6 +27,7 @@ static inline long recon_floor(double x)
 typedef struct recon_geo {
     double hu, hv, bu, bv;
     long fu, fv;
+    double jxu, jxv, jyu, jyv; /* the Jacobian: d(u, v)/dx = (jxu, jxv), d(u, v)/dy = (jyu, jyv) */
 } recon_geo;
 
 /* The footprint of a sample at (u, v) with 1 / h2 = inv and footprint f (ldi.h, LDI_FOOT_N floats):
@@ -61,6 +62,10 @@ static inline __attribute__((always_inline)) int recon_geom(const double T[3][4]
     g->hv = hv;
     g->bu = bu;
     g->bv = bv;
+    g->jxu = jxu;
+    g->jxv = jxv;
+    g->jyu = jyu;
+    g->jyv = jyv;
     g->fu = recon_floor(u); /* the containing pixel, as the point warp */
     g->fv = recon_floor(v);
     return 1;
@@ -166,6 +171,47 @@ static inline __attribute__((always_inline)) void recon_blend_add(const recon_ac
     A->src[p] = k;
 }
 
+/* RECON_BLEND's colour of sample k at an output pixel (recon.h, "Colour step"): c, or with L->cgrad
+ * c + G (dx, dy), (dx, dy) = J^-1 (pixel centre - (u, v)) clamped to RECON_CG_MAX_STEP LDI pixels,
+ * the result clamped to [0, 1]. J^-1 and G come once per sample (recon_tc_make). */
+typedef struct recon_tc {
+    const float *c;       /* the sample's colour */
+    const float *g;       /* its gradients (ldi.h, LDI_CGRAD_N floats), NULL: no step */
+    double u, v;          /* where it lands */
+    double xu, xv, yu, yv; /* J^-1: dx = xu du + xv dv, dy = yu du + yv dv */
+} recon_tc;
+
+static inline __attribute__((always_inline)) void recon_tc_make(const ldi *L, uint32_t k, const recon_geo *g,
+                                                                double u, double v, recon_tc *t)
+{
+    t->c = L->rgb + 3 * (size_t)k;
+    t->g = NULL;
+    if (!L->cgrad) return;
+    double det = g->jxu * g->jyv - g->jyu * g->jxv;
+    if (!(fabs(det) >= RECON_CG_DET_MIN)) return; /* a degenerate warp (also NaN): no step */
+    double id = 1.0 / det;
+    t->g = L->cgrad + LDI_CGRAD_N * (size_t)k;
+    t->u = u;
+    t->v = v;
+    t->xu = g->jyv * id;
+    t->xv = -g->jyu * id;
+    t->yu = -g->jxv * id;
+    t->yv = g->jxu * id;
+}
+
+static inline double recon_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+
+/* The colour of t at output pixel (x, y) into out[3]; returns the pointer to use. */
+static inline __attribute__((always_inline)) const float *recon_tc_at(const recon_tc *t, long x, long y, float out[3])
+{
+    if (!t->g) return t->c;
+    double du = x + 0.5 - t->u, dv = y + 0.5 - t->v;
+    double dx = recon_clamp(t->xu * du + t->xv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
+    double dy = recon_clamp(t->yu * du + t->yv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
+    for (int ch = 0; ch < 3; ch++) out[ch] = (float)recon_clamp(t->c[ch] + t->g[ch] * dx + t->g[3 + ch] * dy, 0.0, 1.0);
+    return out;
+}
+
 /* The tent radius on one axis for half-extent h (recon.h): the footprint's reach on a magnified
  * axis, else just past the box so that every box pixel keeps a positive weight. */
 static inline double recon_blend_radius(double h)
@@ -187,11 +233,11 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
 {
     recon_geo g;
     if (!recon_geom(P->T, u, v, inv, L->foot + LDI_FOOT_N * (size_t)k, 0, P->ow, P->oh, &g)) return;
-    float Z = 0;
-    const float *c = NULL;
+    float Z = 0, cc[3];
+    recon_tc tc = {0};
     if (blend) {
         Z = (float)(h2 * L->depth[k]);
-        c = L->rgb + 3 * (size_t)k;
+        recon_tc_make(L, k, &g, u, v, &tc);
     }
     if (recon_geo_one(&g)) { /* the point warp's case (blend: weight 1, no fringe) */
         long fu = g.fu, fv = g.fv;
@@ -199,7 +245,7 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
             size_t p = (size_t)fv * (size_t)P->ow + (size_t)fu;
             if (blend) {
                 recon_span_add(A, fv, fu, fu + 1);
-                recon_blend_add(A, p, k, 1.0f, Z, c, 1);
+                recon_blend_add(A, p, k, 1.0f, Z, recon_tc_at(&tc, fu, fv, cc), 1);
             } else {
                 A->src[p] = k;
                 A->z[p] = (float)h2;
@@ -259,7 +305,7 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
                 LDIR_ASSERT(!box);
                 continue;
             }
-            recon_blend_add(A, row + (size_t)x, k, w, Z, c, box);
+            recon_blend_add(A, row + (size_t)x, k, w, Z, recon_tc_at(&tc, x, y, cc), box);
         }
     }
 }

@@ -35,6 +35,14 @@
  * pixels of a footprint take the sample's own output depth. A footprint of one pixel takes the
  * point kernel's path. RECON_BLEND's tents are centred on (uc, vc).
  *
+ * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/adaptive-quality.md,
+ * session 4): the colour sample k adds at output pixel (i, j) is its colour moved to first order to
+ * where the pixel centre lies on the LDI, c + G (dx, dy), (dx, dy) = J^-1 (i + 0.5 - u, j + 0.5 - v)
+ * (J the Jacobian above, (u, v) the sample's landing), each of dx, dy clamped to
+ * +-RECON_CG_MAX_STEP and the colour to [0, 1] (reflectances). A pixel the sample lands on the
+ * centre of gets c itself (a key frame, where the LDI and output grids coincide, is unchanged up
+ * to the rounding of the incremental warp). Without cgrad, c everywhere.
+ *
  * RECON_BLEND (docs/render.md, "Blended reconstruction"): the same footprint boxes decide coverage,
  * but sample k adds its colour and output depth with a weight to every pixel (i, j) of its support:
  *     w = (1 - |du| / ru) (1 - |dv| / rv),   du = i + 0.5 - uc, dv = j + 0.5 - vc   (a tent, > 0)
@@ -81,6 +89,13 @@ enum { RECON_POINTS = 0, RECON_FOOT = 1, RECON_BLEND = 2, RECON_NMODES = 3 };
  * sample's centre when footprints tile (ex = 1/2), and tents whose radius is the sample spacing sum
  * to a linear interpolation (bilinear over the two axes) once normalised. */
 #define RECON_BLEND_SPREAD 2.0
+
+/* Colour step (L->cgrad): the LDI offset of a pixel centre from a sample is clamped to this many
+ * LDI pixels (the gradients are differences over one pixel: no extrapolation beyond), and the
+ * warp's Jacobian must have a determinant at least RECON_CG_DET_MIN (output pixels per LDI pixel
+ * squared; far below any footprint that is drawn, RECON_MAX_FOOT) for the step to be taken. */
+#define RECON_CG_MAX_STEP 1.0
+#define RECON_CG_DET_MIN 1e-6
 
 /* Per-pixel scratch of RECON_BLEND (see Usage). */
 typedef struct recon_buf {

@@ -2,7 +2,7 @@
 # render.sh: `ldir render` end to end on a captured (and prepped) test sphere and paths/tiny.path:
 # every mode to EXR and PNG, channels, --stats lines, --chunk 0/2 + 1/2 equal to the whole,
 # --frames, --resume, --discard, --threads 1 vs 2, --cache-mb 1 and no huge-page heap giving the same pixels,
-# --recon, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
+# --recon, --grad, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
 set -u
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
@@ -94,6 +94,20 @@ done
 idiff -q -fail 0 "$T/sparse/f.0001.exr" "$T/rf/f.0001.exr" >/dev/null 2>&1 && fail "sparse --recon foot equals points?"
 "$LDIR" --quiet render "$D" "$P" -o "$T/sf/f.####.exr" --select frustum || fail "--select frustum"
 
+# --grad (the blend kernel's colour step): on is the adaptive default; off differs on frames that
+# reuse an LDI (a path of 1-degree steps: tiny.path's 90-degree frames each build their own)
+printf 'res 64 48\nfov 30\norbit radius 3 height 0.5 from 0 step 1 frames 3\n' > "$T/near.path"
+"$LDIR" --quiet render "$D" "$T/near.path" -o "$T/g1/f.####.exr" --stats "$T/g1.jsonl" || fail "near path"
+grep -q '"regenerated":false' "$T/g1.jsonl" || fail "near path: no frame reuses an LDI"
+"$LDIR" --quiet render "$D" "$T/near.path" -o "$T/gon/f.####.exr" --grad on || fail "--grad on"
+"$LDIR" --quiet render "$D" "$T/near.path" -o "$T/goff/f.####.exr" --grad off || fail "--grad off"
+gdiff=0
+for k in 0000 0001 0002; do
+  idiff -q -fail 0 "$T/g1/f.$k.exr" "$T/gon/f.$k.exr" >/dev/null || fail "--grad on differs from the default"
+  idiff -q -fail 0 "$T/g1/f.$k.exr" "$T/goff/f.$k.exr" >/dev/null 2>&1 || gdiff=1
+done
+[ $gdiff -eq 1 ] || fail "--grad off changes no pixel"
+
 # --dump-ldi: one deep EXR per LDI built ('#'), or just the first frame's
 "$LDIR" --quiet render "$D" "$P" --discard --dump-ldi "$T/ldi/l.####.exr" --stats "$T/dump.jsonl" || fail "--dump-ldi"
 for key in $(grep -o '"key":[0-9]*' "$T/dump.jsonl" | tr -d '"key:' | sort -u); do
@@ -133,6 +147,7 @@ grep -q "no adaptive data: run ldir prep" "$T/err" || fail "adaptive: message"
 [ "$(code "$T/noprep" "$P" -o "$T/x.exr" --mode sparse)" -eq 0 ] || fail "sparse without prep: want 0"
 [ "$(code "$D" "$P" -o "$T/x.exr" --threads 0)" -eq 2 ] || fail "--threads 0: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --threads x)" -eq 2 ] || fail "--threads x: want 2"
+[ "$(code "$D" "$P" -o "$T/x.exr" --grad maybe)" -eq 2 ] || fail "--grad maybe: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --cache-mb 0)" -eq 2 ] || fail "--cache-mb 0: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --recon nope)" -eq 2 ] || fail "--recon nope: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --select nope)" -eq 2 ] || fail "--select nope: want 2"

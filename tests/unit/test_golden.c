@@ -486,18 +486,26 @@ static void test_behaviour_splat_holes(void **st)
     if (bad) fail_msg("splatting does not reduce holes in %d scene(s)", bad);
 }
 
-static void test_behaviour_adaptive_psnr(void **st)
+/* Per scene: the mannequin meets it (the colour step, session 4), the bear does not yet. */
+static void behaviour_adaptive_psnr(int s)
+{
+    double pa = psnr_of(pool(SCENES[s], "adaptive")), pd = psnr_of(pool(SCENES[s], "dense"));
+    int ok = pa >= pd - BEHAV_ADAPTIVE_PSNR_SLACK_DB;
+    print_message("%s: PSNR adaptive %.2f dB vs dense %.2f dB (want >= dense - %.1f): %s\n", SCENES[s], pa, pd,
+                  BEHAV_ADAPTIVE_PSNR_SLACK_DB, ok ? "ok" : "FAIL");
+    if (!ok) fail_msg("%s: adaptive PSNR too low", SCENES[s]);
+}
+
+static void test_behaviour_adaptive_psnr_mannequin(void **st)
 {
     (void)st;
-    int bad = 0;
-    for (int s = 0; s < 2; s++) {
-        double pa = psnr_of(pool(SCENES[s], "adaptive")), pd = psnr_of(pool(SCENES[s], "dense"));
-        int ok = pa >= pd - BEHAV_ADAPTIVE_PSNR_SLACK_DB;
-        print_message("%s: PSNR adaptive %.2f dB vs dense %.2f dB (want >= dense - %.1f): %s\n", SCENES[s], pa,
-                      pd, BEHAV_ADAPTIVE_PSNR_SLACK_DB, ok ? "ok" : "FAIL");
-        bad += !ok;
-    }
-    if (bad) fail_msg("adaptive PSNR too low in %d scene(s)", bad);
+    behaviour_adaptive_psnr(0);
+}
+
+static void test_behaviour_adaptive_psnr_bear(void **st)
+{
+    (void)st;
+    behaviour_adaptive_psnr(1);
 }
 
 static void test_behaviour_adaptive_wrong_surface(void **st)
@@ -547,15 +555,16 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fresh_match_goldens),
     };
     /* Issue 5's behaviour checks that the method meets: they run with every fresh render (make
-     * test). The two it does not meet yet (see the issue's note) run on demand, `make behaviour`,
-     * until they do; then they move up here. */
+     * test). Those it does not meet yet (the bear's PSNR, the wrong surface; see the issue's note)
+     * run on demand, `make behaviour`, until they do; then they move up here. */
     const struct CMUnitTest behaviour[] = {
         cmocka_unit_test(test_behaviour_adaptive_holes),
         cmocka_unit_test(test_behaviour_sparse_holes),
         cmocka_unit_test(test_behaviour_splat_holes),
+        cmocka_unit_test(test_behaviour_adaptive_psnr_mannequin),
     };
     const struct CMUnitTest behaviour_open[] = {
-        cmocka_unit_test(test_behaviour_adaptive_psnr),
+        cmocka_unit_test(test_behaviour_adaptive_psnr_bear),
         cmocka_unit_test(test_behaviour_adaptive_wrong_surface),
     };
     if (!fresh || !*fresh) return cmocka_run_group_tests_name("golden (stored set)", stored, NULL, image_cache_free);

@@ -573,6 +573,79 @@ static void test_src_surface_errors(void **st)
     assert_true(fabs(out[8].N[2] + 1.0) < 1e-12 && fabs(out[8].nw[2] - 1.0f) < 1e-6f);
 }
 
+/* Colour gradients (ldi.h, "Colour gradients"), on a 64x48 view equal to the LDI camera: a left
+ * surface at depth 2 with red = 0.01 x column and green = 0.02 x row, a right surface (columns 32
+ * on) at depth 1 in constant red 0.9, an isolated far pixel and a hole. Central differences inside
+ * a surface, one-sided at its edges (never across the depth step), none for the isolated pixel;
+ * and asking for them changes nothing else in the LDI. */
+static void test_color_gradients(void **st)
+{
+    (void)st;
+    enum { GW = 64, GH = 48, GN = GW * GH };
+    ldir_err e = {0};
+    cam c = cam_front(GW, GH);
+    static float rgb[3 * GN], depth[GN];
+    static unsigned char valid[GN];
+    for (int j = 0; j < GH; j++)
+        for (int i = 0; i < GW; i++) {
+            int q = j * GW + i;
+            valid[q] = 1;
+            depth[q] = i < 32 ? 2.0f : 1.0f;
+            rgb[3 * q] = i < 32 ? 0.01f * (float)i : 0.9f;
+            rgb[3 * q + 1] = i < 32 ? 0.02f * (float)j : 0.3f;
+            rgb[3 * q + 2] = 0.5f;
+        }
+    const int iso = 10 * GW + 10, hole = 20 * GW + 20;
+    depth[iso] = 4.0f; /* a different surface from all four neighbours */
+    valid[hole] = 0;
+    ldi_view v = {.c = &c, .rgb = rgb, .depth = depth, .valid = valid};
+    ldi A = {0}, B = {0};
+    ldi_opts o = {.color_grad = 1};
+    assert_int_equal(ldi_build(&A, &c, &v, 1, NULL, &e), 0);
+    assert_null(A.cgrad);
+    assert_int_equal(ldi_build(&B, &c, &v, 1, &o, &e), 0);
+    assert_non_null(B.cgrad);
+    assert_int_equal(A.n, B.n);
+    assert_int_equal(A.n, GN - 1);
+    assert_memory_equal(A.off, B.off, (GN + 1) * sizeof *A.off);
+    assert_memory_equal(A.depth, B.depth, A.n * sizeof *A.depth);
+    assert_memory_equal(A.rgb, B.rgb, 3 * A.n * sizeof *A.rgb);
+    assert_memory_equal(A.foot, B.foot, LDI_FOOT_N * A.n * sizeof *A.foot);
+    const float tol = 1e-6f;
+    for (int j = 0; j < GH; j++)
+        for (int i = 0; i < GW; i++) {
+            int q = j * GW + i;
+            if (q == hole) {
+                assert_int_equal(B.off[q + 1], B.off[q]);
+                continue;
+            }
+            assert_int_equal(B.off[q + 1] - B.off[q], 1);
+            const float *g = B.cgrad + LDI_CGRAD_N * (size_t)B.off[q];
+            for (int t = 0; t < LDI_CGRAD_N; t++) assert_true(isfinite(g[t]));
+            if (q == iso) {
+                for (int t = 0; t < LDI_CGRAD_N; t++) assert_true(g[t] == 0.0f);
+                continue;
+            }
+            int near_iso_or_hole = 0;
+            for (int d = -1; d <= 1; d += 2) {
+                int a = j * GW + i + d, b = (j + d) * GW + i;
+                near_iso_or_hole |= a == iso || a == hole || b == iso || b == hole;
+            }
+            if (near_iso_or_hole) continue; /* one-sided there: the ramps give the same values */
+            /* blue is constant: no gradient anywhere */
+            assert_true(fabsf(g[2]) <= tol && fabsf(g[5]) <= tol);
+            if (i < 32) { /* the ramp: 0.01 per column, 0.02 per row, up to the depth step */
+                assert_true(fabsf(g[0] - 0.01f) <= tol);
+                assert_true(fabsf(g[4] - 0.02f) <= tol);
+                assert_true(fabsf(g[1]) <= tol && fabsf(g[3]) <= tol);
+            } else { /* constant: 0, also at column 32 next to the step (central would be ~0.3) */
+                for (int t = 0; t < LDI_CGRAD_N; t++) assert_true(fabsf(g[t]) <= tol);
+            }
+        }
+    ldi_free(&A);
+    ldi_free(&B);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -580,7 +653,8 @@ int main(void)
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
-        cmocka_unit_test(test_footprint_cells), cmocka_unit_test(test_src_surface_same_bits),
+        cmocka_unit_test(test_footprint_cells),
+        cmocka_unit_test(test_color_gradients), cmocka_unit_test(test_src_surface_same_bits),
         cmocka_unit_test(test_src_surface_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -315,8 +315,9 @@ static int plane_point(const cam *c, int i, int j, v3 *p)
     return t > 0 && fabs(p->x) < SQ && fabs(p->y) < SQ;
 }
 
-/* The square seen from turntable azimuth src_az, coloured by plane_colour, in an LDI at lc. */
-static void plane_ldi(ldi *L, double src_az, const cam *lc, int flat)
+/* The square seen from turntable azimuth src_az, coloured by plane_colour, in an LDI at lc built
+ * with o (NULL: the defaults). */
+static void plane_ldi_opts(ldi *L, double src_az, const cam *lc, int flat, const ldi_opts *o)
 {
     dimg d;
     square_view(&d, src_az);
@@ -326,8 +327,15 @@ static void plane_ldi(ldi *L, double src_az, const cam *lc, int flat)
             v3 p;
             if (d.valid[q] && plane_point(&d.c, i, j, &p)) plane_colour(p, flat, d.rgb + 3 * q);
         }
-    dimg_ldi(L, lc, &d);
+    ldir_err e = {0};
+    ldi_view v = {.c = &d.c, .rgb = d.rgb, .depth = d.depth, .valid = d.valid};
+    assert_int_equal(ldi_build(L, lc, &v, 1, o, &e), 0);
     dimg_free(&d);
+}
+
+static void plane_ldi(ldi *L, double src_az, const cam *lc, int flat)
+{
+    plane_ldi_opts(L, src_az, lc, flat, NULL);
 }
 
 /* Every pixel of a RECON_BLEND frame is finite, a is 0 or 1, and covered pixels name a sample and
@@ -741,6 +749,69 @@ static void test_errors(void **state)
     ldi_free(&L);
 }
 
+/* The colour step (recon.h; ldi.h "Colour gradients"): the ramp in an LDI whose samples sit exactly
+ * on their pixel centres (source camera = LDI camera), reused from cameras a fraction of a degree to
+ * a few degrees away (a reuse frame: the samples land off the output pixel centres). RMS against
+ * the analytic ramp over interior pixels: with the step at most CG_RAMP_RATIO of blend without it
+ * (which copies each sample's colour to the pixel it lands in: an error of the slope times up to
+ * half a pixel); at the LDI camera itself (a key frame) the two frames agree to float rounding. */
+#define CG_RAMP_RATIO 0.35
+static void test_blend_color_step(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    cam lc;
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+    ldi L0 = {0}, L1 = {0};
+    ldi_opts o = {.color_grad = 1};
+    plane_ldi_opts(&L0, 0.0, &lc, 0, NULL);
+    plane_ldi_opts(&L1, 0.0, &lc, 0, &o);
+    assert_null(L0.cgrad);
+    assert_non_null(L1.cgrad);
+    static const double OUT[][3] = {{3.0, 0.0, 0.0}, {3.0, 0.0, 0.4}, {3.0, 0.05, 1.3}, {2.9, 0.0, -2.0}, {3.1, -0.03, 3.0}};
+    for (size_t t = 0; t < sizeof OUT / sizeof OUT[0]; t++) {
+        cam oc;
+        assert_int_equal(cam_turntable(&oc, OUT[t][0], OUT[t][1], OUT[t][2], 40, W, H, &e), 0);
+        warp_out f0, f1;
+        assert_int_equal(warp_out_init(&f0, W, H, &e), 0);
+        assert_int_equal(warp_out_init(&f1, W, H, &e), 0);
+        assert_int_equal(warp_frame_recon(&L0, &oc, RECON_BLEND, &f0, &e), 0);
+        assert_int_equal(warp_frame_recon(&L1, &oc, RECON_BLEND, &f1, &e), 0);
+        check_blend_frame(&f1, &L1);
+        double s0 = 0, s1 = 0, dmax = 0;
+        size_t n = 0;
+        for (int j = 0; j < H; j++)
+            for (int i = 0; i < W; i++) {
+                size_t p = (size_t)j * W + i;
+                assert_true(f0.a[p] == f1.a[p]); /* the step changes colours only */
+                v3 q;
+                if (!plane_interior(&oc, i, j) || !plane_point(&oc, i, j, &q) || f0.a[p] == 0) continue;
+                float c[3];
+                plane_colour(q, 0, c);
+                for (int ch = 0; ch < 3; ch++) {
+                    double d0 = f0.rgb[3 * p + ch] - c[ch], d1 = f1.rgb[3 * p + ch] - c[ch];
+                    s0 += d0 * d0;
+                    s1 += d1 * d1;
+                    dmax = fmax(dmax, fabs(f1.rgb[3 * p + ch] - f0.rgb[3 * p + ch]));
+                }
+                n++;
+            }
+        double r0 = sqrt(s0 / (3.0 * n)), r1 = sqrt(s1 / (3.0 * n));
+        printf("colour step, ramp: out r %g h %g az %g: %zu px, RMS blend %.2e, with the step %.2e\n", OUT[t][0],
+               OUT[t][1], OUT[t][2], n, r0, r1);
+        assert_true(n > 5000);
+        if (t == 0) {
+            assert_true(dmax <= 1e-5); /* the key frame: the step is (almost) zero */
+        } else {
+            assert_true(r1 <= CG_RAMP_RATIO * r0);
+        }
+        warp_out_free(&f0);
+        warp_out_free(&f1);
+    }
+    ldi_free(&L0);
+    ldi_free(&L1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -752,6 +823,7 @@ int main(void)
         cmocka_unit_test(test_blend_unmagnified_equals_foot),
         cmocka_unit_test(test_blend_constant_plane),
         cmocka_unit_test(test_blend_ramp),
+        cmocka_unit_test(test_blend_color_step),
         cmocka_unit_test(test_blend_occlusion),
         cmocka_unit_test(test_blend_spans),
         cmocka_unit_test(test_blend_weight),
