@@ -173,12 +173,14 @@ static inline __attribute__((always_inline)) void recon_blend_add(const recon_ac
 
 /* RECON_BLEND's colour of sample k at an output pixel (recon.h, "Colour step"): c, or with L->cgrad
  * c + G (dx, dy), (dx, dy) = J^-1 (pixel centre - (u, v)) clamped to RECON_CG_MAX_STEP LDI pixels,
- * the result clamped to [0, 1]. J^-1 and G come once per sample (recon_tc_make). */
+ * the result clamped to [0, 1]. J^-1 and G come once per sample (recon_tc_make). In double like
+ * every kernel here (docs/stability.md: no float arithmetic in the hot loops); float measured only
+ * 2 % faster on a reuse frame. */
 typedef struct recon_tc {
     const float *c;       /* the sample's colour */
     const float *g;       /* its gradients (ldi.h, LDI_CGRAD_N floats), NULL: no step */
     double u, v;          /* where it lands */
-    float xu, xv, yu, yv; /* J^-1: dx = xu du + xv dv, dy = yu du + yv dv */
+    double xu, xv, yu, yv; /* J^-1: dx = xu du + xv dv, dy = yu du + yv dv */
 } recon_tc;
 
 static inline __attribute__((always_inline)) void recon_tc_make(const ldi *L, uint32_t k, const recon_geo *g,
@@ -193,24 +195,22 @@ static inline __attribute__((always_inline)) void recon_tc_make(const ldi *L, ui
     t->g = L->cgrad + LDI_CGRAD_N * (size_t)k;
     t->u = u;
     t->v = v;
-    t->xu = (float)(g->jyv * id);
-    t->xv = (float)(-g->jyu * id);
-    t->yu = (float)(-g->jxv * id);
-    t->yv = (float)(g->jxu * id);
+    t->xu = g->jyv * id;
+    t->xv = -g->jyu * id;
+    t->yu = -g->jxv * id;
+    t->yv = g->jxu * id;
 }
 
-static inline float recon_clampf(float x, float lo, float hi) { return x < lo ? lo : x > hi ? hi : x; }
+static inline double recon_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
 
-/* The colour of t at output pixel (x, y) into out[3]; returns the pointer to use. In float: the
- * offsets are below a few pixels and the step below one colour unit, far inside float's 24 bits. */
+/* The colour of t at output pixel (x, y) into out[3]; returns the pointer to use. */
 static inline __attribute__((always_inline)) const float *recon_tc_at(const recon_tc *t, long x, long y, float out[3])
 {
     if (!t->g) return t->c;
-    const float m = (float)RECON_CG_MAX_STEP;
-    float du = (float)(x + 0.5 - t->u), dv = (float)(y + 0.5 - t->v);
-    float dx = recon_clampf(t->xu * du + t->xv * dv, -m, m);
-    float dy = recon_clampf(t->yu * du + t->yv * dv, -m, m);
-    for (int ch = 0; ch < 3; ch++) out[ch] = recon_clampf(t->c[ch] + t->g[ch] * dx + t->g[3 + ch] * dy, 0.0f, 1.0f);
+    double du = x + 0.5 - t->u, dv = y + 0.5 - t->v;
+    double dx = recon_clamp(t->xu * du + t->xv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
+    double dy = recon_clamp(t->yu * du + t->yv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
+    for (int ch = 0; ch < 3; ch++) out[ch] = (float)recon_clamp(t->c[ch] + t->g[ch] * dx + t->g[3 + ch] * dy, 0.0, 1.0);
     return out;
 }
 
