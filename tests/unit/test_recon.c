@@ -488,6 +488,50 @@ static void test_blend_constant_plane(void **state)
     recon_buf_free(&b);
 }
 
+/* Two frames of the ramp from oc: La with reconstruction ma and Lb with mb (Lb's must be
+ * RECON_BLEND: checked). RMS of each against the analytic ramp over the interior pixels both cover
+ * (*n of them), the largest colour difference between the two there, and whether their coverage
+ * is the same everywhere. */
+typedef struct ramp_pair {
+    double ra, rb, dmax;
+    size_t n;
+    int same_cover;
+} ramp_pair;
+
+static ramp_pair ramp_frames(const ldi *La, int ma, const ldi *Lb, int mb, const cam *oc)
+{
+    ldir_err e = {0};
+    warp_out fa, fb;
+    assert_int_equal(warp_out_init(&fa, W, H, &e), 0);
+    assert_int_equal(warp_out_init(&fb, W, H, &e), 0);
+    assert_int_equal(warp_frame_recon(La, oc, ma, &fa, &e), 0);
+    assert_int_equal(warp_frame_recon(Lb, oc, mb, &fb, &e), 0);
+    check_blend_frame(&fb, Lb);
+    ramp_pair r = {.same_cover = 1};
+    double sa = 0, sb = 0;
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            size_t p = (size_t)j * W + i;
+            r.same_cover &= fa.a[p] == fb.a[p];
+            v3 q;
+            if (!plane_interior(oc, i, j) || !plane_point(oc, i, j, &q) || fa.a[p] == 0 || fb.a[p] == 0) continue;
+            float c[3];
+            plane_colour(q, 0, c);
+            for (int ch = 0; ch < 3; ch++) {
+                double da = fa.rgb[3 * p + ch] - c[ch], db = fb.rgb[3 * p + ch] - c[ch];
+                sa += da * da;
+                sb += db * db;
+                r.dmax = fmax(r.dmax, fabs(fb.rgb[3 * p + ch] - fa.rgb[3 * p + ch]));
+            }
+            r.n++;
+        }
+    r.ra = r.n ? sqrt(sa / (3.0 * r.n)) : 0;
+    r.rb = r.n ? sqrt(sb / (3.0 * r.n)) : 0;
+    warp_out_free(&fa);
+    warp_out_free(&fb);
+    return r;
+}
+
 /* The blocks RECON_FOOT draws on a magnified ramp are steps; blending interpolates between the
  * samples. RMS against the analytic ramp, over interior pixels both cover: blend at most
  * BLEND_RAMP_RATIO of foot's. Foot's step error is the ramp's slope times an offset uniform in
@@ -499,41 +543,15 @@ static void test_blend_constant_plane(void **state)
 static void test_blend_ramp(void **state)
 {
     (void)state;
-    ldir_err e = {0};
     for (int t = 0; t < NMAG; t++) {
         cam oc;
         ldi L = {0};
         mag_setup(t, 0, &oc, &L);
-        warp_out ff, fb;
-        assert_int_equal(warp_out_init(&ff, W, H, &e), 0);
-        assert_int_equal(warp_out_init(&fb, W, H, &e), 0);
-        assert_int_equal(warp_frame_recon(&L, &oc, RECON_FOOT, &ff, &e), 0);
-        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &fb, &e), 0);
-        check_blend_frame(&fb, &L);
-        double sf = 0, sb = 0;
-        size_t n = 0;
-        for (int j = 0; j < H; j++)
-            for (int i = 0; i < W; i++) {
-                size_t p = (size_t)j * W + i;
-                v3 q;
-                if (!plane_interior(&oc, i, j) || !plane_point(&oc, i, j, &q) || ff.a[p] == 0 || fb.a[p] == 0)
-                    continue;
-                float c[3];
-                plane_colour(q, 0, c);
-                for (int ch = 0; ch < 3; ch++) {
-                    double df = ff.rgb[3 * p + ch] - c[ch], db = fb.rgb[3 * p + ch] - c[ch];
-                    sf += df * df;
-                    sb += db * db;
-                }
-                n++;
-            }
-        double rf = sqrt(sf / (3.0 * n)), rb = sqrt(sb / (3.0 * n));
+        ramp_pair r = ramp_frames(&L, RECON_FOOT, &L, RECON_BLEND, &oc);
         printf("blend, ramp: source %g deg, out r %g az %g: %zu px, RMS foot %.5f, blend %.5f (%.2f)\n",
-               MAG[t].src_az, MAG[t].out_r, MAG[t].out_az, n, rf, rb, rb / rf);
-        assert_true(n > 5000);
-        assert_true(rb <= BLEND_RAMP_RATIO * rf);
-        warp_out_free(&ff);
-        warp_out_free(&fb);
+               MAG[t].src_az, MAG[t].out_r, MAG[t].out_az, r.n, r.ra, r.rb, r.rb / r.ra);
+        assert_true(r.n > 5000);
+        assert_true(r.rb <= BLEND_RAMP_RATIO * r.ra);
         ldi_free(&L);
     }
 }
@@ -772,41 +790,16 @@ static void test_blend_color_step(void **state)
     for (size_t t = 0; t < sizeof OUT / sizeof OUT[0]; t++) {
         cam oc;
         assert_int_equal(cam_turntable(&oc, OUT[t][0], OUT[t][1], OUT[t][2], 40, W, H, &e), 0);
-        warp_out f0, f1;
-        assert_int_equal(warp_out_init(&f0, W, H, &e), 0);
-        assert_int_equal(warp_out_init(&f1, W, H, &e), 0);
-        assert_int_equal(warp_frame_recon(&L0, &oc, RECON_BLEND, &f0, &e), 0);
-        assert_int_equal(warp_frame_recon(&L1, &oc, RECON_BLEND, &f1, &e), 0);
-        check_blend_frame(&f1, &L1);
-        double s0 = 0, s1 = 0, dmax = 0;
-        size_t n = 0;
-        for (int j = 0; j < H; j++)
-            for (int i = 0; i < W; i++) {
-                size_t p = (size_t)j * W + i;
-                assert_true(f0.a[p] == f1.a[p]); /* the step changes colours only */
-                v3 q;
-                if (!plane_interior(&oc, i, j) || !plane_point(&oc, i, j, &q) || f0.a[p] == 0) continue;
-                float c[3];
-                plane_colour(q, 0, c);
-                for (int ch = 0; ch < 3; ch++) {
-                    double d0 = f0.rgb[3 * p + ch] - c[ch], d1 = f1.rgb[3 * p + ch] - c[ch];
-                    s0 += d0 * d0;
-                    s1 += d1 * d1;
-                    dmax = fmax(dmax, fabs(f1.rgb[3 * p + ch] - f0.rgb[3 * p + ch]));
-                }
-                n++;
-            }
-        double r0 = sqrt(s0 / (3.0 * n)), r1 = sqrt(s1 / (3.0 * n));
+        ramp_pair r = ramp_frames(&L0, RECON_BLEND, &L1, RECON_BLEND, &oc);
         printf("colour step, ramp: out r %g h %g az %g: %zu px, RMS blend %.2e, with the step %.2e\n", OUT[t][0],
-               OUT[t][1], OUT[t][2], n, r0, r1);
-        assert_true(n > 5000);
+               OUT[t][1], OUT[t][2], r.n, r.ra, r.rb);
+        assert_true(r.same_cover); /* the step changes colours only */
+        assert_true(r.n > 5000);
         if (t == 0) {
-            assert_true(dmax <= 1e-5); /* the key frame: the step is (almost) zero */
+            assert_true(r.dmax <= 1e-5); /* the key frame: the step is (almost) zero */
         } else {
-            assert_true(r1 <= CG_RAMP_RATIO * r0);
+            assert_true(r.rb <= CG_RAMP_RATIO * r.ra);
         }
-        warp_out_free(&f0);
-        warp_out_free(&f1);
     }
     ldi_free(&L0);
     ldi_free(&L1);
