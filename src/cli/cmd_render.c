@@ -67,6 +67,9 @@ static void render_usage(FILE *f)
             "      --grad on|off     blend: each sample's colour stepped along its LDI colour\n"
             "                        gradient to the pixel centre (default: on for adaptive,\n"
             "                        off for the baselines; the blend kernel only)\n"
+            "      --edge on|off     at occlusion edges the LDI keeps the surface behind where\n"
+            "                        it covers the pixel centre and the one in front does not\n"
+            "                        (default: on for adaptive, off for the baselines)\n"
             "      --select SEL      adaptive patches: lookup (default, thesis 3.4.1) or frustum\n"
             "                        (every patch in view: diagnostics)\n"
             "  -h, --help            this text\n",
@@ -293,7 +296,7 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE
     };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
@@ -309,6 +312,7 @@ int cmd_render(int argc, char **argv)
         {"cull", required_argument, NULL, OPT_CULL},
         {"fill", required_argument, NULL, OPT_FILL},
         {"grad", required_argument, NULL, OPT_GRAD},
+        {"edge", required_argument, NULL, OPT_EDGE},
         {"dump-ldi", required_argument, NULL, OPT_DUMP},
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
@@ -384,6 +388,11 @@ int cmd_render(int argc, char **argv)
             if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
                 return cli_usage_error("render", "--grad wants on or off, got '%s'", optarg);
             fo.grad = strcmp(optarg, "on") == 0 ? 1 : -1;
+            break;
+        case OPT_EDGE:
+            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
+                return cli_usage_error("render", "--edge wants on or off, got '%s'", optarg);
+            fo.edge = strcmp(optarg, "on") == 0 ? 1 : -1;
             break;
         case OPT_SELECT:
             if (strcmp(optarg, "lookup") != 0 && strcmp(optarg, "frustum") != 0)

@@ -287,6 +287,7 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
     lo.cull_back = r->cull;
     /* the colour gradients only serve the blend kernel (splat draws with its own) */
     lo.color_grad = r->grad && r->recon == RECON_BLEND && r->o.mode != FRAME_SPLAT;
+    lo.edge_cover = r->edge;
     lo.eye[0] = kc.c2w.m[0][3]; /* the key camera's centre */
     lo.eye[1] = kc.c2w.m[1][3];
     lo.eye[2] = kc.c2w.m[2][3];
@@ -474,6 +475,9 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     if (o->grad < -1 || o->grad > 1)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: grad %d is not -1, 0 or 1", o->grad);
     r->grad = o->grad ? o->grad > 0 : o->mode == FRAME_ADAPTIVE;
+    if (o->edge < -1 || o->edge > 1)
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: edge %d is not -1, 0 or 1", o->edge);
+    r->edge = o->edge ? o->edge > 0 : o->mode == FRAME_ADAPTIVE;
     r->ds = ds;
     r->path = p;
     r->scan_j = -1;

@@ -117,6 +117,8 @@ typedef struct frame_opts {
     int grad;                /* the blend kernel's colour step (render/recon.h; ldi.h "Colour
                                 gradients"): 0 = the mode's default (on for adaptive, off for the
                                 baselines), 1 = on, -1 = off; only RECON_BLEND uses it */
+    int edge;                /* occlusion edges at LDI build (ldi.h, edge_cover): 0 = the mode's
+                                default (on for adaptive, off for the baselines), 1 = on, -1 = off */
 } frame_opts;
 
 typedef struct frame_stats {
@@ -176,6 +178,7 @@ typedef struct frame_renderer {
     int cull;              /* 1: back-face cull at LDI build (resolved frame_opts.cull) */
     int fill;              /* 1: crack fill after the warp (resolved frame_opts.fill) */
     int grad;              /* 1: LDIs with colour gradients for RECON_BLEND (resolved frame_opts.grad) */
+    int edge;              /* 1: LDIs with the occlusion-edge rule (resolved frame_opts.edge) */
     crack_buf crack;       /* its scratch (fill) */
     recon_buf rb;          /* RECON_BLEND's scratch */
     adaptive_stats ad_last; /* of the last adaptive_select in frame_refs */

@@ -56,6 +56,7 @@ typedef struct ldi_geo {
     m4 M;             /* source camera space -> LDI camera space */
     double slope_x, slope_y; /* allowed |depth step| / depth between horizontal / vertical neighbours */
     double ifx, ify;         /* 1 / the LDI camera's focal lengths */
+    m4 Minv;                 /* LDI camera space -> source camera space (edge_cover only) */
 } ldi_geo;
 
 /* Serial numbers of builds (process-unique; ldi_build is not called concurrently on one L, and
@@ -627,7 +628,7 @@ static inline int ldi_empty_near(const ldi *L, int qx, int qy, int dx, int dy)
  * every view that landed a pixel. The box (ldi_foot_refine) is computed here (boxes != 0), while the
  * input's surface data is read in order anyway, for inputs next to an empty LDI pixel: their samples
  * certainly keep a box, and they are most of those that do; the refine computes the rest. */
-static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin, int boxes)
+static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin, int boxes, int edge)
 {
     const ldi_in *in = L->in;
     ldi_raw *raw = L->raw;
@@ -644,6 +645,7 @@ static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin,
             geo[gv] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
                                 .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
                                 .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
+            if (edge) geo[gv].Minv = m4_mul(v->c->w2c, lcam->c2w);
             G = &geo[gv];
         }
         size_t p = r->pix;
@@ -691,9 +693,45 @@ int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e
     return 0;
 }
 
-/* Sort, merge (3.4.2 pixels c and d) and cap one pixel's k raw samples; append the layers to L at
- * L->n. */
-static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_layers)
+/* Does raw sample r, stored in LDI pixel (qx, qy), cover that pixel's centre (ldi.h, "Occlusion
+ * edges")? The centre ray meets r's tangent plane (disparity affine in the LDI image: r's gx, gy
+ * about its exact landing) at depth dc; the point there must lie inside r's own source pixel. */
+static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy)
+{
+    const ldi_view *v = &views[r->view];
+    const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
+    const cam *lc = G->lc, *c = v->c;
+    ldi_src_surface tmp;
+    const ldi_src_surface *S = ldi_surf_of(v, G, r->pix, &tmp);
+    v3 PL = ldi_mpoint(&G->M, v3_make(S->P[0], S->P[1], S->P[2]));
+    double xl, yl;
+    if (!ldi_cam_px(lc, PL, &xl, &yl)) return 0;
+    double ccx = qx + 0.5, ccy = qy + 0.5;
+    double dd = 1.0 / PL.z + r->gx * (ccx - xl) + r->gy * (ccy - yl);
+    if (!(dd > 0)) return 0; /* the plane does not meet the centre ray in front (also NaN) */
+    double dc = 1.0 / dd;
+    if (!(fabs(dc - PL.z) <= LDI_EDGE_DEPTH_REL * PL.z)) return 0; /* grazing: no good estimate */
+    v3 Q = v3_make((ccx - lc->cx) * G->ifx * dc, (ccy - lc->cy) * G->ify * dc, dc);
+    v3 Ps = ldi_mpoint(&G->Minv, Q);
+    if (!(Ps.z > 0)) return 0;
+    double us = c->fx * Ps.x / Ps.z + c->cx, vs = c->fy * Ps.y / Ps.z + c->cy;
+    double i = (double)(r->pix % (uint32_t)c->w) + 0.5, j = (double)(r->pix / (uint32_t)c->w) + 0.5;
+    return fabs(us - i) <= LDI_EDGE_CELL_HALF && fabs(vs - j) <= LDI_EDGE_CELL_HALF;
+}
+
+/* Does one of the raw samples ks[a .. b - 1] of LDI pixel (qx, qy) cover its centre? */
+static int ldi_any_covers(const ldi *L, const ldi_view *views, const ldi_key *ks, size_t a, size_t b, int qx, int qy)
+{
+    const ldi_raw *raw = L->raw;
+    for (size_t t = a; t < b; t++)
+        if (ldi_covers_centre(L, views, &raw[ks[t].i], qx, qy)) return 1;
+    return 0;
+}
+
+/* Sort, merge (3.4.2 pixels c and d) and cap the k raw samples of LDI pixel (qx, qy); append the
+ * layers to L at L->n. views: non-NULL for edge_cover (ldi.h, "Occlusion edges"). */
+static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_layers,
+                            const ldi_view *views, int qx, int qy)
 {
     const ldi_raw *raw = L->raw;
     ldi_sort(ks, k, raw);
@@ -709,6 +747,14 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
             sd += s(j).d; sr += s(j).r; sg += s(j).g; sb += s(j).b; cnt += 1;
             nx += s(j).nx; ny += s(j).ny; nz += s(j).nz; gx += s(j).gx; gy += s(j).gy;
             j++;
+        }
+        /* occlusion edges: a layer in front that does not cover the centre yields to one behind
+         * that does (only where there is a layer behind: j < k) */
+        if (views && j < k && !ldi_any_covers(L, views, ks, i, j, qx, qy) &&
+            ldi_any_covers(L, views, ks, j, k, qx, qy)) {
+            L->stats.dropped_edge += j - i;
+            i = j;
+            continue;
         }
         if (layers == max_layers) {
             L->stats.dropped_cap += k - i; /* cap: keep the nearest layers */
@@ -929,7 +975,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     /* pass 2: fill from the landed records (validated in pass 1); off holds the starts until the
      * merge pass rewrites it */
     memcpy(L->off, L->cnt, (np + 1) * sizeof *L->off);
-    ldi_fill(L, lcam, views, nin, !(o && o->boxes_in_refine));
+    ldi_fill(L, lcam, views, nin, !(o && o->boxes_in_refine), o && o->edge_cover);
     /* pass 3: per pixel sort, merge and cap into the final arrays; after the fill cnt[p] is p's
      * end, so p's raw samples are cnt[p - 1] .. cnt[p] - 1 */
     {
@@ -950,7 +996,8 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             uint32_t end = L->cnt[p];
             L->off[p] = (uint32_t)L->n;
             if (end > start) {
-                ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers);
+                ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
+                                o && o->edge_cover ? views : NULL, x, y);
                 if (lo > x) lo = x;
                 hi = x;
             }

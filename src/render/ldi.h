@@ -65,6 +65,16 @@
  * reuses it resamples it again. On the mannequin orbit reuse frames were 1.4 dB below key frames;
  * the step gains 0.45 dB of it (docs/adaptive-quality.md, session 4).
 
+ * Occlusion edges (edge_cover; docs/adaptive-quality.md, session 4): an LDI pixel claims every
+ * surface some input lands in, so where a near surface ends inside the pixel, left of or above its
+ * centre, the pixel shows it although its centre sees the surface behind (the wrong-surface
+ * pixels at the inner edges of the mannequin's rods). With edge_cover, in a pixel with more than
+ * one layer, a layer none of whose inputs covers the pixel centre (LDI_EDGE_DEPTH_REL) is dropped
+ * when an input of a layer behind it does: the pixel is point-sampled at its centre like the
+ * truth. A layer with nothing behind it is kept (a silhouette against nothing stays covered, so
+ * no hole opens), and so is every layer whose inputs cover the centre; the test runs only in
+ * pixels with two or more layers.
+
  * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
  * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
  * away from eye. Patches of a closed surface seen from the far side would otherwise show through
@@ -101,6 +111,12 @@
 #define LDI_FOOT_MAX_HALF 4.0
 /* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
 #define LDI_FOOT_N 6
+/* Occlusion edges (edge_cover): an input covers its LDI pixel's centre when the centre ray meets
+ * the input's tangent plane (its disparity gradient) within LDI_EDGE_DEPTH_REL of its depth, at a
+ * point whose projection into the input's own view lies within LDI_EDGE_CELL_HALF source pixels
+ * of the input's pixel centre on both axes (inside its own pixel). */
+#define LDI_EDGE_DEPTH_REL 0.05
+#define LDI_EDGE_CELL_HALF 0.5
 /* Floats per sample in ldi.cgrad: d(r, g, b)/dx, then d(r, g, b)/dy (see "Colour gradients"). */
 #define LDI_CGRAD_N 6
 
@@ -155,6 +171,8 @@ typedef struct ldi_opts {
     int boxes_in_refine; /* for tests: 1 = compute every kept footprint box in the refine pass
                             instead of most of them in the fill (the same bits either way) */
     int color_grad;   /* 1: also fill ldi.cgrad (below: the blend kernel's colour gradients) */
+    int edge_cover;   /* 1: at occlusion edges a layer yields to one behind that covers the pixel
+                         centre (above, "Occlusion edges") */
 } ldi_opts;
 
 typedef struct ldi_stats {
@@ -164,6 +182,7 @@ typedef struct ldi_stats {
     size_t merged;          /* input samples averaged into an existing layer */
     size_t dropped_cap;     /* input samples lost to the layer cap */
     size_t dropped_back;    /* back-facing input samples removed by the cull (cull_back) */
+    size_t dropped_edge;    /* input samples of layers that yielded at occlusion edges (edge_cover) */
     int max_layers_seen;    /* most layers in one pixel (after the cap) */
     size_t pixels_used;     /* LDI pixels holding at least one layer */
 } ldi_stats;

@@ -2,7 +2,7 @@
 # render.sh: `ldir render` end to end on a captured (and prepped) test sphere and paths/tiny.path:
 # every mode to EXR and PNG, channels, --stats lines, --chunk 0/2 + 1/2 equal to the whole,
 # --frames, --resume, --discard, --threads 1 vs 2, --cache-mb 1 and no huge-page heap giving the same pixels,
-# --recon, --grad, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
+# --recon, --grad, --edge, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
 set -u
 T=$(mktemp -d)
 trap 'rm -rf "$T"' EXIT
@@ -107,6 +107,13 @@ for k in 0000 0001 0002; do
   idiff -q -fail 0 "$T/g1/f.$k.exr" "$T/goff/f.$k.exr" >/dev/null 2>&1 || gdiff=1
 done
 [ $gdiff -eq 1 ] || fail "--grad off changes no pixel"
+# --edge (occlusion edges at LDI build): on is the adaptive default; off and on for a baseline run
+"$LDIR" --quiet render "$D" "$T/near.path" -o "$T/eon/f.####.exr" --edge on || fail "--edge on"
+"$LDIR" --quiet render "$D" "$T/near.path" -o "$T/eoff/f.####.exr" --edge off || fail "--edge off"
+"$LDIR" --quiet render "$D" "$T/near.path" --mode dense --discard --edge on || fail "dense --edge on"
+for k in 0000 0001 0002; do
+  idiff -q -fail 0 "$T/g1/f.$k.exr" "$T/eon/f.$k.exr" >/dev/null || fail "--edge on differs from the default"
+done
 
 # --dump-ldi: one deep EXR per LDI built ('#'), or just the first frame's
 "$LDIR" --quiet render "$D" "$P" --discard --dump-ldi "$T/ldi/l.####.exr" --stats "$T/dump.jsonl" || fail "--dump-ldi"
@@ -148,6 +155,7 @@ grep -q "no adaptive data: run ldir prep" "$T/err" || fail "adaptive: message"
 [ "$(code "$D" "$P" -o "$T/x.exr" --threads 0)" -eq 2 ] || fail "--threads 0: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --threads x)" -eq 2 ] || fail "--threads x: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --grad maybe)" -eq 2 ] || fail "--grad maybe: want 2"
+[ "$(code "$D" "$P" -o "$T/x.exr" --edge 1)" -eq 2 ] || fail "--edge 1: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --cache-mb 0)" -eq 2 ] || fail "--cache-mb 0: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --recon nope)" -eq 2 ] || fail "--recon nope: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --select nope)" -eq 2 ] || fail "--select nope: want 2"

@@ -646,6 +646,64 @@ static void test_color_gradients(void **st)
     ldi_free(&B);
 }
 
+/* Occlusion edges (ldi.h, "Occlusion edges"): a source at 3x the LDI's resolution, same pose, sees
+ * a near plane (depth 2) over LDI x < 10.3 and a far plane (depth 4) beyond it. LDI column 10 gets
+ * the near plane's last source column (x = 10.17) and the far plane's first ones, but its centre
+ * (10.5) sees the far plane: with edge_cover the near layer yields there, and only there (column 9
+ * and the columns beyond keep what they had). Without the far plane nothing yields (a silhouette
+ * against nothing stays covered). */
+static void test_edge_cover(void **st)
+{
+    (void)st;
+    enum { LW = 24, LH = 8, SW = 3 * LW, SH = 3 * LH, SN = SW * SH };
+    ldir_err e = {0};
+    cam lc = cam_front(LW, LH), sc = cam_front(SW, SH);
+    static float rgb[3 * SN], depth[SN];
+    static unsigned char valid[SN];
+    for (int far = 1; far >= 0; far--) {
+        for (int j = 0; j < SH; j++)
+            for (int i = 0; i < SW; i++) {
+                int q = j * SW + i;
+                int near = (i + 0.5) / 3.0 < 10.3;
+                valid[q] = (unsigned char)(near || far);
+                depth[q] = near ? 2.0f : 4.0f;
+                rgb[3 * q] = near ? 1.0f : 0.0f; /* red: near, blue: far */
+                rgb[3 * q + 1] = 0.0f;
+                rgb[3 * q + 2] = near ? 0.0f : 1.0f;
+            }
+        ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
+        ldi A = {0}, B = {0};
+        ldi_opts o = {.edge_cover = 1};
+        assert_int_equal(ldi_build(&A, &lc, &v, 1, NULL, &e), 0);
+        assert_int_equal(ldi_build(&B, &lc, &v, 1, &o, &e), 0);
+        for (int y = 0; y < LH; y++)
+            for (int x = 0; x < LW; x++) {
+                size_t p = (size_t)y * LW + (size_t)x;
+                uint32_t ka = A.off[p], kb = B.off[p];
+                if (!far && x > 10) { /* nothing beyond the near plane */
+                    assert_int_equal(A.off[p + 1] - ka, 0);
+                    assert_int_equal(B.off[p + 1] - kb, 0);
+                    continue;
+                }
+                assert_true(A.off[p + 1] > ka && B.off[p + 1] > kb);
+                /* the nearest layer: near plane up to column 10 without the rule; with it, column
+                 * 10 shows the far plane when there is one */
+                int want_near_a = x <= 10, want_near_b = x < 10 || (x == 10 && !far);
+                assert_true((A.rgb[3 * ka] == 1.0f) == want_near_a);
+                assert_true((B.rgb[3 * kb] == 1.0f) == want_near_b);
+                if (x != 10 || !far) { /* every other pixel is the same */
+                    assert_int_equal(A.off[p + 1] - ka, B.off[p + 1] - kb);
+                    assert_true(A.depth[ka] == B.depth[kb]);
+                }
+            }
+        assert_int_equal(A.stats.dropped_edge, 0);
+        if (far) assert_int_equal(B.stats.dropped_edge, 3 * LH); /* column 10: one near source column, 3 rows per LDI row */
+        else assert_int_equal(B.stats.dropped_edge, 0);
+        ldi_free(&A);
+        ldi_free(&B);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -654,7 +712,9 @@ int main(void)
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
         cmocka_unit_test(test_footprint_cells),
-        cmocka_unit_test(test_color_gradients), cmocka_unit_test(test_src_surface_same_bits),
+        cmocka_unit_test(test_color_gradients),
+        cmocka_unit_test(test_edge_cover),
+        cmocka_unit_test(test_src_surface_same_bits),
         cmocka_unit_test(test_src_surface_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
