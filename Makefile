@@ -94,8 +94,8 @@ golden: deps $(BIN)
 
 # Issue 5's behavioural targets on the golden set: make test checks the four that are met
 # (adaptive holes, sparse >= 5x adaptive holes, splat fewer holes than sparse, the mannequin's
-# adaptive PSNR >= dense - 0.5 dB); this target also runs the two that are not met yet (the bear's
-# adaptive PSNR >= dense - 0.5 dB, wrong surface < 1 %).
+# adaptive PSNR >= dense - 0.5 dB); this target also runs the bear's adaptive PSNR >= dense - 0.5 dB
+# (not met yet) and the wrong surface < 1 % (met here, by too thin a margin for CI's machines).
 behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)

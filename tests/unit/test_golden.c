@@ -555,8 +555,9 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fresh_match_goldens),
     };
     /* Issue 5's behaviour checks that the method meets: they run with every fresh render (make
-     * test). Those it does not meet yet (the bear's PSNR, the wrong surface; see the issue's note)
-     * run on demand, `make behaviour`, until they do; then they move up here. */
+     * test). The bear's PSNR (not met yet) and the wrong surface (met on the development machine,
+     * 0.98 % against 1 %: too thin a margin for llvmpipe on other CPUs) run on demand, `make
+     * behaviour`; they move up here when they hold with room to spare. */
     const struct CMUnitTest behaviour[] = {
         cmocka_unit_test(test_behaviour_adaptive_holes),
         cmocka_unit_test(test_behaviour_sparse_holes),
@@ -575,7 +576,7 @@ int main(int argc, char **argv)
                                         image_cache_free);
     const char *bh = getenv("LDIR_GOLDEN_BEHAVIOUR");
     if (bh && *bh)
-        b += cmocka_run_group_tests_name("behaviour, issue 5, not met yet", behaviour_open, NULL,
+        b += cmocka_run_group_tests_name("behaviour, issue 5, not yet in make test", behaviour_open, NULL,
                                          image_cache_free);
     if (r) fprintf(stderr, "test_golden: %d regression test(s) failed: pixels differ from tests/golden/\n", r);
     if (b) fprintf(stderr, "test_golden: %d behaviour assertion(s) failed (issue 5)\n", b);
