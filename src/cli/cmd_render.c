@@ -375,25 +375,17 @@ int cmd_render(int argc, char **argv)
         }
         case OPT_RECON: recon = optarg; break;
         case OPT_CULL:
-            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
-                return cli_usage_error("render", "--cull wants on or off, got '%s'", optarg);
-            fo.cull = strcmp(optarg, "on") == 0 ? 1 : -1;
-            break;
         case OPT_FILL:
-            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
-                return cli_usage_error("render", "--fill wants on or off, got '%s'", optarg);
-            fo.fill = strcmp(optarg, "on") == 0 ? 1 : -1;
-            break;
         case OPT_GRAD:
+        case OPT_EDGE: {
+            /* the adaptive-default switches: 1 = on, -1 = off (frame.h) */
+            int *dst = c == OPT_CULL ? &fo.cull : c == OPT_FILL ? &fo.fill : c == OPT_GRAD ? &fo.grad : &fo.edge;
+            const char *name = c == OPT_CULL ? "cull" : c == OPT_FILL ? "fill" : c == OPT_GRAD ? "grad" : "edge";
             if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
-                return cli_usage_error("render", "--grad wants on or off, got '%s'", optarg);
-            fo.grad = strcmp(optarg, "on") == 0 ? 1 : -1;
+                return cli_usage_error("render", "--%s wants on or off, got '%s'", name, optarg);
+            *dst = strcmp(optarg, "on") == 0 ? 1 : -1;
             break;
-        case OPT_EDGE:
-            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
-                return cli_usage_error("render", "--edge wants on or off, got '%s'", optarg);
-            fo.edge = strcmp(optarg, "on") == 0 ? 1 : -1;
-            break;
+        }
         case OPT_SELECT:
             if (strcmp(optarg, "lookup") != 0 && strcmp(optarg, "frustum") != 0)
                 return cli_usage_error("render", "--select wants lookup or frustum, got '%s'", optarg);

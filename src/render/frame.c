@@ -466,18 +466,15 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     if (o->recon < 0 || o->recon > RECON_NMODES)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: unknown reconstruction %d", o->recon);
     r->recon = o->recon ? o->recon - 1 : o->mode == FRAME_ADAPTIVE ? RECON_BLEND : RECON_POINTS;
-    if (o->cull < -1 || o->cull > 1)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: cull %d is not -1, 0 or 1", o->cull);
-    r->cull = o->cull ? o->cull > 0 : o->mode == FRAME_ADAPTIVE;
-    if (o->fill < -1 || o->fill > 1)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: fill %d is not -1, 0 or 1", o->fill);
-    r->fill = o->fill ? o->fill > 0 : o->mode == FRAME_ADAPTIVE;
-    if (o->grad < -1 || o->grad > 1)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: grad %d is not -1, 0 or 1", o->grad);
-    r->grad = o->grad ? o->grad > 0 : o->mode == FRAME_ADAPTIVE;
-    if (o->edge < -1 || o->edge > 1)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: edge %d is not -1, 0 or 1", o->edge);
-    r->edge = o->edge ? o->edge > 0 : o->mode == FRAME_ADAPTIVE;
+    /* the switches whose default is the mode's: on for adaptive, off for the baselines */
+    const int sw_in[4] = {o->cull, o->fill, o->grad, o->edge};
+    static const char *const sw_name[4] = {"cull", "fill", "grad", "edge"};
+    int *sw_out[4] = {&r->cull, &r->fill, &r->grad, &r->edge};
+    for (int i = 0; i < 4; i++) {
+        if (sw_in[i] < -1 || sw_in[i] > 1)
+            return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: %s %d is not -1, 0 or 1", sw_name[i], sw_in[i]);
+        *sw_out[i] = sw_in[i] ? sw_in[i] > 0 : o->mode == FRAME_ADAPTIVE;
+    }
     r->ds = ds;
     r->path = p;
     r->scan_j = -1;
