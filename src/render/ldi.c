@@ -1,12 +1,11 @@
 /* ldi.c: LDI generation (thesis 3.4.2): warp every valid reference pixel into the LDI camera
  * (eq. 3.4), then sort, merge and cap the samples of each LDI pixel. A counting sort gives
  * contiguous per-pixel ranges without linked lists: one pass over the input pixels lands each one
- * (eq. 3.4) and counts it in its LDI pixel, remembering where it landed; a prefix sum turns counts
- * into offsets; a second pass over the landed records only (not the input images) computes each
- * sample's colour, normal and disparity gradient straight into its slot, and its footprint box when
- * it lands next to an empty LDI pixel; a third pass sorts each pixel's 8-byte keys (not the samples)
- * and merges; the last gives a box to the samples that keep one (ldi_foot_refine), from the boxes
- * the fill computed or, for the few it did not foresee, on the spot. Views whose every pixel faces
+ * (eq. 3.4), counts it in its LDI pixel and writes its sample (depth, colour, normal, where from
+ * and to) in input order, so the writes stream; a prefix sum turns counts into offsets; a second
+ * pass scatters only 8-byte keys (depth, sample index) into the pixels' ranges; a third sorts each
+ * pixel's keys and merges, gathering the samples through them; the last gives a box to the samples
+ * that keep one (ldi_foot_refine) and computes the colour gradients. Views whose every pixel faces
  * away (ldi_cone_back) are skipped whole. Every array lives in the ldi and is reused build after
  * build (grow only): a fresh allocation per build cost ~20% of render time in page faults
  * (docs/render.md). */
@@ -25,30 +24,23 @@
 #define LDI_CONE_MARGIN 1e-9
 /* Cones wider than this cosine (~87 deg) are not worth a bound: they almost never cull. */
 #define LDI_CONE_COS_MIN 0.05
+/* How far ahead, in sort keys, the merge prefetches the samples it will gather (a few pixels). */
+#define LDI_MERGE_PREFETCH 24
 /* A ray within this cosine of parallel to a tangent plane does not meet it usefully (~89.4 deg). */
 #define LDI_FOOT_RAY_COS_MIN 0.01
 
-/* One not-yet-merged sample (AoS: it is sorted as a unit). Its footprint box is not here: most
- * samples end with the 1-pixel box whatever their source cell says (ldi_foot_refine), so the box
- * is computed after the merge, from (view, pix), only for the samples that keep one. */
+/* One not-yet-merged sample (AoS: the merge reads it as a unit), written by the landing pass in
+ * input order (view, row, column), so the writes stream; the counting sort then moves only 8-byte
+ * keys (ldi_key), and the merge gathers the samples of a pixel through them. Its footprint box is
+ * not here: most samples end with the 1-pixel box whatever their source cell says
+ * (ldi_foot_refine), so the box is computed from (view, pix) only for the samples that keep one. */
 typedef struct ldi_raw {
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
-    float gx, gy;         /* disparity gradient (ldi.h) */
     int32_t view;         /* its input: view index and pixel j * w + i */
     uint32_t pix;
-    float boxed;          /* 1: the fill computed its box into L->box (4 floats at 4 * its index) */
+    uint32_t q;           /* the LDI pixel it landed in */
 } ldi_raw;
-
-/* One valid input pixel that landed in the LDI: written by the landing pass in input order (view,
- * row, column), read by the fill pass in the same order, so the result is the one of a
- * direct double loop over the inputs. */
-typedef struct ldi_in {
-    uint32_t q;   /* LDI pixel */
-    uint32_t pix; /* input pixel j * w + i of its view */
-    int32_t view; /* index into the views passed */
-    float dl;     /* depth in the LDI camera */
-} ldi_in;
 
 /* Per view, what the footprints need: the source camera and the source -> LDI rigid motion. */
 typedef struct ldi_geo {
@@ -74,13 +66,11 @@ void ldi_free(ldi *L)
     ldir_free(L->foot);
     ldir_free(L->cnt);
     ldir_free(L->span);
-    ldir_free(L->in);
     ldir_free(L->raw);
     ldir_free(L->geo);
     ldir_free(L->mref);
     ldir_free(L->keys);
     ldir_free(L->colx);
-    ldir_free(L->box);
     ldir_free(L->cg_buf);
     memset(L, 0, sizeof *L);
 }
@@ -156,7 +146,7 @@ static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *
 }
 
 /* Is input pixel p valid? Errors if it is marked valid but its depth is unusable. */
-static int ldi_pixel_valid(const ldi_view *v, int idx, int i, int j, int *ok, ldir_err *e)
+static inline int ldi_pixel_valid(const ldi_view *v, int idx, int i, int j, int *ok, ldir_err *e)
 {
     size_t p = (size_t)j * (size_t)v->c->w + (size_t)i;
     double d = v->depth[p];
@@ -321,29 +311,24 @@ static inline void ldi_surface_src(const ldi_view *v, int i, int j, double d, do
         }
 }
 
-/* The LDI half, part 1 (every input): pixel S (ldi_surface_src) into s's normal and disparity
- * gradient. */
-static inline void ldi_surface_grad(const ldi_geo *G, const ldi_src_surface *S, ldi_raw *s)
+/* The disparity gradient per LDI pixel of the plane through LDI-camera-space point PL with normal
+ * NL (ldi.h, "Per-sample surface data"; ifx, ify: 1 / the LDI camera's focal lengths): the plane NL . X = NL . PL with X = depth K^-1 (x, y, 1)
+ * makes disparity affine in (x, y). Clamped to LDI_FOOT_MAX_DGRAD / PL.z; 0 when PL is not in
+ * front. */
+static void ldi_plane_grad(double ifx, double ify, v3 PL, v3 NL, double *gxo, double *gyo)
 {
-    s->nx = S->nw[0];
-    s->ny = S->nw[1];
-    s->nz = S->nw[2];
-    v3 P = v3_make(S->P[0], S->P[1], S->P[2]), N = v3_make(S->N[0], S->N[1], S->N[2]);
-    /* into the LDI camera */
-    v3 PL = ldi_mpoint(&G->M, P), NL = ldi_mdir(&G->M, N);
-    s->gx = s->gy = 0;
+    *gxo = *gyo = 0;
     if (!(PL.z > 0)) return; /* as ldi_cam_px: no projection, no plane */
-    /* plane NL . X = cpl; X = depth * K^-1 (x, y, 1) gives disparity affine in (x, y) */
     double cpl = v3_dot(NL, PL), ic = 1.0 / cpl; /* one divide for both (within an ulp each) */
-    double gx = NL.x * ic * G->ifx, gy = NL.y * ic * G->ify;
+    double gx = NL.x * ic * ifx, gy = NL.y * ic * ify;
     /* the bound, |g| <= LDI_FOOT_MAX_DGRAD / PL.z, tested without dividing; rarely reached */
     if (!(fabs(gx) * PL.z <= LDI_FOOT_MAX_DGRAD) || !(fabs(gy) * PL.z <= LDI_FOOT_MAX_DGRAD)) {
         double lim = LDI_FOOT_MAX_DGRAD / PL.z;
         gx = ldi_clampd(gx, lim);
         gy = ldi_clampd(gy, lim);
     }
-    s->gx = (float)gx;
-    s->gy = (float)gy;
+    *gxo = gx;
+    *gyo = gy;
 }
 
 /* The LDI half, part 2 (only for samples that keep a box, ldi_foot_refine): the box sides
@@ -401,32 +386,71 @@ static inline int ldi_key_cmp3(const ldi_key *x, const ldi_key *y, const ldi_raw
     return (x->i > y->i) - (x->i < y->i);
 }
 
-/* qsort has no context argument: the raw array of the sort in progress, per thread (renderers
- * build LDIs on several threads at once). */
-static _Thread_local const ldi_raw *ldi_qsort_ctx;
-
-static int ldi_key_cmp(const void *a, const void *b)
+/* The order of keys with different depths, as one integer compare: a positive float's bits order
+ * like its value (every landed depth is > 0 and finite, ldi_land), and the input index breaks
+ * ties as ldi_key_cmp3 finally does. */
+static inline uint64_t ldi_key_u(ldi_key k)
 {
-    return ldi_key_cmp3(a, b, ldi_qsort_ctx);
+    uint32_t b;
+    memcpy(&b, &k.d, sizeof b);
+    return (uint64_t)b << 32 | k.i;
 }
 
-/* Sort the k keys of one pixel (insertion sort below LDI_INSERTION_SORT_MAX, else qsort). */
+/* Sift s[r] down the max-heap s[0 .. n - 1] (ldi_sort). */
+static void ldi_sift(ldi_key *s, size_t r, size_t n)
+{
+    ldi_key t = s[r];
+    uint64_t tu = ldi_key_u(t);
+    for (;;) {
+        size_t c = 2 * r + 1;
+        if (c >= n) break;
+        if (c + 1 < n && ldi_key_u(s[c + 1]) > ldi_key_u(s[c])) c++;
+        if (ldi_key_u(s[c]) <= tu) break;
+        s[r] = s[c];
+        r = c;
+    }
+    s[r] = t;
+}
+
+/* Sort the k keys of one pixel into ldi_key_cmp3's order: by (depth, input index) with integer
+ * compares (insertion sort up to LDI_INSERTION_SORT_MAX keys, heap sort above: no call per
+ * compare, as qsort had, which was 7 % of a build), then each run of equal depths (rare) again by
+ * colour and input index. */
 static void ldi_sort(ldi_key *s, size_t k, const ldi_raw *raw)
 {
     if (k > LDI_INSERTION_SORT_MAX) {
-        ldi_qsort_ctx = raw;
-        qsort(s, k, sizeof *s, ldi_key_cmp);
-        return;
-    }
-    for (size_t i = 1; i < k; i++) {
-        if (ldi_key_cmp3(&s[i - 1], &s[i], raw) <= 0) continue; /* in order already */
-        ldi_key t = s[i];
-        size_t j = i;
-        while (j > 0 && ldi_key_cmp3(&s[j - 1], &t, raw) > 0) {
-            s[j] = s[j - 1];
-            j--;
+        for (size_t r = k / 2; r-- > 0;) ldi_sift(s, r, k);
+        for (size_t n = k; n-- > 1;) {
+            ldi_key t = s[0];
+            s[0] = s[n];
+            s[n] = t;
+            ldi_sift(s, 0, n);
         }
-        s[j] = t;
+    } else {
+        for (size_t i = 1; i < k; i++) {
+            ldi_key t = s[i];
+            uint64_t tu = ldi_key_u(t);
+            size_t j = i;
+            while (j > 0 && ldi_key_u(s[j - 1]) > tu) {
+                s[j] = s[j - 1];
+                j--;
+            }
+            s[j] = t;
+        }
+    }
+    for (size_t a = 0; a + 1 < k;) {
+        size_t b = a + 1;
+        while (b < k && s[b].d == s[a].d) b++;
+        for (size_t i = a + 1; i < b; i++) { /* equal depths: colour, then input order */
+            ldi_key t = s[i];
+            size_t j = i;
+            while (j > a && ldi_key_cmp3(&s[j - 1], &t, raw) > 0) {
+                s[j] = s[j - 1];
+                j--;
+            }
+            s[j] = t;
+        }
+        a = b;
     }
 }
 
@@ -446,8 +470,6 @@ static int ldi_count_inputs(const ldi_view *views, int n, size_t *total, ldir_er
     return 0;
 }
 
-/* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->cnt, one ldi_in
- * record per landed pixel (*nin of them), drop statistics. Validation happens here, once. */
 /* The back-face test of ldi.h in source camera space: E is the eye there, R the world -> camera
  * rotation. n . (E - P) < 0 with P = d K^-1 (u, v, 1); a zero or non-finite normal never culls. */
 static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, double rx, double ry, size_t p, double d)
@@ -548,12 +570,30 @@ int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
     return l * cdiff + k->r < -LDI_CONE_MARGIN * (l + k->r);
 }
 
+/* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp. */
+static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
+                                                 ldi_src_surface *tmp)
+{
+    if (v->surf) return &v->surf[p];
+    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
+    ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, tmp);
+    return tmp;
+}
+
+/* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->cnt, one raw
+ * sample per landed pixel in input order (*nin of them: depth, colour, normal, where from and to),
+ * geo[view] for every view not dropped whole, drop statistics. Validation happens here, once. The
+ * normal is the view's own, unit, as ldi_surface_src makes it (the same bits as the surface data's
+ * nw), read from the 12-byte normal array; only where there is none the surface data (160 bytes a
+ * pixel) is read. */
 static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
                         size_t *nin, ldir_err *e)
 {
     m4 CL = cam_proj_matrix(lcam);
-    ldi_in *in = L->in;
+    ldi_raw *raw = L->raw;
+    ldi_geo *geo = L->geo;
     uint32_t *cnt = L->cnt;
+    const double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     size_t m = 0;
     for (int vi = 0; vi < n; vi++) {
         const ldi_view *v = &views[vi];
@@ -569,6 +609,11 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
             L->stats.dropped_back += v->cone->nvalid;
             continue;
         }
+        geo[vi] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
+                            .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
+                            .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
+        if (o && o->edge_cover) geo[vi].Minv = m4_mul(v->c->w2c, lcam->c2w);
+        const ldi_geo *G = &geo[vi];
         const v3 E = ldi_mpoint(&v->c->w2c, v3_make(o ? o->eye[0] : 0, o ? o->eye[1] : 0,
                                                     o ? o->eye[2] : 0));
         /* the cull's rays per column and row, so no pixel divides (the same doubles as dividing
@@ -578,7 +623,7 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
         for (int j = r[1]; j < r[3]; j++) {
             const double ry = (j + 0.5 - v->c->cy) / v->c->fy;
             for (int i = r[0]; i < r[2]; i++) {
-                int ok;
+                int ok = 0;
                 if ((rc = ldi_pixel_valid(v, vi, i, j, &ok, e))) return rc;
                 if (!ok) continue;
                 size_t p = (size_t)j * (size_t)v->c->w + (size_t)i;
@@ -595,7 +640,27 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                 if (cnt[q] == UINT32_MAX - 1)
                     return err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: too many samples");
                 cnt[q]++;
-                in[m++] = (ldi_in){.q = (uint32_t)q, .pix = (uint32_t)p, .view = vi, .dl = (float)dl};
+                ldi_raw *sm = &raw[m++];
+                sm->d = (float)dl;
+                sm->r = v->rgb[3 * p];
+                sm->g = v->rgb[3 * p + 1];
+                sm->b = v->rgb[3 * p + 2];
+                v3 nw = v3_make(0, 0, 0);
+                if (v->normal) nw = ldi_norm(v3_make(v->normal[3 * p], v->normal[3 * p + 1], v->normal[3 * p + 2]));
+                if (v3_dot(nw, nw) > 0) {
+                    sm->nx = (float)nw.x;
+                    sm->ny = (float)nw.y;
+                    sm->nz = (float)nw.z;
+                } else {
+                    ldi_src_surface tmp;
+                    const ldi_src_surface *S = ldi_surf_of(v, G, p, &tmp);
+                    sm->nx = S->nw[0];
+                    sm->ny = S->nw[1];
+                    sm->nz = S->nw[2];
+                }
+                sm->view = vi;
+                sm->pix = (uint32_t)p;
+                sm->q = (uint32_t)q;
             }
         }
     }
@@ -603,71 +668,16 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
     return 0;
 }
 
-/* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp. */
-static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
-                                                 ldi_src_surface *tmp)
+/* Scatter pass (the counting sort's second half): each raw sample's key into its pixel's range;
+ * cnt[q] holds q's start on entry and its end on exit. */
+static void ldi_scatter(ldi *L, size_t nin)
 {
-    if (v->surf) return &v->surf[p];
-    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
-    ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, tmp);
-    return tmp;
-}
-
-/* Is LDI pixel q's 4-neighbour (qx + dx, qy + dy) without any input (or outside the image)? off
- * holds the pixels' raw start offsets during the fill. */
-static inline int ldi_empty_near(const ldi *L, int qx, int qy, int dx, int dy)
-{
-    int x = qx + dx, y = qy + dy;
-    if (x < 0 || y < 0 || x >= L->w || y >= L->h) return 1;
-    size_t p = (size_t)y * (size_t)L->w + (size_t)x;
-    return L->off[p + 1] == L->off[p];
-}
-
-/* Fill pass: each landed record's sample (colour, normal, disparity gradient) into its slot; cnt[q]
- * holds q's start on entry and its end on exit, off[q] its start throughout. geo[view] is filled for
- * every view that landed a pixel. The box (ldi_foot_refine) is computed here (boxes != 0), while the
- * input's surface data is read in order anyway, for inputs next to an empty LDI pixel: their samples
- * certainly keep a box, and they are most of those that do; the refine computes the rest. */
-static void ldi_fill(ldi *L, const cam *lcam, const ldi_view *views, size_t nin, int boxes, int edge)
-{
-    const ldi_in *in = L->in;
-    ldi_raw *raw = L->raw;
+    const ldi_raw *raw = L->raw;
     uint32_t *cnt = L->cnt;
-    double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
-    ldi_geo *geo = L->geo;
-    const ldi_geo *G = NULL;
-    int gv = -1;
+    ldi_key *keys = L->keys;
     for (size_t t = 0; t < nin; t++) {
-        const ldi_in *r = &in[t];
-        const ldi_view *v = &views[r->view];
-        if (r->view != gv) { /* records come view by view; the refine pass reuses geo[view] */
-            gv = r->view;
-            geo[gv] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
-                                .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
-                                .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
-            if (edge) geo[gv].Minv = m4_mul(v->c->w2c, lcam->c2w);
-            G = &geo[gv];
-        }
-        size_t p = r->pix;
-        uint32_t slot = cnt[r->q]++;
-        ldi_raw *s = &raw[slot];
-        ((ldi_key *)L->keys)[slot] = (ldi_key){.d = r->dl, .i = slot};
-        s->d = r->dl;
-        s->view = r->view;
-        s->pix = r->pix;
-        s->r = v->rgb[3 * p];
-        s->g = v->rgb[3 * p + 1];
-        s->b = v->rgb[3 * p + 2];
-        ldi_src_surface tmp;
-        const ldi_src_surface *S = ldi_surf_of(v, G, p, &tmp);
-        ldi_surface_grad(G, S, s);
-        int qx = (int)(r->q % (uint32_t)L->w), qy = (int)(r->q / (uint32_t)L->w);
-        s->boxed = 0;
-        if (boxes && (ldi_empty_near(L, qx, qy, -1, 0) || ldi_empty_near(L, qx, qy, 1, 0) || ldi_empty_near(L, qx, qy, 0, -1) ||
-            ldi_empty_near(L, qx, qy, 0, 1))) {
-            ldi_surface_box(G, S, qx, qy, L->box + 4 * (size_t)slot);
-            s->boxed = 1;
-        }
+        uint32_t slot = cnt[raw[t].q]++;
+        keys[slot] = (ldi_key){.d = raw[t].d, .i = (uint32_t)t};
     }
 }
 
@@ -679,13 +689,13 @@ int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e
     if (c->w <= 0 || c->h <= 0 || c->w > CAM_MAX_RES || c->h > CAM_MAX_RES)
         return err_set(e, LDIR_ERANGE, NULL, 0, "ldi_src_surface_compute: resolution %dx%d out of range",
                        c->w, c->h);
-    /* the slopes exactly as ldi_fill's ldi_geo has them */
+    /* the slopes exactly as ldi_land_all's ldi_geo has them */
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     double slope_x = slant / c->fx, slope_y = slant / c->fy;
     for (int j = 0; j < c->h; j++)
         for (int i = 0; i < c->w; i++) {
             size_t p = (size_t)j * (size_t)c->w + (size_t)i;
-            int ok, rc = ldi_pixel_valid(v, 0, i, j, &ok, e);
+            int ok = 0, rc = ldi_pixel_valid(v, 0, i, j, &ok, e);
             if (rc) return rc;
             if (ok) ldi_surface_src(v, i, j, v->depth[p], slope_x, slope_y, &out[p]);
             else memset(&out[p], 0, sizeof out[p]);
@@ -707,7 +717,9 @@ static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw 
     double xl, yl;
     if (!ldi_cam_px(lc, PL, &xl, &yl)) return 0;
     double ccx = qx + 0.5, ccy = qy + 0.5;
-    double dd = 1.0 / PL.z + r->gx * (ccx - xl) + r->gy * (ccy - yl);
+    double gx, gy; /* the input's own tangent plane (its cell's normal N) */
+    ldi_plane_grad(G->ifx, G->ify, PL, ldi_mdir(&G->M, v3_make(S->N[0], S->N[1], S->N[2])), &gx, &gy);
+    double dd = 1.0 / PL.z + gx * (ccx - xl) + gy * (ccy - yl);
     if (!(dd > 0)) return 0; /* the plane does not meet the centre ray in front (also NaN) */
     double dc = 1.0 / dd;
     if (!(fabs(dc - PL.z) <= LDI_EDGE_DEPTH_REL * PL.z)) return 0; /* grazing: no good estimate */
@@ -734,6 +746,7 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
                             const ldi_view *views, int qx, int qy)
 {
     const ldi_raw *raw = L->raw;
+    const double ifx = 1.0 / L->c.fx, ify = 1.0 / L->c.fy;
     ldi_sort(ks, k, raw);
 #define s(t) raw[ks[t].i]
     int layers = 0;
@@ -741,11 +754,11 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
     while (i < k) {
         /* running means in double: a cluster can average many inputs */
         double sd = s(i).d, sr = s(i).r, sg = s(i).g, sb = s(i).b, cnt = 1;
-        double nx = s(i).nx, ny = s(i).ny, nz = s(i).nz, gx = s(i).gx, gy = s(i).gy;
+        double nx = s(i).nx, ny = s(i).ny, nz = s(i).nz;
         size_t j = i + 1;
         while (j < k && merge_rel >= 0 && fabs(s(j).d - sd / cnt) <= merge_rel * (sd / cnt)) {
             sd += s(j).d; sr += s(j).r; sg += s(j).g; sb += s(j).b; cnt += 1;
-            nx += s(j).nx; ny += s(j).ny; nz += s(j).nz; gx += s(j).gx; gy += s(j).gy;
+            nx += s(j).nx; ny += s(j).ny; nz += s(j).nz;
             j++;
         }
         /* occlusion edges: a layer in front that does not cover the centre yields to one behind
@@ -775,8 +788,15 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
         L->nrm[3 * o + 2] = (float)nm.z;
         float *fo = L->foot + LDI_FOOT_N * o; /* ldi.h: half-extents, gradient, centre offset */
         fo[0] = fo[1] = 0.5f;             /* the box: ldi_foot_refine */
-        fo[2] = (float)(gx / cnt);
-        fo[3] = (float)(gy / cnt);
+        /* the disparity gradient of the layer's plane: through its point (the pixel centre's
+         * ray at its depth) with its normal, once per layer instead of once per input (the
+         * inputs' surface data was a fifth of a build in cache misses) */
+        double gx, gy;
+        v3 PL = v3_make((qx + 0.5 - L->c.cx) * ifx * d, (qy + 0.5 - L->c.cy) * ify * d, d);
+        ldi_plane_grad(ifx, ify, PL, ldi_mdir(&L->c.w2c, v3_make(L->nrm[3 * o], L->nrm[3 * o + 1], L->nrm[3 * o + 2])),
+                       &gx, &gy);
+        fo[2] = (float)gx;
+        fo[3] = (float)gy;
         fo[4] = fo[5] = 0.0f;
         L->mref[2 * o] = (uint32_t)(ks + i - (ldi_key *)L->keys); /* its inputs (keys), for the box */
         L->mref[2 * o + 1] = (uint32_t)(j - i);
@@ -816,12 +836,12 @@ static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, flo
  * Only samples next to an empty LDI pixel (a crack in the LDI, or the surface's edge) keep the
  * larger extent that bridges the crack. This keeps most samples on the 1-pixel fast path, and it
  * is why the boxes are computed here and only for those samples (ldi_surface_box; the 4 corner
- * projections were ~40 % of a build when every input paid for them): a kept box is the mean of its
- * inputs' boxes, summed in their merged (sorted) order. Footprint sides are averaged like the point
- * they belong to: the union (max) is the safe bound for coverage but puts a merged silhouette at
- * its outermost input; measured on the mannequin orbit (docs/render.md) the mean gives +0.2 dB and
- * fewer wrong-surface pixels for 0.013 % more holes. The same neighbour lookups give the colour
- * gradients (cgrad, when allocated). */
+ * projections were ~40 % of a build when every input paid for them). A kept box is the mean of the
+ * boxes of its first LDI_BOX_INPUTS inputs in merged (depth) order. Footprint sides are averaged
+ * like the point they belong to: the union (max) is the safe bound for coverage but puts a merged
+ * silhouette at its outermost input; measured on the mannequin orbit (docs/render.md) the mean
+ * gives +0.2 dB and fewer wrong-surface pixels for 0.013 % more holes. The same neighbour lookups
+ * give the colour gradients (cgrad, when allocated). */
 static void ldi_foot_refine(ldi *L, const ldi_view *views)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
@@ -844,18 +864,14 @@ static void ldi_foot_refine(ldi *L, const ldi_view *views)
                 if (tx && ty) continue; /* the 1-pixel box ldi_merge_pixel left */
                 double xlo = 0, xhi = 0, ylo = 0, yhi = 0;
                 uint32_t r0 = L->mref[2 * (size_t)k], nr = L->mref[2 * (size_t)k + 1];
+                if (nr > LDI_BOX_INPUTS) nr = LDI_BOX_INPUTS;
                 for (uint32_t t = r0; t < r0 + nr; t++) {
-                    uint32_t ri = ((const ldi_key *)L->keys)[t].i;
-                    const ldi_raw *in = &raw[ri];
+                    const ldi_raw *in = &raw[((const ldi_key *)L->keys)[t].i];
+                    const ldi_view *v = &views[in->view];
+                    const ldi_geo *G = &geo[in->view];
+                    ldi_src_surface tmp;
                     float side[4];
-                    if (in->boxed) {
-                        memcpy(side, L->box + 4 * (size_t)ri, sizeof side);
-                    } else {
-                        const ldi_view *v = &views[in->view];
-                        const ldi_geo *G = &geo[in->view];
-                        ldi_src_surface tmp;
-                        ldi_surface_box(G, ldi_surf_of(v, G, in->pix, &tmp), x, y, side);
-                    }
+                    ldi_surface_box(G, ldi_surf_of(v, G, in->pix, &tmp), x, y, side);
                     xlo += side[0];
                     xhi += side[1];
                     ylo += side[2];
@@ -921,7 +937,10 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %dx%d offsets", L->w, L->h);
             goto cleanup;
         }
-        if (ldi_grow(&L->in, &L->cap_in, nin_max, sizeof(ldi_in))) {
+        /* the raw samples (at most one per input pixel) and the per-view geometry, which the
+         * landing pass writes */
+        if (ldi_grow(&L->raw, &L->cap_raw, nin_max, sizeof(ldi_raw)) ||
+            ldi_grow(&L->geo, &L->cap_geo, (size_t)n, sizeof(ldi_geo))) {
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu input pixels", nin_max);
             goto cleanup;
         }
@@ -947,8 +966,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     {
         void *d = L->depth, *di = L->disp, *c3 = L->rgb, *n3 = L->nrm, *fn = L->foot;
         size_t c1 = L->cap_n, c2 = L->cap_n, c3n = L->cap_n, c4 = L->cap_n, c5 = L->cap_n;
-        int bad = ldi_grow(&L->raw, &L->cap_raw, total, sizeof(ldi_raw));
-        if (!bad) bad = ldi_grow(&d, &c1, total, sizeof(float));
+        int bad = ldi_grow(&d, &c1, total, sizeof(float));
         L->depth = d;
         if (!bad) bad = ldi_grow(&di, &c2, c1, sizeof(float));
         L->disp = di;
@@ -964,19 +982,15 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         }
         L->cap_n = c1;
     }
-    /* per-view geometry (fill, refine) and per-sample input ranges (merge, refine) */
-    if (ldi_grow(&L->geo, &L->cap_geo, (size_t)n, sizeof(ldi_geo)) ||
-        ldi_grow((void **)&L->mref, &L->cap_mref, 2 * total, sizeof(uint32_t)) ||
-        ldi_grow(&L->keys, &L->cap_keys, total, sizeof(ldi_key)) ||
-        ldi_grow((void **)&L->box, &L->cap_box, 4 * total, sizeof(float))) {
-        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %d views' geometry", n);
+    /* per-sample input ranges (merge, refine) and keys */
+    if (ldi_grow((void **)&L->mref, &L->cap_mref, 2 * total, sizeof(uint32_t)) ||
+        ldi_grow(&L->keys, &L->cap_keys, total, sizeof(ldi_key))) {
+        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu samples' keys", total);
         goto cleanup;
     }
-    /* pass 2: fill from the landed records (validated in pass 1); off holds the starts until the
-     * merge pass rewrites it */
-    memcpy(L->off, L->cnt, (np + 1) * sizeof *L->off);
-    ldi_fill(L, lcam, views, nin, !(o && o->boxes_in_refine), o && o->edge_cover);
-    /* pass 3: per pixel sort, merge and cap into the final arrays; after the fill cnt[p] is p's
+    /* pass 2: scatter the keys (the samples were validated in pass 1) */
+    ldi_scatter(L, nin);
+    /* pass 3: per pixel sort, merge and cap into the final arrays; after the scatter cnt[p] is p's
      * end, so p's raw samples are cnt[p - 1] .. cnt[p] - 1 */
     {
         void *sp = L->span;
@@ -988,13 +1002,18 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         }
     }
     L->n = 0;
-    uint32_t start = 0;
+    uint32_t start = 0, pf = 0;
+    const ldi_key *keys = L->keys;
+    const ldi_raw *raw = L->raw;
     for (int y = 0; y < L->h; y++) {
         int32_t lo = L->w, hi = -1; /* the row's first and last non-empty pixel */
         for (int x = 0; x < L->w; x++) {
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             uint32_t end = L->cnt[p];
             L->off[p] = (uint32_t)L->n;
+            /* the merge gathers the samples in key order, which is not memory order: ask for
+             * them LDI_MERGE_PREFETCH keys ahead */
+            for (; pf < total && pf < end + LDI_MERGE_PREFETCH; pf++) __builtin_prefetch(&raw[keys[pf].i]);
             if (end > start) {
                 ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
                                 o && o->edge_cover ? views : NULL, x, y);

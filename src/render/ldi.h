@@ -49,11 +49,15 @@
  *   reaches at least 1/2 from the centre (the LDI pixel itself, as the point warp) and at most
  *   LDI_FOOT_MAX_HALF, so ex >= 1/2 and |ox| <= ex - 1/2 (oy likewise). ex = 1/2, ox = 0 is the
  *   LDI pixel (the 1-pixel fast path).
- * - gx, gy: the disparity gradient of the cell's plane per LDI pixel (disparity is affine on a
- *   plane), so parallax is part of the warp's Jacobian.
- * - Merged samples average the sides of their inputs' boxes (as depth and colour); a sample whose
- *   two LDI neighbours along an axis hold its surface gets ex = 1/2, ox = 0 on that axis (its LDI
- *   cell tiles with theirs): only samples next to an empty LDI pixel keep a larger box.
+ * - gx, gy: the disparity gradient per LDI pixel (disparity is affine on a plane) of the layer's
+ *   tangent plane: through its point (its LDI pixel centre's ray at its depth) with its normal
+ *   nrm, so parallax is part of the warp's Jacobian. One per layer, from the merged normal (until
+ *   session 5 the mean of the inputs' cell-plane gradients: the same pictures, and the inputs'
+ *   surface data was a fifth of a build in cache misses).
+ * - Merged samples average the sides of the boxes of their first LDI_BOX_INPUTS inputs in depth
+ *   order (as depth and colour are averaged); a sample whose two LDI neighbours along an axis hold
+ *   its surface gets ex = 1/2, ox = 0 on that axis (its LDI cell tiles with theirs): only samples
+ *   next to an empty LDI pixel keep a larger box.
 
  * Colour gradients (color_grad; render/recon.h, RECON_BLEND): cgrad[6k .. 6k + 5] = d(r, g, b)/dx
  * and d(r, g, b)/dy of sample k per LDI pixel, from its LDI neighbours on its surface: along each
@@ -109,6 +113,12 @@
 /* Bound on each side of a footprint box in LDI pixels (a source pixel magnified 8x); render caps
  * footprints again. */
 #define LDI_FOOT_MAX_HALF 4.0
+/* A merged sample's box is the mean of the boxes of this many of its inputs, the nearest first. Every
+ * input's box is two dozen flops and two cache misses on its surface data, and an LDI sample merges
+ * about 7 inputs on the mannequin orbit; the mean of two measured the same as the mean of all
+ * (orbit: holes 0.089 % against 0.088 %, PSNR 26.27 against 26.28 dB, wrong surface 0.80 % against
+ * 0.81 %; one input: 0.095 % holes) for a fifth off the LDI build (docs/render.md). */
+#define LDI_BOX_INPUTS 2
 /* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
 #define LDI_FOOT_N 6
 /* Occlusion edges (edge_cover): an input covers its LDI pixel's centre when the centre ray meets
@@ -168,8 +178,6 @@ typedef struct ldi_opts {
     int max_layers;   /* 0 = LDI_MAX_LAYERS; at most LDI_MAX_LAYERS_LIMIT */
     int cull_back;    /* 1: back-face cull against eye (below) */
     double eye[3];    /* world point the cull tests against (the LDI camera's centre, usually) */
-    int boxes_in_refine; /* for tests: 1 = compute every kept footprint box in the refine pass
-                            instead of most of them in the fill (the same bits either way) */
     int color_grad;   /* 1: also fill ldi.cgrad (below: the blend kernel's colour gradients) */
     int edge_cover;   /* 1: at occlusion edges a layer yields to one behind that covers the pixel
                          centre (above, "Occlusion edges") */
@@ -207,11 +215,9 @@ typedef struct ldi {
     /* Kept across builds (ldi.c; grow only, released by ldi_free): capacities in elements. */
     size_t cap_px;   /* off and cnt hold cap_px entries */
     size_t cap_n;    /* depth, disp, rgb, nrm, foot hold cap_n samples */
-    size_t cap_in;   /* landed-input records */
-    size_t cap_raw;  /* unmerged samples */
+    size_t cap_raw;  /* unmerged samples (one per input pixel of the views) */
     size_t cap_rows; /* span holds 2 * cap_rows */
     uint32_t *cnt;   /* per-pixel counts, then cursors */
-    void *in;        /* landed inputs (private layout) */
     void *raw;       /* unmerged samples (private layout) */
     size_t cap_geo;  /* per-view geometry records */
     void *geo;       /* per-view geometry (private layout) */
@@ -219,8 +225,6 @@ typedef struct ldi {
     uint32_t *mref;  /* per sample: its merged inputs, first key and count */
     size_t cap_keys; /* sort keys */
     void *keys;      /* one per unmerged sample (private layout) */
-    size_t cap_box;  /* floats in box */
-    float *box;      /* 4 per unmerged sample: footprint box sides computed by the fill */
     size_t cap_cg;   /* samples cgrad holds (kept when a build has no color_grad) */
     float *cg_buf;   /* cgrad's storage */
     size_t cap_colx; /* doubles in colx */

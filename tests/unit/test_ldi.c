@@ -529,11 +529,6 @@ static void test_src_surface_same_bits(void **st)
         assert_int_equal(ldi_build(&L1, &lc, w, 3, &o, &e), 0);
         assert_true(L0.n > 100); /* the views do land */
         assert_same_ldi(&L0, &L1);
-        /* the boxes the fill computes next to empty LDI pixels are the ones the refine computes */
-        ldi_opts r = o;
-        r.boxes_in_refine = 1;
-        assert_int_equal(ldi_build(&L1, &lc, w, 3, &r, &e), 0);
-        assert_same_ldi(&L0, &L1);
         size_t kept = 0; /* and some boxes are kept (the check compares real boxes) */
         for (size_t k = 0; k < L0.n; k++) kept += L0.foot[LDI_FOOT_N * k] > 0.5f || L0.foot[LDI_FOOT_N * k + 1] > 0.5f;
         assert_true(kept > 10);
