@@ -570,6 +570,30 @@ int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
     return l * cdiff + k->r < -LDI_CONE_MARGIN * (l + k->r);
 }
 
+/* Eq. 3.4's T = C_L C_i^-1 for the LDI camera lc and view camera c, each C = K4 w2c with
+ * K4 = [[fx, 0, cx, 0], [0, fy, cy, 0], [0, 0, 1, 0], [0, 0, 0, 1]] (cam_proj_matrix): C_i^-1 =
+ * c2w K4^-1, so T = K4_L M K4_i^-1 with M = w2c_L c2w_i, the source -> LDI rigid motion the
+ * footprints use anyway (ldi_geo.M). Written out, a row and a column operation instead of a
+ * general 4x4 inverse and two products per view: the per-view setup of ~1300 patches was ~3 % of
+ * a frame. c's focal lengths are nonzero (checked by the caller). */
+static void ldi_warp_matrix(const cam *lc, const cam *c, const m4 *M, m4 *T)
+{
+    m4 A; /* K4_L M */
+    for (int j = 0; j < 4; j++) {
+        A.m[0][j] = lc->fx * M->m[0][j] + lc->cx * M->m[2][j];
+        A.m[1][j] = lc->fy * M->m[1][j] + lc->cy * M->m[2][j];
+        A.m[2][j] = M->m[2][j];
+        A.m[3][j] = M->m[3][j];
+    }
+    const double ifx = 1.0 / c->fx, ify = 1.0 / c->fy;
+    for (int i = 0; i < 4; i++) { /* A K4_i^-1 */
+        T->m[i][0] = A.m[i][0] * ifx;
+        T->m[i][1] = A.m[i][1] * ify;
+        T->m[i][2] = A.m[i][2] - A.m[i][0] * c->cx * ifx - A.m[i][1] * c->cy * ify;
+        T->m[i][3] = A.m[i][3];
+    }
+}
+
 /* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp. */
 static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
                                                  ldi_src_surface *tmp)
@@ -589,7 +613,6 @@ static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_ge
 static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
                         size_t *nin, ldir_err *e)
 {
-    m4 CL = cam_proj_matrix(lcam);
     ldi_raw *raw = L->raw;
     ldi_geo *geo = L->geo;
     uint32_t *cnt = L->cnt;
@@ -599,10 +622,8 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
         const ldi_view *v = &views[vi];
         int r[4] = {0, 0, 0, 0}, rc = ldi_view_rect(v, vi, r, e);
         if (rc) return rc;
-        m4 Ci = cam_proj_matrix(v->c), Cinv;
-        if (m4_inverse(Ci, &Cinv))
+        if (!(v->c->fx != 0 && v->c->fy != 0 && isfinite(1.0 / v->c->fx) && isfinite(1.0 / v->c->fy)))
             return err_set(e, LDIR_EDEGENERATE, NULL, 0, "ldi_build: view %d: singular camera", vi);
-        m4 T = m4_mul(CL, Cinv); /* eq. 3.4: T = C_L * C_i^-1 */
         const int cull = o && o->cull_back && v->normal;
         if (cull && v->cone && ldi_cone_back(v->cone, v->c, o->eye)) { /* the whole view faces away */
             L->stats.in_valid += v->cone->nvalid;
@@ -614,6 +635,8 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                             .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
         if (o && o->edge_cover) geo[vi].Minv = m4_mul(v->c->w2c, lcam->c2w);
         const ldi_geo *G = &geo[vi];
+        m4 T;
+        ldi_warp_matrix(lcam, v->c, &G->M, &T);
         const v3 E = ldi_mpoint(&v->c->w2c, v3_make(o ? o->eye[0] : 0, o ? o->eye[1] : 0,
                                                     o ? o->eye[2] : 0));
         /* the cull's rays per column and row, so no pixel divides (the same doubles as dividing
@@ -781,8 +804,8 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
         L->rgb[3 * o] = (float)(sr / cnt);
         L->rgb[3 * o + 1] = (float)(sg / cnt);
         L->rgb[3 * o + 2] = (float)(sb / cnt);
-        v3 nm = v3_norm(v3_make(nx, ny, nz)); /* opposite normals cancel to 0: keep the nearest's */
-        if (!(v3_len(nm) > 0)) nm = v3_make(s(i).nx, s(i).ny, s(i).nz);
+        v3 nm = ldi_norm(v3_make(nx, ny, nz)); /* opposite normals cancel to 0: keep the nearest's */
+        if (!(v3_dot(nm, nm) > 0)) nm = v3_make(s(i).nx, s(i).ny, s(i).nz);
         L->nrm[3 * o] = (float)nm.x;
         L->nrm[3 * o + 1] = (float)nm.y;
         L->nrm[3 * o + 2] = (float)nm.z;
