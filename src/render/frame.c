@@ -161,8 +161,9 @@ static int frame_covers(frame_renderer *r, const cam *kc, const frame_ref *W, in
     return 0;
 }
 
-/* Start a run at frame s (frame.h step 2): its key is the last frame m >= s such that the LDI at
- * m's camera draws every frame s..m; frames s..m are then assigned (scan_j = m). Looking ahead
+/* Start a run at frame s (frame.h step 2): its key is the last frame m in s..s +
+ * FRAME_LOOKAHEAD_MAX such that the LDI at m's camera draws every frame s..m; frames s..m are then
+ * assigned (scan_j = m). Looking ahead
  * centres the key in its run, so a run spans up to twice the thresholds while every frame stays
  * within them of its LDI camera: at 3 degrees a frame and 5 degrees, runs of 3 frames instead of 2.
  * Only cameras and selections are computed here. */
@@ -171,7 +172,7 @@ static int frame_run_start(frame_renderer *r, long s, ldir_err *e)
     long m = s;
     cam cm; /* the key's camera */
     if (frame_camera(r, s, &cm, e)) return e ? e->code : 1;
-    for (long j = s + 1; j < r->path->nframes && r->o.regen_angle_deg >= 0.0; j++) {
+    for (long j = s + 1; j < r->path->nframes && j - s <= FRAME_LOOKAHEAD_MAX && r->o.regen_angle_deg >= 0.0; j++) {
         cam cj, ci;
         if (frame_camera(r, j, &cj, e)) return e ? e->code : 1;
         int ok = 1;

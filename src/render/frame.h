@@ -22,9 +22,10 @@
  *     defined by scanning the path from frame 0. The LDI of key frame m "covers" frame j when j's
  *     camera is within the thresholds of m's (frame_moved) and j's reference list equals m's
  *     (adaptive mode: j's own patch list is a subset of the set of m's LDI, see step 3). A run
- *     starts at frame s; its key m is the last frame >= s whose LDI covers every frame s..m
- *     (looking ahead: the key sits in the middle of its run, so runs are up to twice as long while
- *     every frame stays within the thresholds of its LDI camera); frames after m stay in the run
+ *     starts at frame s; its key m is the last frame in s..s + FRAME_LOOKAHEAD_MAX whose LDI
+ *     covers every frame s..m (looking ahead: the key sits in the middle of its run, so runs are up
+ *     to twice as long while every frame stays within the thresholds of its LDI camera; the bound
+ *     keeps finding a key linear in the path on slow paths); frames after m stay in the run
  *     while m's LDI covers them; the first one it does not cover starts the next run. key(k) may
  *     come after k. It depends only on the path and the dataset, never on which frames were
  *     rendered before, so any frame range gives the same pixels as the whole path. (The scan
@@ -79,6 +80,12 @@ enum { FRAME_SPARSE = 0, FRAME_DENSE = 1, FRAME_SPLAT = 2, FRAME_ADAPTIVE = 3, F
  * holes open, while an orbit at 3 degrees per frame rebuilds only every other frame. */
 #define FRAME_REGEN_ANGLE_DEG 5.0
 #define FRAME_REGEN_DIST_RATIO 1.05
+/* How far the schedule looks ahead for a run's key (frames after its first). Trying key m costs a
+ * "covers" test of every frame s..m, so without a bound a slow camera (a run of thousands of
+ * frames) made finding one key quadratic: 3000 frames over 6 degrees took 3.5 s before frame 0.
+ * At 32 a key is at most 32 frames into its run, which then goes on while the key covers the
+ * frames; a path at 3 degrees a frame (runs of 3) never reaches it. */
+#define FRAME_LOOKAHEAD_MAX 32
 /* LDI guard band: width / FRAME_GUARD_DIV pixels on every side (at least FRAME_GUARD_MIN). */
 #define FRAME_GUARD_DIV 8
 #define FRAME_GUARD_MIN 4

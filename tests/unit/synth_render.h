@@ -16,14 +16,15 @@
 
 typedef int (*synth_covers_fn)(long m, long i, const void *ctx);
 
-/* key[0..n-1] by the definition: a run starts at s; its key m is the last frame >= s whose LDI
- * covers every frame s..m; frames after m stay while m covers them. Returns the longest run. */
+/* key[0..n-1] by the definition: a run starts at s; its key m is the last frame in
+ * s..s + FRAME_LOOKAHEAD_MAX whose LDI covers every frame s..m; frames after m stay while m covers
+ * them. Returns the longest run. */
 static inline long synth_schedule_keys(long n, synth_covers_fn covers, const void *ctx, long *key)
 {
     long s = 0, longest = 0;
     while (s < n) {
         long m = s;
-        for (long j = s + 1; j < n; j++) {
+        for (long j = s + 1; j < n && j - s <= FRAME_LOOKAHEAD_MAX; j++) {
             int ok = 1;
             for (long i = s; i <= j && ok; i++) ok = covers(j, i, ctx);
             if (!ok) break;

@@ -252,6 +252,35 @@ static void test_schedule_definition(void **st)
     path_free(&p);
 }
 
+/* A slow camera (a run far longer than FRAME_LOOKAHEAD_MAX): the key is the bound's frame and the
+ * run then goes on to the path's end, by the definition and by frame_key, in order and backwards
+ * (before the bound, finding a key was quadratic in the run: seconds before frame 0). */
+static void test_schedule_slow_path(void **st)
+{
+    (void)st;
+    campath p;
+    enum { N = 3 * FRAME_LOOKAHEAD_MAX };
+    load_path(&p, "res 40 30\nfov 30\norbit radius 3.2 height 0.5 from 10 step 0.01 frames 96\n");
+    assert_int_equal(p.nframes, N);
+    frame_opts o = {.mode = FRAME_SPARSE};
+    ldir_err e = {0};
+    frame_renderer r;
+    assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
+    static frame_ref refs[N][SCHED_REFS];
+    int n[N];
+    cam cs[N];
+    long key[N];
+    for (long k = 0; k < N; k++) {
+        assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
+        assert_int_equal(frame_refs(&r, &cs[k], refs[k], SCHED_REFS, &n[k], &e), 0);
+    }
+    const schedule_ctx sc = {&r, v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0), cs, refs, n};
+    assert_int_equal(synth_schedule_keys(N, schedule_covers, &sc, key), N); /* one run */
+    for (long k = 0; k < N; k++) assert_int_equal(key[k], FRAME_LOOKAHEAD_MAX);
+    synth_check_keys(&r, &ds, &p, &o, key, N);
+    path_free(&p);
+}
+
 static void test_moved(void **st)
 {
     (void)st;
@@ -364,7 +393,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_schedule_pure), cmocka_unit_test(test_key_runs),
-        cmocka_unit_test(test_schedule_definition),
+        cmocka_unit_test(test_schedule_definition), cmocka_unit_test(test_schedule_slow_path),
         cmocka_unit_test(test_moved),         cmocka_unit_test(test_dense_reproduces_view),
         cmocka_unit_test(test_init_errors),
     };
