@@ -365,47 +365,44 @@ static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, 
     }
 }
 
-/* A raw sample's sort key: its depth and its index in raw. Sorting these 8-byte keys instead of
- * the 48-byte samples moves a sixth of the bytes; the order is the one a stable sort of the samples
- * by (d, r, g, b) gives (equal keys keep the input order), so the merged sums are the same. */
-typedef struct ldi_key {
-    float d;
-    uint32_t i;
-} ldi_key;
+/* A raw sample's sort key: its depth's bits above its index in raw. A positive float's bits order
+ * like its value (every landed depth is > 0 and finite, ldi_land), so one integer compare orders
+ * keys by (depth, input index). Sorting these 8-byte keys instead of the 44-byte samples moves a
+ * fifth of the bytes; the order is the one a stable sort of the samples by (d, r, g, b) gives
+ * (equal depths are ordered by colour afterwards, ldi_key_cmp3), so the merged sums are the
+ * same. */
+typedef uint64_t ldi_key;
+
+static inline ldi_key ldi_key_make(float d, uint32_t i)
+{
+    uint32_t b;
+    memcpy(&b, &d, sizeof b);
+    return (uint64_t)b << 32 | i;
+}
+
+static inline uint32_t ldi_key_i(ldi_key k) { return (uint32_t)k; }
 
 /* The sort's order: depth, then colour, then input order. */
-static inline int ldi_key_cmp3(const ldi_key *x, const ldi_key *y, const ldi_raw *raw)
+static inline int ldi_key_cmp3(ldi_key x, ldi_key y, const ldi_raw *raw)
 {
-    if (x->d < y->d) return -1;
-    if (x->d > y->d) return 1;
+    if (x >> 32 != y >> 32) return x < y ? -1 : 1;
     /* equal depths: order by colour so the result does not depend on the sort's whims */
-    const ldi_raw *a = &raw[x->i], *b = &raw[y->i];
+    const ldi_raw *a = &raw[ldi_key_i(x)], *b = &raw[ldi_key_i(y)];
     if (a->r != b->r) return a->r < b->r ? -1 : 1;
     if (a->g != b->g) return a->g < b->g ? -1 : 1;
     if (a->b != b->b) return a->b < b->b ? -1 : 1;
-    return (x->i > y->i) - (x->i < y->i);
-}
-
-/* The order of keys with different depths, as one integer compare: a positive float's bits order
- * like its value (every landed depth is > 0 and finite, ldi_land), and the input index breaks
- * ties as ldi_key_cmp3 finally does. */
-static inline uint64_t ldi_key_u(ldi_key k)
-{
-    uint32_t b;
-    memcpy(&b, &k.d, sizeof b);
-    return (uint64_t)b << 32 | k.i;
+    return (x > y) - (x < y);
 }
 
 /* Sift s[r] down the max-heap s[0 .. n - 1] (ldi_sort). */
 static void ldi_sift(ldi_key *s, size_t r, size_t n)
 {
     ldi_key t = s[r];
-    uint64_t tu = ldi_key_u(t);
     for (;;) {
         size_t c = 2 * r + 1;
         if (c >= n) break;
-        if (c + 1 < n && ldi_key_u(s[c + 1]) > ldi_key_u(s[c])) c++;
-        if (ldi_key_u(s[c]) <= tu) break;
+        if (c + 1 < n && s[c + 1] > s[c]) c++;
+        if (s[c] <= t) break;
         s[r] = s[c];
         r = c;
     }
@@ -418,6 +415,7 @@ static void ldi_sift(ldi_key *s, size_t r, size_t n)
  * colour and input index. */
 static void ldi_sort(ldi_key *s, size_t k, const ldi_raw *raw)
 {
+    int ties = 0; /* may two keys have equal depths? */
     if (k > LDI_INSERTION_SORT_MAX) {
         for (size_t r = k / 2; r-- > 0;) ldi_sift(s, r, k);
         for (size_t n = k; n-- > 1;) {
@@ -426,25 +424,29 @@ static void ldi_sort(ldi_key *s, size_t k, const ldi_raw *raw)
             s[n] = t;
             ldi_sift(s, 0, n);
         }
+        ties = 1;
     } else {
         for (size_t i = 1; i < k; i++) {
             ldi_key t = s[i];
-            uint64_t tu = ldi_key_u(t);
             size_t j = i;
-            while (j > 0 && ldi_key_u(s[j - 1]) > tu) {
+            while (j > 0 && s[j - 1] > t) {
                 s[j] = s[j - 1];
                 j--;
             }
             s[j] = t;
+            /* two keys that end adjacent were neighbours when the later one went in (nothing is
+             * ever removed from between them), so this sees every adjacent equal depth */
+            ties |= (j > 0 && s[j - 1] >> 32 == t >> 32) || (j < i && s[j + 1] >> 32 == t >> 32);
         }
     }
+    if (!ties) return;
     for (size_t a = 0; a + 1 < k;) {
         size_t b = a + 1;
-        while (b < k && s[b].d == s[a].d) b++;
+        while (b < k && s[b] >> 32 == s[a] >> 32) b++;
         for (size_t i = a + 1; i < b; i++) { /* equal depths: colour, then input order */
             ldi_key t = s[i];
             size_t j = i;
-            while (j > a && ldi_key_cmp3(&s[j - 1], &t, raw) > 0) {
+            while (j > a && ldi_key_cmp3(s[j - 1], t, raw) > 0) {
                 s[j] = s[j - 1];
                 j--;
             }
@@ -700,7 +702,7 @@ static void ldi_scatter(ldi *L, size_t nin)
     ldi_key *keys = L->keys;
     for (size_t t = 0; t < nin; t++) {
         uint32_t slot = cnt[raw[t].q]++;
-        keys[slot] = (ldi_key){.d = raw[t].d, .i = (uint32_t)t};
+        keys[slot] = ldi_key_make(raw[t].d, (uint32_t)t);
     }
 }
 
@@ -759,7 +761,7 @@ static int ldi_any_covers(const ldi *L, const ldi_view *views, const ldi_key *ks
 {
     const ldi_raw *raw = L->raw;
     for (size_t t = a; t < b; t++)
-        if (ldi_covers_centre(L, views, &raw[ks[t].i], qx, qy)) return 1;
+        if (ldi_covers_centre(L, views, &raw[ldi_key_i(ks[t])], qx, qy)) return 1;
     return 0;
 }
 
@@ -771,7 +773,7 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
     const ldi_raw *raw = L->raw;
     const double ifx = 1.0 / L->c.fx, ify = 1.0 / L->c.fy;
     ldi_sort(ks, k, raw);
-#define s(t) raw[ks[t].i]
+#define s(t) raw[ldi_key_i(ks[t])]
     int layers = 0;
     size_t i = 0;
     while (i < k) {
@@ -889,7 +891,7 @@ static void ldi_foot_refine(ldi *L, const ldi_view *views)
                 uint32_t r0 = L->mref[2 * (size_t)k], nr = L->mref[2 * (size_t)k + 1];
                 if (nr > LDI_BOX_INPUTS) nr = LDI_BOX_INPUTS;
                 for (uint32_t t = r0; t < r0 + nr; t++) {
-                    const ldi_raw *in = &raw[((const ldi_key *)L->keys)[t].i];
+                    const ldi_raw *in = &raw[ldi_key_i(((const ldi_key *)L->keys)[t])];
                     const ldi_view *v = &views[in->view];
                     const ldi_geo *G = &geo[in->view];
                     ldi_src_surface tmp;
@@ -1036,7 +1038,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             L->off[p] = (uint32_t)L->n;
             /* the merge gathers the samples in key order, which is not memory order: ask for
              * them LDI_MERGE_PREFETCH keys ahead */
-            for (; pf < total && pf < end + LDI_MERGE_PREFETCH; pf++) __builtin_prefetch(&raw[keys[pf].i]);
+            for (; pf < total && pf < end + LDI_MERGE_PREFETCH; pf++) __builtin_prefetch(&raw[ldi_key_i(keys[pf])]);
             if (end > start) {
                 ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
                                 o && o->edge_cover ? views : NULL, x, y);
