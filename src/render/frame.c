@@ -239,11 +239,10 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
         st->culled = as.culled;
     }
     double t1 = now_seconds();
-    size_t nn = (size_t)(n > 0 ? n : 1);
-    ldi_view *views = ldir_calloc(nn, sizeof *views);
-    cam *pcams = ldir_calloc(nn, sizeof *pcams);
+    /* the renderer's own arrays (n <= maxrefs): every entry used below is assigned first */
+    ldi_view *views = r->bviews;
+    cam *pcams = r->bpcams;
     int rc = 0;
-    if (!views || !pcams) rc = err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory building the LDI");
     cache_epoch(&r->cache); /* this reference set stays resident until the LDI is built */
     for (int i = 0; i < n && !rc; i++) {
         const frame_ref *f = &r->tmp_refs[i];
@@ -293,8 +292,6 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
     lo.eye[1] = kc.c2w.m[1][3];
     lo.eye[2] = kc.c2w.m[2][3];
     if (!rc) rc = ldi_build(&r->L, &lc, views, n, &lo, e);
-    ldir_free(views);
-    ldir_free(pcams);
     double t3 = now_seconds();
     r->ldi_key = rc ? -1 : key;
     r->ldi_nrefs = rc ? 0 : n;
@@ -433,6 +430,8 @@ void frame_free(frame_renderer *r)
     ldir_free(r->scan_refs);
     ldir_free(r->tmp_refs);
     ldir_free(r->cand_refs);
+    ldir_free(r->bviews);
+    ldir_free(r->bpcams);
     ldir_free(r->pids);
     for (int i = 0; i < FRAME_MEMO; i++) {
         ldir_free(r->memo[i].refs);
@@ -508,7 +507,10 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     r->scan_refs = ldir_calloc((size_t)r->maxrefs, sizeof *r->scan_refs);
     r->tmp_refs = ldir_calloc((size_t)r->maxrefs, sizeof *r->tmp_refs);
     r->cand_refs = ldir_calloc((size_t)r->maxrefs, sizeof *r->cand_refs);
-    if (!r->scan_refs || !r->tmp_refs || !r->cand_refs || (r->o.mode == FRAME_ADAPTIVE && !r->pids)) {
+    r->bviews = ldir_calloc((size_t)r->maxrefs, sizeof *r->bviews);
+    r->bpcams = ldir_calloc((size_t)r->maxrefs, sizeof *r->bpcams);
+    if (!r->scan_refs || !r->tmp_refs || !r->cand_refs || !r->bviews || !r->bpcams ||
+        (r->o.mode == FRAME_ADAPTIVE && !r->pids)) {
         frame_free(r);
         return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory setting up the renderer");
     }

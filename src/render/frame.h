@@ -176,6 +176,9 @@ typedef struct frame_renderer {
     cache cache;
     frame_ref *tmp_refs;   /* [maxrefs] scratch */
     frame_ref *cand_refs;  /* [maxrefs] scratch: a candidate key's set */
+    ldi_view *bviews;      /* [maxrefs] scratch: an LDI build's views (allocated once: a fresh
+                              zeroed half megabyte per build was ~2 % of a frame) */
+    cam *bpcams;           /* [maxrefs] scratch: their patch cameras */
     const adaptive_set *ad; /* FRAME_ADAPTIVE: o.adaptive or &own_ad */
     adaptive_set own_ad;
     uint32_t *pids;        /* [npatch] scratch for adaptive_select */
