@@ -28,7 +28,7 @@
  *     cache_patch_surf(&c, pid, &lv, &sf, &e);  lv.surf = sf;
  * (Not offered for whole views: measured slower for sparse and splat, frame.c.)
  * The first call after a load computes it (ldi_src_surface_compute) and counts its bytes
- * (sizeof(ldi_src_surface) = 160 a pixel) in the entry; later calls return the same array as long
+ * (sizeof(ldi_src_surface) = 64 a pixel) in the entry; later calls return the same array as long
  * as lv's camera and arrays are the ones it was computed for (else it is recomputed). It lives and
  * dies with the entry's pixels, and is valid under the same pinning rule. LDIR_EUSAGE if the entry
  * was not asked for in this epoch or lv is not made from it; the errors of ldi_src_surface_compute.

@@ -259,18 +259,30 @@ static double ldi_clampd(double x, double lim)
 }
 
 /* One side of a footprint box, measured from the LDI pixel centre: at least the LDI cell's half
- * (the point warp's pixel), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. */
+ * (the point warp's pixel), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. A side within
+ * LDI_FOOT_SIDE_SNAP of the half is the half: the surface data's float storage (ldi.h) moves an
+ * exact half pixel (a frontal cell in its own camera) by ~1e-7, which must not turn the LDI pixel
+ * into a box a hair larger (the kernels' 1-pixel fast paths test for exactly 1/2). */
+#define LDI_FOOT_SIDE_SNAP 1e-4
 static float ldi_side(double x)
 {
-    return (float)ldi_fmin(ldi_fmax(0.5, x), LDI_FOOT_MAX_HALF);
+    if (!(x > 0.5 + LDI_FOOT_SIDE_SNAP)) return 0.5f; /* also NaN */
+    return (float)ldi_fmin(x, LDI_FOOT_MAX_HALF);
 }
+
+/* What ldi_surface_src computes, in double: the point, the cell's normal N (camera space), the
+ * sample's world normal nw (the view's normal where given, else N in world) and the corners. */
+typedef struct ldi_src_full {
+    v3 P, N, nw;
+    v3 q[4];
+} ldi_src_full;
 
 /* The LDI-independent half of input pixel (i, j)'s normal and footprint at depth d (ldi.h,
  * "Per-sample surface data"; ldi_src_surface): its point, the cell's edges toward its source
  * neighbours, the normal from them, and the cell's corners. slope_x, slope_y: LDI_FOOT_MAX_SLANT_DEG
  * per source pixel (ldi_geo). */
-static inline void ldi_surface_src(const ldi_view *v, int i, int j, double d, double slope_x, double slope_y,
-                            ldi_src_surface *o)
+static void ldi_surface_src(const ldi_view *v, int i, int j, double d, double slope_x, double slope_y,
+                            ldi_src_full *o)
 {
     const cam *c = v->c;
     size_t p = (size_t)j * (size_t)c->w + (size_t)i;
@@ -288,27 +300,15 @@ static inline void ldi_surface_src(const ldi_view *v, int i, int j, double d, do
     if (!(v3_dot(N, N) > 0)) N = v3_scale(ldi_norm(P), -1.0);
     if (v3_dot(N, P) > 0) N = v3_scale(N, -1.0); /* face the source camera */
     if (!(v3_dot(nw, nw) > 0)) nw = ldi_mdir(&c->c2w, N);
-    o->nw[0] = (float)nw.x;
-    o->nw[1] = (float)nw.y;
-    o->nw[2] = (float)nw.z;
-    o->pad = 0;
-    o->P[0] = P.x;
-    o->P[1] = P.y;
-    o->P[2] = P.z;
-    o->N[0] = N.x;
-    o->N[1] = N.y;
-    o->N[2] = N.z;
+    o->nw = nw;
+    o->P = P;
+    o->N = N;
     /* The cell: P plus half a step toward each neighbour that exists, or half the pixel where the
      * surface ends (ldi_cell_edge), along both source axes: a quadrilateral with the corners
      * P +- af|ab / 2 +- bf|bb / 2. */
     for (int sa = 0; sa < 2; sa++)
-        for (int sb = 0; sb < 2; sb++) {
-            v3 q = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
-            double *oq = o->q[2 * sa + sb];
-            oq[0] = q.x;
-            oq[1] = q.y;
-            oq[2] = q.z;
-        }
+        for (int sb = 0; sb < 2; sb++)
+            o->q[2 * sa + sb] = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
 }
 
 /* The disparity gradient per LDI pixel of the plane through LDI-camera-space point PL with normal
@@ -596,22 +596,44 @@ static void ldi_warp_matrix(const cam *lc, const cam *c, const m4 *M, m4 *T)
     }
 }
 
-/* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp. */
+/* The stored (float) form of f (ldi.h: the bound of the rounding). */
+static void ldi_surface_store(const ldi_src_full *f, ldi_src_surface *o)
+{
+    o->P[0] = (float)f->P.x;
+    o->P[1] = (float)f->P.y;
+    o->P[2] = (float)f->P.z;
+    for (int k = 0; k < 4; k++) {
+        o->q[k][0] = (float)f->q[k].x;
+        o->q[k][1] = (float)f->q[k].y;
+        o->q[k][2] = (float)f->q[k].z;
+    }
+    o->pad = 0;
+}
+
+/* Pixel p's full surface data, computed (slopes: G's). */
+static void ldi_surf_full(const ldi_view *v, const ldi_geo *G, size_t p, ldi_src_full *o)
+{
+    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
+    ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, o);
+}
+
+/* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp (the
+ * same float values either way). */
 static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
                                                  ldi_src_surface *tmp)
 {
     if (v->surf) return &v->surf[p];
-    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
-    ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, tmp);
+    ldi_src_full f;
+    ldi_surf_full(v, G, p, &f);
+    ldi_surface_store(&f, tmp);
     return tmp;
 }
 
 /* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->cnt, one raw
  * sample per landed pixel in input order (*nin of them: depth, colour, normal, where from and to),
  * geo[view] for every view not dropped whole, drop statistics. Validation happens here, once. The
- * normal is the view's own, unit, as ldi_surface_src makes it (the same bits as the surface data's
- * nw), read from the 12-byte normal array; only where there is none the surface data (160 bytes a
- * pixel) is read. */
+ * normal is the view's own, made unit as ldi_surface_src makes it, read from the 12-byte normal
+ * array; only where there is none the cell's normal is computed on the spot. */
 static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
                         size_t *nin, ldir_err *e)
 {
@@ -676,12 +698,12 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                     sm->nx = (float)nw.x;
                     sm->ny = (float)nw.y;
                     sm->nz = (float)nw.z;
-                } else {
-                    ldi_src_surface tmp;
-                    const ldi_src_surface *S = ldi_surf_of(v, G, p, &tmp);
-                    sm->nx = S->nw[0];
-                    sm->ny = S->nw[1];
-                    sm->nz = S->nw[2];
+                } else { /* no normal given: the cell's (rare in adaptive data, every pixel in sparse) */
+                    ldi_src_full f;
+                    ldi_surf_full(v, G, p, &f);
+                    sm->nx = (float)f.nw.x;
+                    sm->ny = (float)f.nw.y;
+                    sm->nz = (float)f.nw.z;
                 }
                 sm->view = vi;
                 sm->pix = (uint32_t)p;
@@ -722,15 +744,21 @@ int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e
             size_t p = (size_t)j * (size_t)c->w + (size_t)i;
             int ok = 0, rc = ldi_pixel_valid(v, 0, i, j, &ok, e);
             if (rc) return rc;
-            if (ok) ldi_surface_src(v, i, j, v->depth[p], slope_x, slope_y, &out[p]);
-            else memset(&out[p], 0, sizeof out[p]);
+            if (ok) {
+                ldi_src_full f;
+                ldi_surface_src(v, i, j, v->depth[p], slope_x, slope_y, &f);
+                ldi_surface_store(&f, &out[p]);
+            } else {
+                memset(&out[p], 0, sizeof out[p]);
+            }
         }
     return 0;
 }
 
 /* Does raw sample r, stored in LDI pixel (qx, qy), cover that pixel's centre (ldi.h, "Occlusion
- * edges")? The centre ray meets r's tangent plane (disparity affine in the LDI image: r's gx, gy
- * about its exact landing) at depth dc; the point there must lie inside r's own source pixel. */
+ * edges")? The centre ray meets r's tangent plane (through its point with its normal: disparity
+ * affine in the LDI image about its exact landing) at depth dc; the point there must lie inside
+ * r's own source pixel. */
 static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy)
 {
     const ldi_view *v = &views[r->view];
@@ -742,8 +770,8 @@ static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw 
     double xl, yl;
     if (!ldi_cam_px(lc, PL, &xl, &yl)) return 0;
     double ccx = qx + 0.5, ccy = qy + 0.5;
-    double gx, gy; /* the input's own tangent plane (its cell's normal N) */
-    ldi_plane_grad(G->ifx, G->ify, PL, ldi_mdir(&G->M, v3_make(S->N[0], S->N[1], S->N[2])), &gx, &gy);
+    double gx, gy; /* the input's own tangent plane (its normal, in the LDI camera) */
+    ldi_plane_grad(G->ifx, G->ify, PL, ldi_mdir(&lc->w2c, v3_make(r->nx, r->ny, r->nz)), &gx, &gy);
     double dd = 1.0 / PL.z + gx * (ccx - xl) + gy * (ccy - yl);
     if (!(dd > 0)) return 0; /* the plane does not meet the centre ray in front (also NaN) */
     double dc = 1.0 / dd;

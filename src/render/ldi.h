@@ -130,17 +130,18 @@
 /* Floats per sample in ldi.cgrad: d(r, g, b)/dx, then d(r, g, b)/dy (see "Colour gradients"). */
 #define LDI_CGRAD_N 6
 
-/* Per source pixel, the part of its normal and footprint (ldi.h, "Per-sample surface data") that
- * depends only on the source image and its camera, not on the LDI: computed once per cached
- * reference (render/cache.h) instead of at every build. All in source camera space except nw. */
+/* Per source pixel, the part of its footprint (ldi.h, "Per-sample surface data") that depends only
+ * on the source image and its camera, not on the LDI: computed once per cached reference
+ * (render/cache.h) instead of at every build, and read only for the few samples that keep a box or
+ * meet an occlusion edge. One 64-byte line, in source camera space. Stored in float, computed and
+ * used in double: each coordinate is within 2^-24 of its double (P: 0.25 um at 4 m; q: a fraction
+ * of a micrometre), which moves a box side by about 1e-6 LDI pixel (test_ldi checks P). Until
+ * session 5 it also held the cell's normal and the world normal in double (160 bytes): the build
+ * now takes the normal from the view's own array, and the box reads one line instead of three. */
 typedef struct ldi_src_surface {
-    /* what every landed sample reads first, in one 64-byte line: */
-    double P[3];    /* the pixel centre's point d K^-1 (i + 1/2, j + 1/2, 1) */
-    double N[3];    /* unit normal of the cell (from its edges), facing the source camera */
-    float nw[3];    /* the sample's world normal (the view's normal where given, else N in world) */
+    float P[3];    /* the pixel centre's point d K^-1 (i + 1/2, j + 1/2, 1) */
+    float q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
     float pad;
-    /* only samples that keep a footprint box read the rest: */
-    double q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
 } ldi_src_surface;
 
 /* A bound on a view's back-face test (ldi_opts.cull_back), so that a patch whose every pixel faces

@@ -537,7 +537,7 @@ static void test_src_surface_same_bits(void **st)
     }
     /* invalid pixels are zeroed; the isolated pixel's cell is not degenerate */
     const ldi_src_surface *z = &sf[0][0 * SW + 3 * SW + 2], *iso = &sf[0][3 * SW + 3];
-    assert_true(!valid[3 * SW + 2] && z->P[2] == 0 && z->N[0] == 0 && z->q[3][0] == 0 && z->nw[2] == 0);
+    assert_true(!valid[3 * SW + 2] && z->P[2] == 0 && z->q[3][0] == 0 && z->pad == 0);
     assert_true(iso->P[2] == depth[3 * SW + 3] && fabs(iso->q[3][0]) > 0 && fabs(iso->q[3][1]) > 0);
     for (int k = 0; k < 3; k++) ldir_free(sf[k]);
 }
@@ -564,8 +564,19 @@ static void test_src_surface_errors(void **st)
     valid[7] = 0; /* not valid any more: fine, and zeroed */
     assert_int_equal(ldi_src_surface_compute(&v, out, &e), 0);
     assert_true(out[7].P[2] == 0 && out[8].P[2] == 2.0);
-    /* a flat frontal view: normals face the camera (-z in camera space), world +z */
-    assert_true(fabs(out[8].N[2] + 1.0) < 1e-12 && fabs(out[8].nw[2] - 1.0f) < 1e-6f);
+    /* the stored point is the double one within the float bound of ldi.h (2^-24 relative), and a
+     * frontal flat cell's corners lie in its plane, half a pixel out on both axes */
+    for (int p = 8; p < N; p++) {
+        if (!valid[p]) continue;
+        const double d = f.depth[p], px = (p % W + 0.5 - c.cx) / c.fx * d, py = (p / W + 0.5 - c.cy) / c.fy * d;
+        assert_true(fabs(out[p].P[0] - px) <= 0x1p-24 * (fabs(px) + 1e-300) * 2);
+        assert_true(fabs(out[p].P[1] - py) <= 0x1p-24 * (fabs(py) + 1e-300) * 2);
+        for (int k = 0; k < 4; k++) {
+            assert_true(fabs(out[p].q[k][2]) <= 1e-6); /* in the plane z = d */
+            assert_true(fabs(fabs(out[p].q[k][0]) - 0.5 * d / c.fx) <= 1e-6 * d / c.fx);
+            assert_true(fabs(fabs(out[p].q[k][1]) - 0.5 * d / c.fy) <= 1e-6 * d / c.fy);
+        }
+    }
 }
 
 /* Colour gradients (ldi.h, "Colour gradients"), on a 64x48 view equal to the LDI camera: a left
