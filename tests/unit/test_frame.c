@@ -216,6 +216,17 @@ static int schedule_covers(long m, long i, const void *ctx)
            !memcmp(c->refs[m], c->refs[i], (size_t)c->n[i] * sizeof c->refs[i][0]);
 }
 
+/* Frames 0..nf-1 of r: cameras cs[k] and references refs[k] (n[k]), and the covers context. */
+static schedule_ctx schedule_frames(frame_renderer *r, long nf, frame_ref (*refs)[SCHED_REFS], int *n, cam *cs)
+{
+    ldir_err e = {0};
+    for (long k = 0; k < nf; k++) {
+        assert_int_equal(frame_camera(r, k, &cs[k], &e), 0);
+        assert_int_equal(frame_refs(r, &cs[k], refs[k], SCHED_REFS, &n[k], &e), 0);
+    }
+    return (schedule_ctx){r, v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0), cs, refs, n};
+}
+
 /* The baseline schedule (frame.h step 2) rebuilt from its definition with frame_refs and
  * frame_moved, on a slow orbit whose runs are longer than the renderer's memo of selections
  * (FRAME_MEMO) and whose dense reference set changes: frame_key agrees, in order and backwards. */
@@ -235,12 +246,7 @@ static void test_schedule_definition(void **st)
         int n[N];
         cam cs[N];
         long key[N];
-        for (long k = 0; k < N; k++) {
-            assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
-            assert_int_equal(frame_refs(&r, &cs[k], refs[k], SCHED_REFS, &n[k], &e), 0);
-        }
-        const schedule_ctx sc = {&r, v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0), cs,
-                                 refs, n};
+        const schedule_ctx sc = schedule_frames(&r, N, refs, n, cs);
         const long longest = synth_schedule_keys(N, schedule_covers, &sc, key);
         /* a run ends where the key changes: k - 1's key m, k the next run's first frame */
         for (long k = 1; k < N; k++)
@@ -270,11 +276,7 @@ static void test_schedule_slow_path(void **st)
     int n[N];
     cam cs[N];
     long key[N];
-    for (long k = 0; k < N; k++) {
-        assert_int_equal(frame_camera(&r, k, &cs[k], &e), 0);
-        assert_int_equal(frame_refs(&r, &cs[k], refs[k], SCHED_REFS, &n[k], &e), 0);
-    }
-    const schedule_ctx sc = {&r, v3_make(0, ds.circles[select_circle(&ds, &cs[0])].height, 0), cs, refs, n};
+    const schedule_ctx sc = schedule_frames(&r, N, refs, n, cs);
     assert_int_equal(synth_schedule_keys(N, schedule_covers, &sc, key), N); /* one run */
     for (long k = 0; k < N; k++) assert_int_equal(key[k], FRAME_LOOKAHEAD_MAX);
     synth_check_keys(&r, &ds, &p, &o, key, N);
