@@ -24,8 +24,6 @@
 #define LDI_CONE_MARGIN 1e-9
 /* Cones wider than this cosine (~87 deg) are not worth a bound: they almost never cull. */
 #define LDI_CONE_COS_MIN 0.05
-/* How far ahead, in sort keys, the merge prefetches the samples it will gather (a few pixels). */
-#define LDI_MERGE_PREFETCH 24
 /* A ray within this cosine of parallel to a tangent plane does not meet it usefully (~89.4 deg). */
 #define LDI_FOOT_RAY_COS_MIN 0.01
 
@@ -34,7 +32,7 @@
  * keys (ldi_key), and the merge gathers the samples of a pixel through them. Its footprint box is
  * not here: most samples end with the 1-pixel box whatever their source cell says
  * (ldi_foot_refine), so the box is computed from (view, pix) only for the samples that keep one. */
-typedef struct ldi_raw {
+typedef struct ldi_raw { /* 40 bytes */
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
     int32_t view;         /* its input: view index and pixel j * w + i */
@@ -270,10 +268,10 @@ static float ldi_side(double x)
     return (float)ldi_fmin(x, LDI_FOOT_MAX_HALF);
 }
 
-/* What ldi_surface_src computes, in double: the point, the cell's normal N (camera space), the
- * sample's world normal nw (the view's normal where given, else N in world) and the corners. */
+/* What ldi_surface_src computes, in double: the point, the sample's world normal nw (the view's
+ * normal where given, else the cell's, from its edges) and the corners. */
 typedef struct ldi_src_full {
-    v3 P, N, nw;
+    v3 P, nw;
     v3 q[4];
 } ldi_src_full;
 
@@ -302,7 +300,6 @@ static void ldi_surface_src(const ldi_view *v, int i, int j, double d, double sl
     if (!(v3_dot(nw, nw) > 0)) nw = ldi_mdir(&c->c2w, N);
     o->nw = nw;
     o->P = P;
-    o->N = N;
     /* The cell: P plus half a step toward each neighbour that exists, or half the pixel where the
      * surface ends (ldi_cell_edge), along both source axes: a quadrilateral with the corners
      * P +- af|ab / 2 +- bf|bb / 2. */
@@ -312,9 +309,9 @@ static void ldi_surface_src(const ldi_view *v, int i, int j, double d, double sl
 }
 
 /* The disparity gradient per LDI pixel of the plane through LDI-camera-space point PL with normal
- * NL (ldi.h, "Per-sample surface data"; ifx, ify: 1 / the LDI camera's focal lengths): the plane NL . X = NL . PL with X = depth K^-1 (x, y, 1)
- * makes disparity affine in (x, y). Clamped to LDI_FOOT_MAX_DGRAD / PL.z; 0 when PL is not in
- * front. */
+ * NL (ldi.h, "Per-sample surface data"; ifx, ify: 1 / the LDI camera's focal lengths): the plane
+ * NL . X = NL . PL with X = depth K^-1 (x, y, 1) makes disparity affine in (x, y). Clamped to
+ * LDI_FOOT_MAX_DGRAD / PL.z; 0 when PL is not in front. */
 static void ldi_plane_grad(double ifx, double ify, v3 PL, v3 NL, double *gxo, double *gyo)
 {
     *gxo = *gyo = 0;
@@ -367,7 +364,7 @@ static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, 
 
 /* A raw sample's sort key: its depth's bits above its index in raw. A positive float's bits order
  * like its value (every landed depth is > 0 and finite, ldi_land), so one integer compare orders
- * keys by (depth, input index). Sorting these 8-byte keys instead of the 44-byte samples moves a
+ * keys by (depth, input index). Sorting these 8-byte keys instead of the 40-byte samples moves a
  * fifth of the bytes; the order is the one a stable sort of the samples by (d, r, g, b) gives
  * (equal depths are ordered by colour afterwards, ldi_key_cmp3), so the merged sums are the
  * same. */
@@ -1055,18 +1052,13 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         }
     }
     L->n = 0;
-    uint32_t start = 0, pf = 0;
-    const ldi_key *keys = L->keys;
-    const ldi_raw *raw = L->raw;
+    uint32_t start = 0;
     for (int y = 0; y < L->h; y++) {
         int32_t lo = L->w, hi = -1; /* the row's first and last non-empty pixel */
         for (int x = 0; x < L->w; x++) {
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             uint32_t end = L->cnt[p];
             L->off[p] = (uint32_t)L->n;
-            /* the merge gathers the samples in key order, which is not memory order: ask for
-             * them LDI_MERGE_PREFETCH keys ahead */
-            for (; pf < total && pf < end + LDI_MERGE_PREFETCH; pf++) __builtin_prefetch(&raw[ldi_key_i(keys[pf])]);
             if (end > start) {
                 ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
                                 o && o->edge_cover ? views : NULL, x, y);
