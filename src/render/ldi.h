@@ -52,8 +52,8 @@
  * - gx, gy: the disparity gradient per LDI pixel (disparity is affine on a plane) of the layer's
  *   tangent plane: through its point (its LDI pixel centre's ray at its depth) with its normal
  *   nrm, so parallax is part of the warp's Jacobian. One per layer, from the merged normal (until
- *   session 5 the mean of the inputs' cell-plane gradients: the same pictures, and the inputs'
- *   surface data was a fifth of a build in cache misses).
+ *   session 5 the mean of the inputs' cell-plane gradients: slightly different pixels, measured
+ *   as good, and the inputs' surface data was a fifth of a build in cache misses).
  * - Merged samples average the sides of the boxes of their first LDI_BOX_INPUTS inputs in depth
  *   order (as depth and colour are averaged); a sample whose two LDI neighbours along an axis hold
  *   its surface gets ex = 1/2, ox = 0 on that axis (its LDI cell tiles with theirs): only samples

@@ -577,6 +577,16 @@ static void test_src_surface_errors(void **st)
             assert_true(fabs(fabs(out[p].q[k][1]) - 0.5 * d / c.fy) <= 1e-6 * d / c.fy);
         }
     }
+    /* built into an LDI in its own camera, a view without normals gets the cells' normal, facing
+     * the camera (world +z), and each layer's disparity gradient is that of the frontal plane: 0 */
+    ldi L = {0};
+    assert_int_equal(ldi_build(&L, &c, &v, 1, NULL, &e), 0);
+    assert_true(L.n > 0);
+    for (size_t k = 0; k < L.n; k++) {
+        assert_true(fabs(L.nrm[3 * k]) < 1e-6 && fabs(L.nrm[3 * k + 1]) < 1e-6 && fabs(L.nrm[3 * k + 2] - 1) < 1e-6);
+        assert_true(fabs(L.foot[LDI_FOOT_N * k + 2]) < 1e-9 && fabs(L.foot[LDI_FOOT_N * k + 3]) < 1e-9);
+    }
+    ldi_free(&L);
 }
 
 /* Colour gradients (ldi.h, "Colour gradients"), on a 64x48 view equal to the LDI camera: a left
