@@ -14,6 +14,30 @@
 
 /* Patch boxes (6 doubles each): world AABB of the valid pixels, unprojected through pixel centres
  * with the view's camera (store.h: patch pixel (a, b) is view pixel (x0 + a, y0 + b)). */
+/* A selection ORs the lists of every band and cell it names into one patch bitmap (~20 lists of
+ * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is pw = 24 sequential
+ * words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive build. A circle
+ * gets bitmaps only when they take at most this many times the bytes of its id lists (a dataset
+ * with many patches and short lists keeps the ids). */
+#define ADAPTIVE_LBITS_RATIO 2
+
+static int adaptive_lbits(adaptive_set *a, ldir_err *e)
+{
+    const size_t pw = ((size_t)a->st.npatch + 63) / 64;
+    for (uint32_t c = 0; c < a->lut.ncircle; c++) {
+        const lookup_table *t = &a->lut.circles[c];
+        const size_t nids = t->list_off[t->nlist], words = (size_t)t->nlist * pw;
+        if (!words || words * sizeof(uint64_t) > ADAPTIVE_LBITS_RATIO * nids * sizeof(uint32_t)) continue;
+        uint64_t *b = ldir_calloc(words, sizeof *b);
+        if (!b) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
+        for (uint32_t li = 0; li < t->nlist; li++)
+            for (uint32_t k = t->list_off[li]; k < t->list_off[li + 1]; k++)
+                b[li * pw + (t->ids[k] >> 6)] |= (uint64_t)1 << (t->ids[k] & 63);
+        a->lbits[c] = b;
+    }
+    return 0;
+}
+
 static int adaptive_boxes(adaptive_set *a, ldir_err *e)
 {
     const store *s = &a->st;
@@ -74,6 +98,7 @@ int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e)
     snprintf(lut, sizeof lut, "%s/%s", dir, PREP_LOOKUP);
     if ((rc = lookup_read(lut, a->st.npatch, &a->lut, e))) goto fail;
     if ((rc = adaptive_boxes(a, e))) goto fail;
+    if ((rc = adaptive_lbits(a, e))) goto fail;
     return 0;
 fail:
     adaptive_close(a);
@@ -84,6 +109,7 @@ void adaptive_close(adaptive_set *a)
 {
     if (!a) return;
     store_close(&a->st);
+    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) ldir_free(a->lbits[c]);
     lookup_set_free(&a->lut);
     ldir_free(a->box);
     memset(a, 0, sizeof *a);
@@ -181,12 +207,19 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
     const lookup_table *t = &a->lut.circles[q.circle];
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     uint64_t *seen = mk->seen + mk->seen_off[q.circle];
+    const uint64_t *lb = a->lbits[q.circle];
+    const size_t pw = ((size_t)a->st.npatch + 63) / 64;
     for (uint32_t b = q.band0; b < q.band1; b++) {
         const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
         LDIR_ASSERT(li < t->nlist);
         const uint64_t bit = (uint64_t)1 << (li & 63);
         if (seen[li >> 6] & bit) continue;
         seen[li >> 6] |= bit;
+        if (lb) { /* the same bits, a word at a time */
+            const uint64_t *w = lb + (size_t)li * pw;
+            for (size_t i = 0; i < pw; i++) mk->bits[i] |= w[i];
+            continue;
+        }
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
         for (uint32_t i = 0; i < m; i++) mk->bits[l[i] >> 6] |= (uint64_t)1 << (l[i] & 63);
     }
@@ -360,6 +393,13 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
     for (uint32_t b = q.band0; b < q.band1 && *yes; b++) {
         const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
         if (seen[li >> 6] >> (li & 63) & 1) continue;
+        if (a->lbits[q.circle]) { /* the list's patches not listed by W, a word at a time */
+            const uint64_t *lw = a->lbits[q.circle] + (size_t)li * pw;
+            for (size_t w = 0; w < pw && *yes; w++)
+                for (uint64_t m = lw[w] & ~listed[w]; m && *yes; m &= m - 1)
+                    if (!adaptive_culled(a, c, pl, (uint32_t)(w * 64 + (size_t)__builtin_ctzll(m)))) *yes = 0;
+            continue;
+        }
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
         for (uint32_t i = 0; i < m && *yes; i++)
             if (!(listed[l[i] >> 6] >> (l[i] & 63) & 1) && !adaptive_culled(a, c, pl, l[i])) *yes = 0;
@@ -369,7 +409,9 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
         if (adaptive_culled(a, c, pl, p)) continue;
         for (uint32_t b = q.band0; b < q.band1; b++) {
             const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
-            if (adaptive_in_list(t->ids + t->list_off[li], t->list_off[li + 1] - t->list_off[li], p)) {
+            const uint64_t *lb = a->lbits[q.circle];
+            if (lb ? (int)(lb[(size_t)li * pw + (p >> 6)] >> (p & 63) & 1)
+                   : adaptive_in_list(t->ids + t->list_off[li], t->list_off[li + 1] - t->list_off[li], p)) {
                 *yes = 0;
                 break;
             }

@@ -51,6 +51,10 @@ typedef struct adaptive_set {
     const dataset *ds;
     int frustum_only;     /* set after adaptive_open, before sharing: 1 = skip step 2, every patch
                              goes to the cull (diagnostics: the lookup's recall vs cracks) */
+    uint64_t *lbits[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or each list as a patch bitmap:
+                             list li is words [li * pw, (li + 1) * pw), pw = ceil(npatch / 64);
+                             made at open where no larger than ADAPTIVE_LBITS_RATIO times the
+                             circle's id lists (adaptive.c) */
 } adaptive_set;
 
 typedef struct adaptive_stats {

@@ -361,6 +361,20 @@ static int box_out(const adaptive_set *a, const cam *c, int g, uint32_t id)
     return out[0] | out[1] | out[2] | out[3] | out[4];
 }
 
+/* Hide (on = 0) or restore (on = 1) a's list bitmaps, so that a test runs the selection both
+ * with them and with the id lists alone (adaptive.h: the two must agree). */
+static void lbits_use(adaptive_set *a, int on, uint64_t *keep[LOOKUP_MAX_CIRCLES])
+{
+    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) {
+        if (!on) {
+            keep[c] = a->lbits[c];
+            a->lbits[c] = NULL;
+        } else {
+            a->lbits[c] = keep[c];
+        }
+    }
+}
+
 /* adaptive_select is exactly the union of the lists of every band its y-range touches at the
  * camera's cell, every list counted however often it repeats, minus the test's own cull; the
  * cameras are chosen so that lists repeat across bands (the selection reads each list once). */
@@ -376,10 +390,13 @@ static void test_select_union(void **st)
     assert_non_null(ids);
     assert_non_null(in);
     long repeats = 0, culled = 0;
-    for (int t = 0; t < 12; t++) {
+    uint64_t *keep[LOOKUP_MAX_CIRCLES];
+    assert_non_null(a.lbits[0]); /* the test set's lists are long enough for bitmaps */
+    for (int t = 0; t < 24; t++) {
+        if (t == 12) lbits_use(&a, 0, keep); /* the second dozen: the id lists alone */
         cam c;
         const int g = t % 3 * 4;
-        assert_int_equal(cam_turntable(&c, 2.6 + 0.1 * (t % 5), 0.3 + 0.05 * (t % 4), 30.0 * t,
+        assert_int_equal(cam_turntable(&c, 2.6 + 0.1 * (t % 5), 0.3 + 0.05 * (t % 4), 30.0 * (t % 12),
                                        t % 2 ? 25 : 45, 80, 60, &e), 0);
         uint32_t n;
         adaptive_stats as;
@@ -411,6 +428,7 @@ static void test_select_union(void **st)
         assert_int_equal(k, n);
         assert_int_equal(as.listed - as.culled, n);
     }
+    lbits_use(&a, 1, keep);
     print_message("lists repeated across bands: %ld; culled %ld\n", repeats, culled);
     assert_true(repeats > 0);
     assert_true(culled > 0);
@@ -445,8 +463,11 @@ static void test_covers_exact(void **st)
     assert_non_null(wid);
     assert_non_null(own);
     long yes = 0, no = 0, with_culled = 0;
-    for (int fo = 0; fo < 2; fo++) {
-        a.frustum_only = fo;
+    uint64_t *keep[LOOKUP_MAX_CIRCLES];
+    assert_non_null(a.lbits[0]);
+    for (int fo = 0; fo < 3; fo++) { /* lookup, frustum_only, lookup without the list bitmaps */
+        a.frustum_only = fo == 1;
+        if (fo == 2) lbits_use(&a, 0, keep);
         for (int t = 0; t < 6; t++) {
             cam kc;
             const double kaz = 60.0 * t + 7, kfov = t == 2 ? 12 : 35;
@@ -482,6 +503,7 @@ static void test_covers_exact(void **st)
         }
     }
     a.frustum_only = 0;
+    lbits_use(&a, 1, keep);
     print_message("covers: %ld yes, %ld no, %ld keys with culled patches\n", yes, no, with_culled);
     assert_true(yes > 5);
     assert_true(no > 5);
