@@ -32,13 +32,26 @@
  * keys (ldi_key), and the merge gathers the samples of a pixel through them. Its footprint box is
  * not here: most samples end with the 1-pixel box whatever their source cell says
  * (ldi_foot_refine), so the box is computed from (view, pix) only for the samples that keep one. */
-typedef struct ldi_raw { /* 40 bytes */
+typedef struct ldi_raw { /* 44 bytes */
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
     int32_t view;         /* its input: view index and pixel j * w + i */
     uint32_t pix;
     uint32_t q;           /* the LDI pixel it landed in */
+    float w;              /* its colour's weight in the merge (ldi_centre_weight) */
 } ldi_raw;
+
+/* The merge's colour weight of an input landing (ox, oy) LDI pixels from its pixel's centre
+ * (ldi.h, "Merging"): (1 - r^2 / R2)^2, r^2 = ox^2 + oy^2, a smooth bump round the sample's ray. A
+ * landing inside the pixel has r^2 <= 1/2 < R2, so every weight is positive (>= 1/36). R2 = 0.6
+ * measured best of 0.25-1.0 on the mannequin orbit (0.5-0.7 within 0.01 dB), as good as a
+ * Gaussian of sigma 0.3 px without the exp. */
+#define LDI_MERGE_FILTER_R2 0.6
+static inline float ldi_centre_weight(double ox, double oy)
+{
+    double t = 1.0 - (ox * ox + oy * oy) / LDI_MERGE_FILTER_R2;
+    return (float)(t * t);
+}
 
 /* Per view, what the footprints need: the source camera and the source -> LDI rigid motion. */
 typedef struct ldi_geo {
@@ -125,7 +138,7 @@ static int ldi_view_rect(const ldi_view *v, int idx, int r[4], ldir_err *e)
 
 /* Where input pixel (i, j) at depth d lands: eq. 3.4 with the homogeneous input (u d, v d, d, 1).
  * Returns the LDI pixel index, -1 outside the image, -2 behind the LDI camera; *dl = LDI depth. */
-static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *dl)
+static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *dl, float *w)
 {
     double u = i + 0.5, v = j + 0.5;
     double x = u * d, y = v * d;
@@ -140,7 +153,9 @@ static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *
     double ul = hx * iz, vl = hy * iz;
     /* Half-open pixel [x, x+1): the comparisons also reject NaN and inf. */
     if (!(ul >= 0 && ul < L->w && vl >= 0 && vl < L->h)) return -1;
-    return (long)vl * L->w + (long)ul;
+    long qx = (long)ul, qy = (long)vl;
+    *w = ldi_centre_weight(ul - (double)qx - 0.5, vl - (double)qy - 0.5);
+    return qy * L->w + qx;
 }
 
 /* Is input pixel p valid? Errors if it is marked valid but its depth is unusable. */
@@ -364,7 +379,7 @@ static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, 
 
 /* A raw sample's sort key: its depth's bits above its index in raw. A positive float's bits order
  * like its value (every landed depth is > 0 and finite, ldi_land), so one integer compare orders
- * keys by (depth, input index). Sorting these 8-byte keys instead of the 40-byte samples moves a
+ * keys by (depth, input index). Sorting these 8-byte keys instead of the 44-byte samples moves a
  * fifth of the bytes; the order is the one a stable sort of the samples by (d, r, g, b) gives
  * (equal depths are ordered by colour afterwards, ldi_key_cmp3), so the merged sums are the
  * same. */
@@ -677,7 +692,8 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                     continue;
                 }
                 double dl;
-                long q = ldi_land(&T, L, i, j, v->depth[p], &dl);
+                float wc = 0;
+                long q = ldi_land(&T, L, i, j, v->depth[p], &dl, &wc);
                 if (q == -1) L->stats.dropped_outside++;
                 if (q == -2) L->stats.dropped_behind++;
                 if (q < 0) continue;
@@ -705,6 +721,7 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                 sm->view = vi;
                 sm->pix = (uint32_t)p;
                 sm->q = (uint32_t)q;
+                sm->w = wc;
             }
         }
     }
@@ -803,11 +820,13 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
     size_t i = 0;
     while (i < k) {
         /* running means in double: a cluster can average many inputs */
-        double sd = s(i).d, sr = s(i).r, sg = s(i).g, sb = s(i).b, cnt = 1;
+        /* depth and normal: equal weights; colour: the centre weights (ldi.h, "Merging") */
+        double sw = s(i).w, sd = s(i).d, sr = sw * s(i).r, sg = sw * s(i).g, sb = sw * s(i).b, cnt = 1;
         double nx = s(i).nx, ny = s(i).ny, nz = s(i).nz;
         size_t j = i + 1;
         while (j < k && merge_rel >= 0 && fabs(s(j).d - sd / cnt) <= merge_rel * (sd / cnt)) {
-            sd += s(j).d; sr += s(j).r; sg += s(j).g; sb += s(j).b; cnt += 1;
+            const double wj = s(j).w;
+            sd += s(j).d; sr += wj * s(j).r; sg += wj * s(j).g; sb += wj * s(j).b; cnt += 1; sw += wj;
             nx += s(j).nx; ny += s(j).ny; nz += s(j).nz;
             j++;
         }
@@ -828,9 +847,9 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
         double d = sd / cnt;
         L->depth[o] = (float)d;
         L->disp[o] = (float)(1.0 / (double)L->depth[o]); /* disparity of the stored depth */
-        L->rgb[3 * o] = (float)(sr / cnt);
-        L->rgb[3 * o + 1] = (float)(sg / cnt);
-        L->rgb[3 * o + 2] = (float)(sb / cnt);
+        L->rgb[3 * o] = (float)(sr / sw);
+        L->rgb[3 * o + 1] = (float)(sg / sw);
+        L->rgb[3 * o + 2] = (float)(sb / sw);
         v3 nm = ldi_norm(v3_make(nx, ny, nz)); /* opposite normals cancel to 0: keep the nearest's */
         if (!(v3_dot(nm, nm) > 0)) nm = v3_make(s(i).nx, s(i).ny, s(i).nz);
         L->nrm[3 * o] = (float)nm.x;

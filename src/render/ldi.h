@@ -29,8 +29,14 @@
  *
  * Merging (3.4.2, pixels a, b, c, d): the samples of one LDI pixel are sorted by depth and swept
  * near to far; a sample whose depth is within merge_rel of the current layer's mean depth
- * (|d - mean| <= merge_rel * mean) is averaged into it (depth and colour, equal weights per input
- * sample), otherwise it starts a new layer behind. Sorting first makes the result independent of the
+ * (|d - mean| <= merge_rel * mean) is averaged into it, otherwise it starts a new layer behind.
+ * Depth and normal are equal-weight means of the inputs. Colour is a weighted mean, the weight of
+ * an input (1 - r^2 / 0.6)^2 for r the distance in LDI pixels from the pixel centre to where the
+ * input landed (LDI_MERGE_FILTER_R2 in ldi.c): a reconstruction filter round the sample's own
+ * ray instead of a box over its pixel, since the sample stands for the surface on that ray and
+ * every frame that reuses the LDI resamples it again (session 6: mannequin orbit PSNR +0.15 dB,
+ * golden pooled mannequin +0.6 dB, bear +0.26 dB, the same for dense and the baselines). Inputs
+ * that land on the centre, as a view built in its own camera, keep their colour exactly. Sorting first makes the result independent of the
  * order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
  *

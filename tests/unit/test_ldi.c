@@ -104,6 +104,46 @@ static void test_merge_example(void **st)
     ldi_free(&L);
 }
 
+/* The merge's colour weights (ldi.h, "Merging"): a view in the LDI camera lands on the pixel
+ * centres, the same view shifted by (sx, sy) pixels lands (-sx, -sy) off them; at one depth both
+ * merge, depth as the plain mean, colour weighted by (1 - r^2 / 0.6)^2. The pure-green view of the
+ * centre (0.0) against the shifted one (1.0) gives red = w / (1 + w), which checks the weight
+ * itself: a box mean would give 1/2 at every shift, a nearest-sample rule 0. */
+static void test_merge_weights(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    cam c = cam_front(W, H);
+    static flat a, b;
+    flat_fill(&a, 2.0f, 0.0f);
+    flat_fill(&b, 2.0f, 1.0f);
+    const double shift[4][2] = {{0.25, 0.0}, {0.0, -0.4}, {0.3, 0.3}, {0.45, -0.45}};
+    double prev = 1.0;
+    for (int t = 0; t < 4; t++) {
+        cam cs = c; /* the same camera, its image moved: pixel i lands at LDI x = i + 1/2 - sx */
+        cs.cx += shift[t][0];
+        cs.cy += shift[t][1];
+        ldi_view v[2] = {{.c = &c, .rgb = a.rgb, .depth = a.depth}, {.c = &cs, .rgb = b.rgb, .depth = b.depth}};
+        ldi L = {0};
+        assert_int_equal(ldi_build(&L, &c, v, 2, NULL, &e), 0);
+        const double r2 = shift[t][0] * shift[t][0] + shift[t][1] * shift[t][1];
+        const double w = (1.0 - r2 / 0.6) * (1.0 - r2 / 0.6), want = w / (1.0 + w);
+        int checked = 0;
+        for (int y = 1; y < H - 1; y++)
+            for (int x = 1; x < W - 1; x++) { /* inner pixels: both views land there */
+                const uint32_t k = L.off[y * W + x];
+                assert_int_equal(L.off[y * W + x + 1] - k, 1); /* one layer: merged */
+                assert_true(fabsf(L.depth[k] - 2.0f) < 1e-6f);
+                assert_true(fabs(L.rgb[3 * k] - want) < 1e-6);
+                checked++;
+            }
+        assert_true(checked > 0);
+        assert_true(want < prev); /* farther from the centre, less weight */
+        prev = want;
+        ldi_free(&L);
+    }
+}
+
 /* Layer cap: five layers offered, three kept, the nearest ones. */
 static void test_layer_cap(void **st)
 {
@@ -723,7 +763,8 @@ static void test_edge_cover(void **st)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_merge_example), cmocka_unit_test(test_layer_cap),
+        cmocka_unit_test(test_merge_example), cmocka_unit_test(test_merge_weights),
+        cmocka_unit_test(test_layer_cap),
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
