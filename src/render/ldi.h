@@ -93,7 +93,9 @@
  * neighbours falls back to "facing the source camera" for isolated pixels, which says nothing).
  * The test runs in the landing pass, so culled pixels cost no footprint work. eye is the LDI
  * camera's centre; output frames that reuse the LDI see from up to the regeneration threshold away,
- * and culling against an eye 6 degrees off was measured to cost nothing (same doc).
+ * and culling against an eye 6 degrees off was measured to cost nothing (same doc). Keeping what
+ * faces any eye those frames may have (session 6) closed a quarter of the holes for -0.18 dB and
+ * more wrong surface, so the cull stays at the LDI camera's centre.
  */
 #ifndef LDIR_LDI_H
 #define LDIR_LDI_H
