@@ -41,6 +41,13 @@ static void flat_fill(flat *f, float d, float r)
     }
 }
 
+/* Two flat views, a at depth da with red ra and b at db with red rb (flat_fill). */
+static void flat_pair(flat *a, float da, float ra, flat *b, float db, float rb)
+{
+    flat_fill(a, da, ra);
+    flat_fill(b, db, rb);
+}
+
 static cam cam_front(int w, int h)
 {
     cam c;
@@ -115,8 +122,7 @@ static void test_merge_weights(void **st)
     ldir_err e = {0};
     cam c = cam_front(W, H);
     static flat a, b;
-    flat_fill(&a, 2.0f, 0.0f);
-    flat_fill(&b, 2.0f, 1.0f);
+    flat_pair(&a, 2.0f, 0.0f, &b, 2.0f, 1.0f);
     const double shift[4][2] = {{0.25, 0.0}, {0.0, -0.4}, {0.3, 0.3}, {0.45, -0.45}};
     double prev = 1.0;
     for (int t = 0; t < 4; t++) {
@@ -338,8 +344,7 @@ static void test_reuse(void **st)
     ldir_err e = {0};
     cam c = cam_front(W, H);
     static flat a, b;
-    flat_fill(&a, 1.0f, 0.25f);
-    flat_fill(&b, 2.0f, 0.75f);
+    flat_pair(&a, 1.0f, 0.25f, &b, 2.0f, 0.75f);
     unsigned char half[N];
     for (int p = 0; p < N; p++) half[p] = (unsigned char)(p % 3 != 0);
     ldi_view va = {.c = &c, .rgb = a.rgb, .depth = a.depth};
