@@ -12,8 +12,6 @@
 
 #define ADAPTIVE_PI 3.14159265358979323846
 
-/* Patch boxes (6 doubles each): world AABB of the valid pixels, unprojected through pixel centres
- * with the view's camera (store.h: patch pixel (a, b) is view pixel (x0 + a, y0 + b)). */
 /* A selection ORs the lists of every band and cell it names into one patch bitmap (~20 lists of
  * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is pw = 24 sequential
  * words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive build. A circle
@@ -38,6 +36,8 @@ static int adaptive_lbits(adaptive_set *a, ldir_err *e)
     return 0;
 }
 
+/* Patch boxes (6 doubles each): world AABB of the valid pixels, unprojected through pixel centres
+ * with the view's camera (store.h: patch pixel (a, b) is view pixel (x0 + a, y0 + b)). */
 static int adaptive_boxes(adaptive_set *a, ldir_err *e)
 {
     const store *s = &a->st;

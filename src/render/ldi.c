@@ -380,7 +380,7 @@ static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, 
 /* A raw sample's sort key: its depth's bits above its index in raw. A positive float's bits order
  * like its value (every landed depth is > 0 and finite, ldi_land), so one integer compare orders
  * keys by (depth, input index). Sorting these 8-byte keys instead of the 44-byte samples moves a
- * fifth of the bytes; the order is the one a stable sort of the samples by (d, r, g, b) gives
+ * fifth of the bytes; the order is the one a stable sort of the samples by (d, r, g, b, w) gives
  * (equal depths are ordered by colour afterwards, ldi_key_cmp3), so the merged sums are the
  * same. */
 typedef uint64_t ldi_key;
@@ -398,11 +398,12 @@ static inline uint32_t ldi_key_i(ldi_key k) { return (uint32_t)k; }
 static inline int ldi_key_cmp3(ldi_key x, ldi_key y, const ldi_raw *raw)
 {
     if (x >> 32 != y >> 32) return x < y ? -1 : 1;
-    /* equal depths: order by colour so the result does not depend on the sort's whims */
+    /* equal depths: order by colour (and weight) so the result does not depend on the sort's whims */
     const ldi_raw *a = &raw[ldi_key_i(x)], *b = &raw[ldi_key_i(y)];
     if (a->r != b->r) return a->r < b->r ? -1 : 1;
     if (a->g != b->g) return a->g < b->g ? -1 : 1;
     if (a->b != b->b) return a->b < b->b ? -1 : 1;
+    if (a->w != b->w) return a->w < b->w ? -1 : 1; /* the colour's weight: the sums' order too */
     return (x > y) - (x < y);
 }
 

@@ -36,8 +36,8 @@
  * ray instead of a box over its pixel, since the sample stands for the surface on that ray and
  * every frame that reuses the LDI resamples it again (session 6: mannequin orbit PSNR +0.15 dB,
  * golden pooled mannequin +0.6 dB, bear +0.26 dB, the same for dense and the baselines). Inputs
- * that land on the centre, as a view built in its own camera, keep their colour exactly. Sorting first makes the result independent of the
- * order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
+ * that land on the centre, as a view built in its own camera, keep their colour exactly. Sorting
+ * first makes the result independent of the order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
  *
  * Per-sample surface data: nrm[3k .. 3k + 2] is the sample's unit world normal (the view's normal
