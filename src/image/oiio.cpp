@@ -145,9 +145,21 @@ extern "C" int img_write(const char *path, const img *im, const img_write_opts *
 // OpenEXR 3.1 allocates an attribute's declared size before checking it against the file (a
 // 15-byte file made it ask for 1.9 GB: tests/fuzz/regress/exr/). Walk the header(s) ourselves
 // first and refuse any attribute larger than what is left of the file.
+// It also sizes its line buffers from the data window when it opens a file, before any pixel is
+// read: an 840-byte file claiming a 1048584 x 4 window of 11 channels made it reserve gigabytes,
+// which the sanitizers' allocator then filled on close (47 s: tests/fuzz/regress/exr/). So the
+// walk also reads each dataWindow and refuses a side above EXR_MAX_SIDE (no camera of ldir is
+// wider, camera.h CAM_MAX_RES) or more than max_pixels pixels (0: no such limit) before OpenEXR
+// sees the file.
 #define EXR_MAX_ATTRS 4096   // far more than any real header carries
 #define EXR_MAX_NAME 256     // long-name files allow 255 characters
-static int exr_header_sane(const char *path, ldir_err *e)
+#define EXR_MAX_SIDE 16384
+static int32_t exr_i32(const unsigned char *b)
+{
+    return (int32_t)((uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24));
+}
+
+static int exr_header_sane(const char *path, size_t max_pixels, ldir_err *e)
 {
     FILE *f = std::fopen(path, "rb");
     if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", std::strerror(errno));
@@ -198,7 +210,28 @@ static int exr_header_sane(const char *path, ldir_err *e)
                              asize);
                 goto done;
             }
-            if (++nattr > EXR_MAX_ATTRS || std::fseek(f, (long)asize, SEEK_CUR) != 0) {
+            if (++nattr > EXR_MAX_ATTRS) {
+                rc = err_set(e, LDIR_EFORMAT, path, 0, "malformed EXR header");
+                goto done;
+            }
+            if (asize == 16 && std::strcmp(name, "dataWindow") == 0 && std::strcmp(type, "box2i") == 0) {
+                unsigned char b[16];
+                if (std::fread(b, 1, 16, f) != 16) {
+                    rc = err_set(e, LDIR_EFORMAT, path, 0, "truncated EXR header");
+                    goto done;
+                }
+                const int64_t w = (int64_t)exr_i32(b + 8) - exr_i32(b) + 1;
+                const int64_t h = (int64_t)exr_i32(b + 12) - exr_i32(b + 4) + 1;
+                // an empty or inverted window is OpenImageIO's to refuse
+                if (w > 0 && h > 0 &&
+                    (w > EXR_MAX_SIDE || h > EXR_MAX_SIDE || (max_pixels && (uint64_t)(w * h) > max_pixels))) {
+                    rc = err_set(e, LDIR_ERANGE, path, 0, "%lldx%lld image is larger than allowed", (long long)w,
+                                 (long long)h);
+                    goto done;
+                }
+                continue;
+            }
+            if (std::fseek(f, (long)asize, SEEK_CUR) != 0) {
                 rc = err_set(e, LDIR_EFORMAT, path, 0, "malformed EXR header");
                 goto done;
             }
@@ -209,10 +242,10 @@ done:
     return rc;
 }
 
-static int open_input(const char *path, std::unique_ptr<ImageInput> &in, ldir_err *e)
+static int open_input(const char *path, std::unique_ptr<ImageInput> &in, size_t max_pixels, ldir_err *e)
 {
     if (!fs_exists(path)) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
-    if (int rc = exr_header_sane(path, e)) return rc;
+    if (int rc = exr_header_sane(path, max_pixels, e)) return rc;
     in = ImageInput::open(path);
     if (!in) {
         std::string m = OIIO::geterror();
@@ -243,7 +276,7 @@ extern "C" int img_probe(const char *path, img *out, ldir_err *e)
 {
     try {
         std::unique_ptr<ImageInput> in;
-        int rc = open_input(path, in, e);
+        int rc = open_input(path, in, 0, e);
         if (rc) return rc;
         rc = fill_header(path, in->spec(), out, e);
         in->close();
@@ -259,7 +292,7 @@ extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err 
     if (max_pixels == 0) max_pixels = (size_t)16384 * 16384 / 4;
     try {
         std::unique_ptr<ImageInput> in;
-        int rc = open_input(path, in, e);
+        int rc = open_input(path, in, max_pixels, e);
         if (rc) return rc;
         const ImageSpec &spec = in->spec();
         rc = fill_header(path, spec, out, e);

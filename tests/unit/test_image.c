@@ -163,6 +163,55 @@ static void test_bad_inputs(void **st)
     img_free(&big);
 }
 
+/* Rewrite the dataWindow of the EXR at path to (0, 0) - (xmax, ymax); returns 1 if found. */
+static int set_data_window(const char *path, int32_t xmax, int32_t ymax)
+{
+    FILE *f = fopen(path, "r+b");
+    if (!f) return 0;
+    static unsigned char buf[1 << 16];
+    size_t n = fread(buf, 1, sizeof buf, f);
+    static const char key[] = "dataWindow\0box2i\0";
+    int found = 0;
+    for (size_t i = 0; i + sizeof key - 1 + 4 + 16 <= n && !found; i++) {
+        if (memcmp(buf + i, key, sizeof key - 1) != 0) continue;
+        unsigned char *b = buf + i + sizeof key - 1 + 4; /* after the 4-byte size */
+        const int32_t v[4] = {0, 0, xmax, ymax};
+        for (int k = 0; k < 4; k++)
+            for (int byte = 0; byte < 4; byte++) b[4 * k + byte] = (unsigned char)((uint32_t)v[k] >> (8 * byte));
+        fseek(f, 0, SEEK_SET);
+        found = fwrite(buf, 1, n, f) == n;
+    }
+    fclose(f);
+    return found;
+}
+
+/* A header whose data window is absurd for its file is refused before OpenEXR opens it: OpenEXR
+ * sizes its line buffers from the window at open (tests/fuzz/regress/exr/timeout-wide-window:
+ * 47 s under the sanitizers). The limit is a side of 16384 pixels, and img_read's pixel budget. */
+static void test_exr_window_refused_early(void **st)
+{
+    (void)st;
+    img im, f6;
+    ldir_err e = {0};
+    char path[512];
+    snprintf(path, sizeof path, "%s/window.exr", tmpdir);
+    make_f(&f6);
+    assert_int_equal(img_write(path, &f6, NULL, &e), 0);
+    img_free(&f6);
+    assert_int_equal(img_probe(path, &im, &e), 0); /* as written: 6x5 */
+    assert_int_equal(im.w, 6);
+    assert_true(set_data_window(path, 1048583, 3)); /* 1048584 x 4 */
+    assert_int_equal(img_probe(path, &im, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "1048584x4 image is larger than allowed"));
+    assert_int_equal(img_read(path, &im, 0, &e), LDIR_ERANGE);
+    assert_null(im.px);
+    assert_true(set_data_window(path, 16383, 3)); /* 16384 x 4: the largest side passes the walk */
+    assert_int_equal(img_probe(path, &im, &e), 0);
+    assert_int_equal(im.w, 16384);
+    assert_int_equal(img_read(path, &im, 16384 * 4 - 1, &e), LDIR_ERANGE); /* the budget, early */
+    assert_non_null(strstr(e.msg, "16384x4 image is larger than allowed"));
+}
+
 static void test_half_color(void **st)
 {
     (void)st;
@@ -189,6 +238,7 @@ int main(void)
         cmocka_unit_test(test_exr_keeps_nan),
         cmocka_unit_test(test_png_rows_and_values),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_exr_window_refused_early),
         cmocka_unit_test(test_half_color),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
