@@ -208,7 +208,7 @@ static void test_exr_window_refused_early(void **st)
     assert_true(set_data_window(path, 16383, 3)); /* 16384 x 4: the largest side passes the walk */
     assert_int_equal(img_probe(path, &im, &e), 0);
     assert_int_equal(im.w, 16384);
-    assert_int_equal(img_read(path, &im, 16384 * 4 - 1, &e), LDIR_ERANGE); /* the budget, early */
+    assert_int_equal(img_read(path, &im, 16384 * 4 - 1, &e), LDIR_ERANGE); /* and the pixel budget */
     assert_non_null(strstr(e.msg, "16384x4 image is larger than allowed"));
 }
 
