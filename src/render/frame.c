@@ -252,7 +252,8 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
             if ((rc = cache_view(&r->cache, r->ds, f->view, &px, &st->loaded, e))) break;
             views[i] = (ldi_view){.c = vc, .rgb = px->rgb, .depth = px->depth, .valid = px->valid,
                                   .x0 = f->x0, .y0 = f->y0, .x1 = f->x1, .y1 = f->y1,
-                                  .normal = r->o.mode == FRAME_SPLAT ? px->nrm : NULL};
+                                  .normal = r->o.mode == FRAME_SPLAT ? px->nrm : NULL,
+                                  .src_id = (uint32_t)f->view + 1, .src_w = vc->w, .src_h = vc->h};
             /* no cached surface data for whole views: computing a whole view's (cache.h) cost
              * sparse and splat more at load (+4 ms a frame on the mannequin orbit) than it saved
              * in their builds (-0.2 ms), which use only rectangles of each view */
@@ -267,8 +268,11 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
         pcams[i].h = p->h;
         pcams[i].cx -= p->x0;
         pcams[i].cy -= p->y0;
+        /* patches chosen from one view overlap: a view pixel in several lands once (ldi.h,
+         * "Shared pixels") */
         views[i] = (ldi_view){.c = &pcams[i], .rgb = p->rgb, .depth = p->depth, .valid = p->valid,
-                              .normal = p->normal};
+                              .normal = p->normal, .src_id = (uint32_t)f->view + 1, .src_x0 = p->x0,
+                              .src_y0 = p->y0, .src_w = vc->w, .src_h = vc->h};
         /* the patch's back-face bound, and unless that drops the patch, its LDI-independent
          * surface data: both computed once per load (cache.h), a patch stays cached across builds */
         if (r->cull && views[i].normal) {

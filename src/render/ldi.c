@@ -83,6 +83,8 @@ void ldi_free(ldi *L)
     ldir_free(L->keys);
     ldir_free(L->colx);
     ldir_free(L->cg_buf);
+    ldir_free(L->srcmap);
+    ldir_free(L->seen);
     memset(L, 0, sizeof *L);
 }
 
@@ -485,6 +487,57 @@ static int ldi_count_inputs(const ldi_view *views, int n, size_t *total, ldir_er
     return 0;
 }
 
+/* Where a shared image's bits start in L->seen (ldi.h, "Shared pixels"), valid in the build whose
+ * L->src_stamp it carries. */
+typedef struct ldi_src_slot {
+    uint64_t stamp;
+    size_t base; /* first word */
+    int w, h;
+} ldi_src_slot;
+
+/* One bitmap per distinct src_id of the views, cleared: their slots in L->srcmap. Views of one
+ * src_id must agree on its size and lie inside it. */
+static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
+{
+    uint32_t top = 0;
+    for (int vi = 0; vi < n; vi++) {
+        const ldi_view *v = &views[vi];
+        if (!v->src_id) continue;
+        if (v->src_id > LDI_SRC_ID_MAX)
+            return err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: view %d: src_id %u above %u", vi, v->src_id,
+                           LDI_SRC_ID_MAX);
+        if (v->src_w <= 0 || v->src_h <= 0 || v->src_w > CAM_MAX_RES || v->src_h > CAM_MAX_RES ||
+            v->src_x0 < 0 || v->src_y0 < 0 || v->src_x0 > v->src_w - v->c->w || v->src_y0 > v->src_h - v->c->h)
+            return err_set(e, LDIR_ERANGE, NULL, 0,
+                           "ldi_build: view %d: its %dx%d pixels at (%d,%d) are not inside its %dx%d source",
+                           vi, v->c->w, v->c->h, v->src_x0, v->src_y0, v->src_w, v->src_h);
+        if (v->src_id > top) top = v->src_id;
+    }
+    if (!top) return 0;
+    if (ldi_grow(&L->srcmap, &L->cap_srcmap, (size_t)top + 1, sizeof(ldi_src_slot)))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %u source images", top);
+    ldi_src_slot *map = L->srcmap;
+    if (L->src_stamp == 0) memset(map, 0, L->cap_srcmap * sizeof *map); /* fresh: no stamp matches */
+    const uint64_t stamp = ++L->src_stamp;
+    size_t words = 0;
+    for (int vi = 0; vi < n; vi++) {
+        const ldi_view *v = &views[vi];
+        if (!v->src_id) continue;
+        ldi_src_slot *sl = &map[v->src_id];
+        if (sl->stamp != stamp) {
+            *sl = (ldi_src_slot){.stamp = stamp, .base = words, .w = v->src_w, .h = v->src_h};
+            words += ((size_t)v->src_w * (size_t)v->src_h + 63) / 64; /* <= 128 views' worth a build */
+        } else if (sl->w != v->src_w || sl->h != v->src_h) {
+            return err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: view %d: source %u is %dx%d, not %dx%d as before",
+                           vi, v->src_id, v->src_w, v->src_h, sl->w, sl->h);
+        }
+    }
+    if (ldi_grow((void **)&L->seen, &L->cap_seen, words, sizeof(uint64_t)))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu shared-pixel words", words);
+    memset(L->seen, 0, words * sizeof(uint64_t));
+    return 0;
+}
+
 /* The back-face test of ldi.h in source camera space: E is the eye there, R the world -> camera
  * rotation. n . (E - P) < 0 with P = d K^-1 (u, v, 1); a zero or non-finite normal never culls. */
 static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, double rx, double ry, size_t p, double d)
@@ -672,6 +725,15 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                             .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
         if (o && o->edge_cover) geo[vi].Minv = m4_mul(v->c->w2c, lcam->c2w);
         const ldi_geo *G = &geo[vi];
+        /* shared pixels (ldi.h): this view's bits, and the offset of its rows in them */
+        uint64_t *seen = NULL;
+        size_t sw = 0, s0 = 0;
+        if (v->src_id) {
+            const ldi_src_slot *sl = &((const ldi_src_slot *)L->srcmap)[v->src_id];
+            seen = L->seen + sl->base;
+            sw = (size_t)sl->w;
+            s0 = (size_t)v->src_y0 * sw + (size_t)v->src_x0;
+        }
         m4 T;
         ldi_warp_matrix(lcam, v->c, &G->M, &T);
         const v3 E = ldi_mpoint(&v->c->w2c, v3_make(o ? o->eye[0] : 0, o ? o->eye[1] : 0,
@@ -688,6 +750,15 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                 if (!ok) continue;
                 size_t p = (size_t)j * (size_t)v->c->w + (size_t)i;
                 L->stats.in_valid++;
+                if (seen) {
+                    const size_t b = s0 + (size_t)j * sw + (size_t)i;
+                    const uint64_t bit = (uint64_t)1 << (b & 63);
+                    if (seen[b >> 6] & bit) {
+                        L->stats.dropped_dup++;
+                        continue;
+                    }
+                    seen[b >> 6] |= bit;
+                }
                 if (cull && ldi_is_back(v, &v->c->w2c, E, rx[i], ry, p, v->depth[p])) {
                     L->stats.dropped_back++;
                     continue;
@@ -992,6 +1063,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         goto cleanup;
     }
     if ((rc = ldi_count_inputs(views, n, &nin_max, e))) goto cleanup;
+    if ((rc = ldi_seen_prepare(L, views, n, e))) goto cleanup;
     L->c = *lcam;
     L->w = lcam->w;
     L->h = lcam->h;

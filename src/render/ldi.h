@@ -40,6 +40,13 @@
  * first makes the result independent of the order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
  *
+ * Shared pixels: views cut from one image may overlap (the adaptive store's patches are rectangles
+ * of their chosen view, and rectangles of different patches chosen from one view overlap: on the
+ * mannequin orbit 35 % of the valid pixels an adaptive build is offered are such repeats). A view
+ * with src_id > 0 names its image; a valid pixel that an earlier view (in the order given) of the
+ * same src_id already offered is skipped (stats.dropped_dup), so each captured sample enters the
+ * LDI once: the merge's means do not count it twice, and the build does not land it twice.
+ *
  * Per-sample surface data: nrm[3k .. 3k + 2] is the sample's unit world normal (the view's normal
  * where given, else estimated from the source pixel's neighbours, facing the source camera), and
  * foot[LDI_FOOT_N k ..] = (ex, ey, gx, gy, ox, oy) its footprint, what render/recon.h splats:
@@ -180,6 +187,10 @@ typedef struct ldi_view {
     const ldi_cone *cone;       /* optional, from ldi_cone_compute of this same view: with cull_back,
                                    a view ldi_cone_back says faces away is skipped whole (its pixels
                                    counted in in_valid and dropped_back, as the per-pixel test would) */
+    /* optional ("Shared pixels" above): src_id > 0 names the image this view was cut from, which is
+       src_w x src_h; its pixel (i, j) is that image's (src_x0 + i, src_y0 + j). 0 = not shared. */
+    uint32_t src_id;
+    int src_x0, src_y0, src_w, src_h;
 } ldi_view;
 
 typedef struct ldi_opts {
@@ -200,6 +211,7 @@ typedef struct ldi_stats {
     size_t dropped_cap;     /* input samples lost to the layer cap */
     size_t dropped_back;    /* back-facing input samples removed by the cull (cull_back) */
     size_t dropped_edge;    /* input samples of layers that yielded at occlusion edges (edge_cover) */
+    size_t dropped_dup;     /* valid input pixels an earlier view of the same src_id already offered */
     int max_layers_seen;    /* most layers in one pixel (after the cap) */
     size_t pixels_used;     /* LDI pixels holding at least one layer */
 } ldi_stats;
@@ -238,7 +250,15 @@ typedef struct ldi {
     float *cg_buf;   /* cgrad's storage */
     size_t cap_colx; /* doubles in colx */
     double *colx;    /* CAM_MAX_RES: the back-face test's rays per column of a view */
+    size_t cap_srcmap; /* entries of srcmap (src_id + 1 at most) */
+    void *srcmap;      /* per src_id: its bitmap in seen, stamped by build (private layout) */
+    size_t cap_seen;   /* words of seen */
+    uint64_t *seen;    /* one bit per pixel of each shared image: offered already */
+    uint64_t src_stamp; /* builds that used srcmap */
 } ldi;
+
+/* The largest ldi_view.src_id. */
+#define LDI_SRC_ID_MAX (1u << 20)
 
 /* Build L for camera lcam from n views (n may be 0: an empty LDI). Errors: LDIR_EUSAGE (NULL or
  * inconsistent arguments), LDIR_ERANGE (bad rectangle, options, or a pixel marked valid whose depth is

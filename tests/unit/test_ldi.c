@@ -765,6 +765,84 @@ static void test_edge_cover(void **st)
     }
 }
 
+/* Shared pixels (ldi.h): two views cut from one image that overlap give the LDI of the image as
+ * one view, bit for bit, when they name their source; each overlapping valid pixel is counted in
+ * dropped_dup (and in in_valid) instead of landing twice. As rectangles of the image and as a
+ * patch copy with its own camera (src_x0 its offset); a second build into the same LDI clears the
+ * first's bits; without src_id the overlap is merged twice; bad sources are refused. */
+static void test_shared_pixels(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    enum { SW = 20, SH = 12, SN = SW * SH, PX0 = 8, PW = SW - PX0 };
+    static float rgb[3 * SN], depth[SN], prgb[3 * PW * SH], pdepth[PW * SH];
+    static unsigned char valid[SN], pvalid[PW * SH];
+    rng_state = 0x5eed5u;
+    for (int p = 0; p < SN; p++) {
+        int i = p % SW, j = p / SW;
+        depth[p] = (float)(2.5 + 0.04 * i + 0.01 * j + (i > 15 ? 0.7 : 0.0) + 0.01 * rnd());
+        valid[p] = (unsigned char)(rnd() > 0.1);
+        for (int c = 0; c < 3; c++) rgb[3 * p + c] = (float)rnd();
+    }
+    for (int j = 0; j < SH; j++)
+        for (int i = 0; i < PW; i++) {
+            int q = j * PW + i, p = j * SW + i + PX0;
+            pdepth[q] = depth[p];
+            pvalid[q] = valid[p];
+            memcpy(prgb + 3 * q, rgb + 3 * p, 3 * sizeof(float));
+        }
+    size_t overlap = 0; /* valid pixels of columns PX0 .. 13, in both views below */
+    for (int p = 0; p < SN; p++) overlap += valid[p] && p % SW >= PX0 && p % SW < 14;
+    cam a, lc;
+    assert_int_equal(cam_turntable(&a, 3.0, 0.1, 0.0, 40, SW, SH, &e), 0);
+    assert_int_equal(cam_turntable(&lc, 3.1, 0.15, 6.0, 45, 32, 24, &e), 0);
+    cam pc = a;
+    pc.w = PW;
+    pc.cx -= PX0;
+    ldi_view whole = {.c = &a, .rgb = rgb, .depth = depth, .valid = valid};
+    ldi_view rects[2] = {
+        {.c = &a, .rgb = rgb, .depth = depth, .valid = valid, .x0 = 0, .y0 = 0, .x1 = 14, .y1 = SH,
+         .src_id = 7, .src_w = SW, .src_h = SH},
+        {.c = &a, .rgb = rgb, .depth = depth, .valid = valid, .x0 = PX0, .y0 = 0, .x1 = SW, .y1 = SH,
+         .src_id = 7, .src_w = SW, .src_h = SH},
+    };
+    ldi_view patch[2] = {rects[0], {.c = &pc, .rgb = prgb, .depth = pdepth, .valid = pvalid, .src_id = 7,
+                                    .src_x0 = PX0, .src_w = SW, .src_h = SH}};
+    ldi L0 = {0}, L1 = {0};
+    assert_int_equal(ldi_build(&L0, &lc, &whole, 1, NULL, &e), 0);
+    assert_true(L0.n > 100 && overlap > 40);
+    for (int round = 0; round < 3; round++) {
+        const ldi_view *v = round == 1 ? patch : rects;
+        assert_int_equal(ldi_build(&L1, &lc, v, 2, NULL, &e), 0);
+        assert_int_equal(L1.stats.dropped_dup, overlap);
+        assert_int_equal(L1.stats.in_valid, L0.stats.in_valid + overlap);
+        L1.stats.dropped_dup = 0; /* the rest of the stats, and every array, are the whole view's */
+        L1.stats.in_valid -= overlap;
+        assert_same_ldi(&L0, &L1);
+    }
+    /* no source named: the overlap lands twice and is merged into the same samples */
+    ldi_view plain[2] = {rects[0], rects[1]};
+    plain[0].src_id = plain[1].src_id = 0;
+    assert_int_equal(ldi_build(&L1, &lc, plain, 2, NULL, &e), 0);
+    assert_int_equal(L1.stats.dropped_dup, 0);
+    assert_true(L1.stats.merged >= L0.stats.merged + overlap - L0.stats.dropped_outside);
+    /* bad sources */
+    ldi_view bad[2] = {rects[0], patch[1]};
+    bad[1].src_x0 = PX0 + 1; /* past the source's right edge */
+    assert_int_equal(ldi_build(&L1, &lc, bad, 2, NULL, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "not inside its 20x12 source"));
+    bad[1] = patch[1];
+    bad[1].src_w = SW + 1; /* the same source, another size */
+    bad[1].src_x0 = PX0;
+    assert_int_equal(ldi_build(&L1, &lc, bad, 2, NULL, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "source 7 is 21x12"));
+    bad[1] = patch[1];
+    bad[1].src_id = LDI_SRC_ID_MAX + 1u;
+    assert_int_equal(ldi_build(&L1, &lc, bad, 2, NULL, &e), LDIR_ERANGE);
+    ldi_free(&L0);
+    ldi_free(&L1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -778,6 +856,7 @@ int main(void)
         cmocka_unit_test(test_edge_cover),
         cmocka_unit_test(test_src_surface_same_bits),
         cmocka_unit_test(test_src_surface_errors),
+        cmocka_unit_test(test_shared_pixels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
