@@ -220,10 +220,14 @@ typedef struct bench_warp_result {
     int w, h, views, reps;         /* LDI and output size, views in the LDI, frames timed */
     double move_deg;
     /* per frame, ms: median (mean) over reps. total = warp_frame on the LDI; fixed = warp_frame on
-     * an empty LDI of the same camera (plan, clearing, resolve); loop = total - fixed; recon =
-     * warp_frame_recon(RECON_FOOT), recon_fixed the same on the empty LDI */
-    double ms_total, ms_fixed, ms_loop, ms_recon, ms_recon_fixed;
-    double mean_total, mean_fixed, mean_loop, mean_recon, mean_recon_fixed;
+     * an empty LDI of the same camera (plan, clearing, resolve); scatter, scatter_fixed =
+     * warp_frame_scatter (warp_frame without its resolve) on the LDI and on the empty LDI; loop =
+     * scatter - scatter_fixed, the bare per-sample loop (row start, vector add, divide, scatter);
+     * resolve = total - fixed - loop, the colour gather of the covered pixels (per output pixel,
+     * not per sample); recon = warp_frame_recon(RECON_FOOT), recon_fixed the same on the empty LDI */
+    double ms_total, ms_fixed, ms_scatter, ms_scatter_fixed, ms_loop, ms_resolve, ms_recon, ms_recon_fixed;
+    double mean_total, mean_fixed, mean_scatter, mean_scatter_fixed, mean_loop, mean_resolve, mean_recon,
+        mean_recon_fixed;
     /* M samples per second = samples / time / 1e6, from the medians (msps_*) and the means */
     double msps_total, msps_loop, msps_recon, msps_recon_loop;
     double msps_loop_mean;

@@ -293,7 +293,12 @@ static void bench_report_warp(FILE *f, const bench_results *r)
                "spheres put into one LDI without merging (%zu samples), warped into a %dx%d camera "
                "%.0f° further round the circle; %d frames of each kernel, interleaved, on one thread. "
                "Fixed cost = the same call on an empty LDI of the same camera (set-up, clearing, "
-               "resolve); loop alone = total − fixed.\n\n",
+               "resolve of empty pixels). `warp_frame` is two passes: the scatter "
+               "(`warp_frame_scatter`: per sample, the bare loop the reference describes) and the "
+               "resolve (per output pixel: the winners' colours gathered, Z finished); loop alone = "
+               "scatter − its fixed cost, resolve = total − fixed − loop alone. Until session 7 "
+               "\"loop alone\" was total − fixed, the resolve of the covered pixels included "
+               "(the last row).\n\n",
             w->views, w->w, w->h, w->samples, w->w, w->h, w->move_deg, w->reps);
     fprintf(f, "| kernel | ms/frame: median (mean) | M samples/s: median (mean) |\n|---|---|---|\n");
     const struct {
@@ -303,7 +308,12 @@ static void bench_report_warp(FILE *f, const bench_results *r)
     } row[] = {
         {"`warp_frame`, total", w->ms_total, w->mean_total, 1},
         {"fixed cost (empty LDI)", w->ms_fixed, w->mean_fixed, 0},
-        {"**loop alone** (total − fixed)", w->ms_loop, w->mean_loop, 1},
+        {"`warp_frame_scatter` (the scatter pass), total", w->ms_scatter, w->mean_scatter, 1},
+        {"scatter fixed cost (empty LDI)", w->ms_scatter_fixed, w->mean_scatter_fixed, 0},
+        {"**loop alone** (scatter − its fixed cost)", w->ms_loop, w->mean_loop, 1},
+        {"resolve of the covered pixels (total − fixed − loop alone)", w->ms_resolve, w->mean_resolve, 0},
+        {"total − fixed (loop and resolve: the measure until session 7)", w->ms_total - w->ms_fixed,
+         w->mean_total - w->mean_fixed, 1},
         {"`warp_frame_recon`, RECON_FOOT, total", w->ms_recon, w->mean_recon, 1},
         {"recon fixed cost (empty LDI)", w->ms_recon_fixed, w->mean_recon_fixed, 0},
         {"recon loop alone", w->ms_recon - w->ms_recon_fixed, w->mean_recon - w->mean_recon_fixed, 1},

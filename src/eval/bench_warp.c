@@ -131,7 +131,7 @@ static double bw_msps(size_t samples, double ms)
 }
 
 /* Kernels timed in one interleaved loop (outside load spreads over all of them). */
-enum { BW_TOTAL, BW_FIXED, BW_RECON, BW_RECON_FIXED, BW_NK };
+enum { BW_TOTAL, BW_FIXED, BW_SCATTER, BW_SCATTER_FIXED, BW_RECON, BW_RECON_FIXED, BW_NK };
 
 int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e)
 {
@@ -156,6 +156,8 @@ int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e)
             switch (k) {
             case BW_TOTAL: rc = warp_frame(&L, &oc, &f, NULL, e); break;
             case BW_FIXED: rc = warp_frame(&E, &oc, &f, NULL, e); break;
+            case BW_SCATTER: rc = warp_frame_scatter(&L, &oc, &f, NULL, e); break;
+            case BW_SCATTER_FIXED: rc = warp_frame_scatter(&E, &oc, &f, NULL, e); break;
             case BW_RECON: rc = warp_frame_recon(&L, &oc, RECON_FOOT, &f, e); break;
             default: rc = warp_frame_recon(&E, &oc, RECON_FOOT, &f, e); break;
             }
@@ -169,12 +171,18 @@ int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e)
         res->ms_fixed = md[BW_FIXED];
         res->ms_recon = md[BW_RECON];
         res->ms_recon_fixed = md[BW_RECON_FIXED];
-        res->ms_loop = res->ms_total - res->ms_fixed;
+        res->ms_scatter = md[BW_SCATTER];
+        res->ms_scatter_fixed = md[BW_SCATTER_FIXED];
+        res->ms_loop = res->ms_scatter - res->ms_scatter_fixed;
+        res->ms_resolve = res->ms_total - res->ms_fixed - res->ms_loop;
         res->mean_total = mn[BW_TOTAL];
         res->mean_fixed = mn[BW_FIXED];
         res->mean_recon = mn[BW_RECON];
         res->mean_recon_fixed = mn[BW_RECON_FIXED];
-        res->mean_loop = res->mean_total - res->mean_fixed;
+        res->mean_scatter = mn[BW_SCATTER];
+        res->mean_scatter_fixed = mn[BW_SCATTER_FIXED];
+        res->mean_loop = res->mean_scatter - res->mean_scatter_fixed;
+        res->mean_resolve = res->mean_total - res->mean_fixed - res->mean_loop;
         res->msps_total = bw_msps(L.n, res->ms_total);
         res->msps_loop = bw_msps(L.n, res->ms_loop);
         res->msps_recon = bw_msps(L.n, res->ms_recon);

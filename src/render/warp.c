@@ -226,7 +226,8 @@ size_t warp_resolve(const ldi *L, warp_out *o)
     return written;
 }
 
-static void warp_run(const warp_plan *P, const ldi *L, uint32_t *src, float *zb, double *trace)
+static inline __attribute__((always_inline)) void warp_run(const warp_plan *P, const ldi *L, uint32_t *src, float *zb,
+                                                           double *trace)
 {
     for (int s = 0; s < P->nsheets; s++) {
         const warp_sheet_range *r = &P->sheet[s];
@@ -234,7 +235,7 @@ static void warp_run(const warp_plan *P, const ldi *L, uint32_t *src, float *zb,
     }
 }
 
-int warp_frame(const ldi *L, const cam *oc, warp_out *o, warp_stats *st, ldir_err *e)
+int warp_frame_scatter(const ldi *L, const cam *oc, warp_out *o, warp_stats *st, ldir_err *e)
 {
     int rc = warp_check(L, oc, e);
     if (rc) return rc;
@@ -244,11 +245,19 @@ int warp_frame(const ldi *L, const cam *oc, warp_out *o, warp_stats *st, ldir_er
     size_t np = (size_t)o->w * (size_t)o->h;
     memset(o->src, 0xff, np * sizeof *o->src); /* WARP_NONE everywhere */
     warp_run(&P, L, o->src, o->z, NULL);
-    size_t written = warp_resolve(L, o);
     if (st) {
         *st = P.st;
-        st->written = written;
+        st->written = 0;
     }
+    return 0;
+}
+
+int warp_frame(const ldi *L, const cam *oc, warp_out *o, warp_stats *st, ldir_err *e)
+{
+    int rc = warp_frame_scatter(L, oc, o, st, e);
+    if (rc) return rc;
+    size_t written = warp_resolve(L, o);
+    if (st) st->written = written;
     return 0;
 }
 

@@ -141,6 +141,13 @@ int warp_out_check(const warp_out *o, const cam *out_cam, const char *who, ldir_
  * z = z * depth[src] (kernels store h2 in z); holes get rgb = 0, a = 0, z = 0. Returns covered pixels. */
 size_t warp_resolve(const ldi *L, warp_out *o);
 
+/* warp_frame's first pass alone, the bare incremental loop (row start, vector add, one divide,
+ * scatter: eqs. 3.6, 3.7): o->src holds each pixel's last-drawn sample (WARP_NONE: none) and o->z
+ * its h2, as warp_frame has them before warp_resolve; rgb and a are not written. warp_frame is
+ * this and warp_resolve. For the bench (eval/bench.h, the warp loop's samples per second) and
+ * tests. */
+int warp_frame_scatter(const ldi *L, const cam *out_cam, warp_out *o, warp_stats *st, ldir_err *e);
+
 /* For tests: the (u, v) the incremental kernel computes for every sample k, in uv[2k], uv[2k + 1]
  * (NaN for samples with w <= 0). uv holds 2 * L->n doubles. */
 int warp_trace_uv(const ldi *L, const cam *out_cam, double *uv, ldir_err *e);

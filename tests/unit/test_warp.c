@@ -320,6 +320,42 @@ static void test_epipole_cases(void **st)
     run_case(&c, "pulled back, w<0", 0, 0);
 }
 
+/* warp_frame_scatter is warp_frame before its resolve: the same src and h2 per pixel, and
+ * warp_resolve on it gives warp_frame's frame bit for bit; a pixel it reached holds a sample,
+ * every other pixel WARP_NONE. */
+static void test_scatter_pass(void **st)
+{
+    (void)st;
+    const ldi *L = &scene_ldi;
+    ldir_err e = {0};
+    cam c;
+    assert_int_equal(cam_turntable(&c, 3.3, 0.3, 8.0, 50, 80, 64, &e), 0);
+    warp_out a = {0}, b = {0};
+    assert_int_equal(warp_out_init(&a, c.w, c.h, &e), 0);
+    assert_int_equal(warp_out_init(&b, c.w, c.h, &e), 0);
+    warp_stats sa, sb;
+    assert_int_equal(warp_frame(L, &c, &a, &sa, &e), 0);
+    for (size_t p = 0; p < (size_t)c.w * c.h; p++) b.rgb[3 * p] = b.a[p] = -7.0f; /* untouched */
+    assert_int_equal(warp_frame_scatter(L, &c, &b, &sb, &e), 0);
+    assert_int_equal(sb.written, 0);
+    assert_int_equal(sb.sheets, sa.sheets);
+    size_t hit = 0;
+    for (size_t p = 0; p < (size_t)c.w * c.h; p++) {
+        assert_true(b.src[p] == a.src[p]);
+        assert_true(b.a[p] == -7.0f && b.rgb[3 * p] == -7.0f);
+        hit += b.src[p] != WARP_NONE;
+        assert_true(b.src[p] == WARP_NONE || b.src[p] < L->n);
+    }
+    assert_true(hit > 200);
+    assert_int_equal(warp_resolve(L, &b), sa.written);
+    size_t np = (size_t)c.w * c.h;
+    assert_memory_equal(a.rgb, b.rgb, 3 * np * sizeof(float));
+    assert_memory_equal(a.a, b.a, np * sizeof(float));
+    assert_memory_equal(a.z, b.z, np * sizeof(float));
+    warp_out_free(&a);
+    warp_out_free(&b);
+}
+
 /* Random camera moves around the scene. */
 static void test_random_moves(void **st)
 {
@@ -509,15 +545,21 @@ static void bench_warp(void)
     warp_out f;
     assert_int_equal(warp_out_init(&f, 480, 360, &e), 0);
     enum { REPS = 50 };
-    double t[REPS], t0[REPS], tz[REPS];
+    double t[REPS], t0[REPS], tz[REPS], tsc[REPS], tsc0[REPS];
     for (int r = 0; r < REPS; r++) {
         double a = now_s();
         warp_frame(&L, &oc, &f, NULL, &e);
         double b = now_s();
         warp_frame(&E, &oc, &f, NULL, &e);
         double c2 = now_s();
+        warp_frame_scatter(&L, &oc, &f, NULL, &e);
+        double c3 = now_s();
+        warp_frame_scatter(&E, &oc, &f, NULL, &e);
+        double c4 = now_s();
         t[r] = b - a;
         t0[r] = c2 - b;
+        tsc[r] = c3 - c2;
+        tsc0[r] = c4 - c3;
     }
     for (int r = 0; r < 5; r++) {
         double a = now_s();
@@ -541,9 +583,12 @@ static void bench_warp(void)
     printf("bench: recon foot %.3f ms = %.0f M samples/s; splat (table + warp) %.3f ms = %.0f M samples/s\n",
            1e3 * mr, L.n / mr / 1e6, 1e3 * ms, L.n / ms / 1e6);
     double mt = median(t, REPS), m0 = median(t0, REPS), mz = median(tz, 5);
+    double msc = median(tsc, REPS), msc0 = median(tsc0, REPS);
     printf("bench: %zu samples, 480x360 frame: warp_frame %.3f ms = %.0f M samples/s; fixed per-frame "
-                  "cost %.3f ms; loop alone %.0f M samples/s; zref %.1f ms = %.0f M samples/s\n",
+                  "cost %.3f ms; total - fixed %.0f M samples/s; zref %.1f ms = %.0f M samples/s\n",
                   L.n, 1e3 * mt, L.n / mt / 1e6, 1e3 * m0, L.n / (mt - m0) / 1e6, 1e3 * mz, L.n / mz / 1e6);
+    printf("bench: scatter pass %.3f ms, fixed %.3f ms: loop alone %.0f M samples/s; resolve %.3f ms\n",
+           1e3 * msc, 1e3 * msc0, L.n / (msc - msc0) / 1e6, 1e3 * ((mt - m0) - (msc - msc0)));
     warp_out_free(&f);
     ldi_free(&L);
     ldi_free(&E);
@@ -559,6 +604,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_epipole_cases, setup_scene, teardown_scene),
         cmocka_unit_test_setup_teardown(test_random_moves, setup_scene, teardown_scene),
+        cmocka_unit_test_setup_teardown(test_scatter_pass, setup_scene, teardown_scene),
         cmocka_unit_test(test_wrong_surface_totals),
         cmocka_unit_test(test_identity),
         cmocka_unit_test(test_layer_order),
