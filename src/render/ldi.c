@@ -961,15 +961,20 @@ static uint32_t ldi_neighbour_at(const ldi *L, int x, int y, double d, double sl
     return LDI_NO_NEIGHBOUR;
 }
 
-/* Colour gradient of sample k along one axis from its neighbours a (before) and b (after) on its
- * surface (ldi.h, "Colour gradients"): central, one-sided or none. */
+/* Colour differences of sample k along one axis from its neighbours a (before) and b (after) on
+ * its surface (ldi.h, "Colour gradients"): g[0..2] forward (b - k), g[3..5] backward (k - a), 0
+ * where that neighbour is missing. */
 static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, float *g)
 {
     const float *c = L->rgb + 3 * (size_t)k;
     const float *ca = a != LDI_NO_NEIGHBOUR ? L->rgb + 3 * (size_t)a : NULL;
     const float *cb = b != LDI_NO_NEIGHBOUR ? L->rgb + 3 * (size_t)b : NULL;
-    for (int ch = 0; ch < 3; ch++)
-        g[ch] = ca && cb ? 0.5f * (cb[ch] - ca[ch]) : cb ? cb[ch] - c[ch] : ca ? c[ch] - ca[ch] : 0.0f;
+    for (int ch = 0; ch < 3; ch++) {
+        float fw = cb ? cb[ch] - c[ch] : 0.0f;
+        float bw = ca ? c[ch] - ca[ch] : 0.0f;
+        g[ch] = fw;
+        g[3 + ch] = bw;
+    }
 }
 
 /* A sample whose LDI neighbours on both sides along an axis hold its surface is in a densely
@@ -998,7 +1003,7 @@ static void ldi_foot_refine(ldi *L, const ldi_view *views)
                 uint32_t nu = ldi_neighbour_at(L, x, y - 1, d, sy), nd = ldi_neighbour_at(L, x, y + 1, d, sy);
                 if (L->cgrad) {
                     ldi_cgrad_axis(L, k, nl, nrt, L->cgrad + LDI_CGRAD_N * (size_t)k);
-                    ldi_cgrad_axis(L, k, nu, nd, L->cgrad + LDI_CGRAD_N * (size_t)k + 3);
+                    ldi_cgrad_axis(L, k, nu, nd, L->cgrad + LDI_CGRAD_N * (size_t)k + 6);
                 }
                 int tx = nl != LDI_NO_NEIGHBOUR && nrt != LDI_NO_NEIGHBOUR;
                 int ty = nu != LDI_NO_NEIGHBOUR && nd != LDI_NO_NEIGHBOUR;

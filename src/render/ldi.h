@@ -72,15 +72,20 @@
  *   its surface gets ex = 1/2, ox = 0 on that axis (its LDI cell tiles with theirs): only samples
  *   next to an empty LDI pixel keep a larger box.
 
- * Colour gradients (color_grad; render/recon.h, RECON_BLEND): cgrad[6k .. 6k + 5] = d(r, g, b)/dx
- * and d(r, g, b)/dy of sample k per LDI pixel, from its LDI neighbours on its surface: along each
- * axis the nearest-to-the-camera layer of each 4-neighbour pixel whose depth is within the
- * neighbour slope of LDI_FOOT_MAX_SLANT_DEG (the test that gives ex = 1/2 above); the central
- * difference when both exist, the one-sided difference when one does, 0 when none. A warp that
- * lands the sample off an output pixel centre evaluates its colour there to first order (a
- * Taylor step) instead of copying it: the LDI is a resampling of its inputs, and each frame that
- * reuses it resamples it again. On the mannequin orbit reuse frames were 1.4 dB below key frames;
- * the step gains 0.45 dB of it (docs/adaptive-quality.md, session 4).
+ * Colour gradients (color_grad; render/recon.h, RECON_BLEND): cgrad[12k .. 12k + 11] = the forward
+ * and the backward difference of (r, g, b) along x (the neighbour at x + 1 minus sample k, sample k
+ * minus the neighbour at x - 1), then the same along y, per LDI pixel, from its LDI neighbours on
+ * its surface: along each axis the nearest-to-the-camera layer of each 4-neighbour pixel whose
+ * depth is within the neighbour slope of LDI_FOOT_MAX_SLANT_DEG (the test that gives ex = 1/2
+ * above); a difference whose neighbour is missing is 0 (no extrapolation past the surface's edge).
+ * A warp that lands the sample off an output pixel centre evaluates its colour there by stepping
+ * along the difference toward the side the centre lies on: the linear interpolation between the
+ * sample and that neighbour, on each axis. The LDI is a resampling of its inputs, and each frame
+ * that reuses it resamples it again. On the mannequin orbit reuse frames were 1.4 dB below key
+ * frames; a central-difference Taylor step gained 0.45 dB of it (docs/adaptive-quality.md,
+ * session 4); the one-sided differences (session 7) 0.2 dB more, and 0.22 dB on the golden bear,
+ * whose shirt stripes are 2.7 output pixels apart at 148x111: a central difference there is
+ * nearly 0, an interpolation is not.
 
  * Occlusion edges (edge_cover; docs/adaptive-quality.md, session 4): an LDI pixel claims every
  * surface some input lands in, so where a near surface ends inside the pixel, left of or above its
@@ -142,8 +147,9 @@
  * of the input's pixel centre on both axes (inside its own pixel). */
 #define LDI_EDGE_DEPTH_REL 0.05
 #define LDI_EDGE_CELL_HALF 0.5
-/* Floats per sample in ldi.cgrad: d(r, g, b)/dx, then d(r, g, b)/dy (see "Colour gradients"). */
-#define LDI_CGRAD_N 6
+/* Floats per sample in ldi.cgrad: the forward and backward differences of (r, g, b) along x, then
+ * along y (see "Colour gradients"). */
+#define LDI_CGRAD_N 12
 
 /* Per source pixel, the part of its footprint (ldi.h, "Per-sample surface data") that depends only
  * on the source image and its camera, not on the LDI: computed once per cached reference

@@ -172,8 +172,9 @@ static inline __attribute__((always_inline)) void recon_blend_add(const recon_ac
 }
 
 /* RECON_BLEND's colour of sample k at an output pixel (recon.h, "Colour step"): c, or with L->cgrad
- * c + G (dx, dy), (dx, dy) = J^-1 (pixel centre - (u, v)) clamped to RECON_CG_MAX_STEP LDI pixels,
- * the result clamped to [0, 1]. J^-1 and G come once per sample (recon_tc_make). In double like
+ * c + Gx dx + Gy dy, (dx, dy) = J^-1 (pixel centre - (u, v)) clamped to RECON_CG_MAX_STEP LDI
+ * pixels, Gx, Gy the differences toward the neighbours on the centre's side, the result clamped to
+ * [0, 1]. J^-1 and G come once per sample (recon_tc_make). In double like
  * every kernel here (docs/stability.md: no float arithmetic in the hot loops); float measured only
  * 2 % faster on a reuse frame. */
 typedef struct recon_tc {
@@ -210,7 +211,8 @@ static inline __attribute__((always_inline)) const float *recon_tc_at(const reco
     double du = x + 0.5 - t->u, dv = y + 0.5 - t->v;
     double dx = recon_clamp(t->xu * du + t->xv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
     double dy = recon_clamp(t->yu * du + t->yv * dv, -RECON_CG_MAX_STEP, RECON_CG_MAX_STEP);
-    for (int ch = 0; ch < 3; ch++) out[ch] = (float)recon_clamp(t->c[ch] + t->g[ch] * dx + t->g[3 + ch] * dy, 0.0, 1.0);
+    const float *gx = t->g + (dx > 0 ? 0 : 3), *gy = t->g + (dy > 0 ? 6 : 9); /* ldi.h: fwd x, back x, fwd y, back y */
+    for (int ch = 0; ch < 3; ch++) out[ch] = (float)recon_clamp(t->c[ch] + gx[ch] * dx + gy[ch] * dy, 0.0, 1.0);
     return out;
 }
 

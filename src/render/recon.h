@@ -36,10 +36,13 @@
  * point kernel's path. RECON_BLEND's tents are centred on (uc, vc).
  *
  * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/adaptive-quality.md,
- * session 4): the colour sample k adds at output pixel (i, j) is its colour moved to first order to
- * where the pixel centre lies on the LDI, c + G (dx, dy), (dx, dy) = J^-1 (i + 0.5 - u, j + 0.5 - v)
+ * sessions 4 and 7): the colour sample k adds at output pixel (i, j) is its colour moved to where
+ * the pixel centre lies on the LDI, c + Gx dx + Gy dy, (dx, dy) = J^-1 (i + 0.5 - u, j + 0.5 - v)
  * (J the Jacobian above, (u, v) the sample's landing), each of dx, dy clamped to
- * +-RECON_CG_MAX_STEP and the colour to [0, 1] (reflectances). A pixel the sample lands on the
+ * +-RECON_CG_MAX_STEP and the colour to [0, 1] (reflectances); Gx is the forward difference when
+ * dx > 0 and the backward one otherwise (Gy likewise): a linear interpolation toward the LDI
+ * neighbour on the centre's side, exact on a colour affine between two samples (a kink or an edge
+ * at a sample stays sharp, where a central difference blurs it). A pixel the sample lands on the
  * centre of gets c itself (a key frame, where the LDI and output grids coincide, is unchanged up
  * to the rounding of the incremental warp). Without cgrad, c everywhere.
  *

@@ -687,19 +687,30 @@ static void test_color_gradients(void **st)
                 for (int t = 0; t < LDI_CGRAD_N; t++) assert_true(g[t] == 0.0f);
                 continue;
             }
+            /* ldi.h, "Colour gradients": per axis the forward then the backward difference, each 0
+             * where that neighbour is not on the surface (no extrapolation past an edge) */
+            const float *fx = g, *bx = g + 3, *fy = g + 6, *by = g + 9;
+            if (q == hole - 1 || q == hole - GW) { /* the hole is this pixel's forward neighbour */
+                const float *f = q == hole - 1 ? fx : fy, *b = q == hole - 1 ? bx : by;
+                const int ch = q == hole - 1 ? 0 : 1;
+                assert_true(f[ch] == 0.0f && fabsf(b[ch] - (ch ? 0.02f : 0.01f)) <= tol);
+                continue;
+            }
             int near_iso_or_hole = 0;
             for (int d = -1; d <= 1; d += 2) {
                 int a = j * GW + i + d, b = (j + d) * GW + i;
                 near_iso_or_hole |= a == iso || a == hole || b == iso || b == hole;
             }
-            if (near_iso_or_hole) continue; /* one-sided there: the ramps give the same values */
+            if (near_iso_or_hole) continue;
             /* blue is constant: no gradient anywhere */
-            assert_true(fabsf(g[2]) <= tol && fabsf(g[5]) <= tol);
+            for (int t = 0; t < 4; t++) assert_true(fabsf(g[3 * t + 2]) <= tol);
             if (i < 32) { /* the ramp: 0.01 per column, 0.02 per row, up to the depth step */
-                assert_true(fabsf(g[0] - 0.01f) <= tol);
-                assert_true(fabsf(g[4] - 0.02f) <= tol);
-                assert_true(fabsf(g[1]) <= tol && fabsf(g[3]) <= tol);
-            } else { /* constant: 0, also at column 32 next to the step (central would be ~0.3) */
+                assert_true(fabsf(fx[0] - (i < 31 ? 0.01f : 0.0f)) <= tol); /* column 31: the step ahead */
+                assert_true(fabsf(bx[0] - (i > 0 ? 0.01f : 0.0f)) <= tol);
+                assert_true(fabsf(fy[1] - (j < GH - 1 ? 0.02f : 0.0f)) <= tol);
+                assert_true(fabsf(by[1] - (j > 0 ? 0.02f : 0.0f)) <= tol);
+                assert_true(fabsf(fx[1]) <= tol && fabsf(bx[1]) <= tol && fabsf(fy[0]) <= tol && fabsf(by[0]) <= tol);
+            } else { /* constant: 0, also at column 32 next to the step (a difference across it ~0.3) */
                 for (int t = 0; t < LDI_CGRAD_N; t++) assert_true(fabsf(g[t]) <= tol);
             }
         }

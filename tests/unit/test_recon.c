@@ -294,8 +294,15 @@ static void test_footprint_boxes(void **state)
 
 /* The ramp: colour = affine in the world point on the square (plane z = 0), so the analytic value
  * of any output pixel is known exactly. `flat` gives a constant colour instead. */
+static double kink_x; /* plane_colour's kink (flat = 2) */
 static void plane_colour(v3 p, int flat, float c[3])
 {
+    if (flat == 2) { /* a kink: red falls to 0.1 at x = kink_x and rises again */
+        c[0] = (float)(0.1 + 0.8 * fabs(p.x - kink_x) / SQ);
+        c[1] = (float)(0.5 + 0.4 * p.y / SQ);
+        c[2] = 0.5f;
+        return;
+    }
     if (flat) {
         c[0] = 0.25f, c[1] = 0.5f, c[2] = 0.75f;
         return;
@@ -805,6 +812,75 @@ static void test_blend_color_step(void **state)
     ldi_free(&L1);
 }
 
+/* The colour step across a kink (ldi.h "Colour gradients": the difference toward the neighbour on
+ * the side of the step): red is |x - x_k| on the square, with x_k on the ray of LDI pixel centre
+ * 60.5 (a sample sits on the kink), the LDI samples on their centres (source = LDI camera), frames
+ * from cameras moved a fraction of a pixel along the square. Every LDI interval then holds an
+ * affine colour and the step, the linear interpolation between the two samples round the pixel
+ * centre, is exact up to float rounding. A central difference is 0 at the kink's sample and is off
+ * there by the slope times the offset (0.3-0.7 of the slope per pixel for these shifts). */
+static void test_blend_color_step_kink(void **state)
+{
+    (void)state;
+    ldir_err e = {0};
+    cam lc;
+    assert_int_equal(cam_turntable(&lc, 3.0, 0.0, 0.0, 40, W, H, &e), 0);
+    ldi L = {0};
+    ldi_opts o = {.color_grad = 1};
+    const double px = 2.0 * 3.0 * tan(DEG2RAD(20.0)) / W; /* a pixel at the square, in metres */
+    kink_x = 0.5 * px; /* lc's principal point is at x = W / 2: pixel centre W / 2 + 1/2 */
+    dimg d;
+    square_view(&d, 0.0);
+    for (int j = 0; j < H; j++)
+        for (int i = 0; i < W; i++) {
+            size_t q = (size_t)j * W + i;
+            v3 p;
+            if (d.valid[q] && plane_point(&d.c, i, j, &p)) plane_colour(p, 2, d.rgb + 3 * q);
+        }
+    ldi_view v = {.c = &d.c, .rgb = d.rgb, .depth = d.depth, .valid = d.valid};
+    assert_int_equal(ldi_build(&L, &lc, &v, 1, &o, &e), 0);
+    double slope = 0; /* red's change between neighbouring LDI samples of one row */
+    for (int y = 0; y < L.h; y++)
+        for (int x = 0; x + 1 < L.w; x++) {
+            size_t p = (size_t)y * L.w + x;
+            if (L.off[p + 1] > L.off[p] && L.off[p + 2] > L.off[p + 1])
+                slope = fmax(slope, fabs(L.rgb[3 * L.off[p + 1]] - L.rgb[3 * L.off[p]]));
+        }
+    assert_true(slope > 0.005);
+    /* the output camera moved parallel to the square by a fraction of a pixel's footprint there
+     * (lc is a turntable camera at azimuth 0: at (0, 0, 3) looking at the origin), so every pixel
+     * centre lands that far from the LDI's, the kink's neighbourhood included */
+    static const double SHIFT[] = {0.3, -0.45, 0.7};
+    for (size_t t = 0; t < sizeof SHIFT / sizeof SHIFT[0]; t++) {
+        cam oc;
+        const double dx = SHIFT[t] * px;
+        assert_int_equal(cam_look_at(&oc, v3_make(dx, 0, 3), v3_make(dx, 0, 0), 40, W, H, &e), 0);
+        warp_out f;
+        assert_int_equal(warp_out_init(&f, W, H, &e), 0);
+        assert_int_equal(warp_frame_recon(&L, &oc, RECON_BLEND, &f, &e), 0);
+        double worst = 0;
+        size_t n = 0;
+        for (int j = 0; j < H; j++)
+            for (int i = 0; i < W; i++) {
+                size_t p = (size_t)j * W + i;
+                v3 q;
+                if (!plane_interior(&oc, i, j) || !plane_point(&oc, i, j, &q) || f.a[p] == 0) continue;
+                float c[3];
+                plane_colour(q, 2, c);
+                worst = fmax(worst, fabs(f.rgb[3 * p] - c[0]));
+                n++;
+            }
+        printf("colour step, kink: shift %g px: %zu px, worst red %.2e, LDI slope %.2e per pixel\n", SHIFT[t], n,
+               worst, slope);
+        assert_true(n > 5000);
+        assert_true(worst <= 0.02 * slope);
+        warp_out_free(&f);
+    }
+    dimg_free(&d);
+    ldi_free(&L);
+    kink_x = 0;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -817,6 +893,7 @@ int main(void)
         cmocka_unit_test(test_blend_constant_plane),
         cmocka_unit_test(test_blend_ramp),
         cmocka_unit_test(test_blend_color_step),
+        cmocka_unit_test(test_blend_color_step_kink),
         cmocka_unit_test(test_blend_occlusion),
         cmocka_unit_test(test_blend_spans),
         cmocka_unit_test(test_blend_weight),
