@@ -92,14 +92,13 @@ fuzz: deps
 golden: deps $(BIN)
 	@sh scripts/make-golden.sh $(BIN)
 
-# Issue 5's behavioural targets on the golden set: make test checks the four that are met
-# (adaptive holes, sparse >= 5x adaptive holes, splat fewer holes than sparse, the mannequin's
-# adaptive PSNR >= dense - 0.5 dB); this target also runs the bear's adaptive PSNR >= dense - 0.5 dB
-# (not met yet) and the wrong surface < 1 % (met here, by too thin a margin for CI's machines).
+# Issue 5's behavioural targets on the golden set (adaptive holes, sparse >= 5x adaptive holes,
+# splat fewer holes than sparse, adaptive PSNR >= dense - 0.5 dB on both scenes, wrong surface
+# < 1 %) with the golden regression: what make test runs too, without the rest of the suite.
 behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)
-	@LDIR_GOLDEN_BEHAVIOUR=1 LDIR=$(CURDIR)/$(BIN) LDIR_ASAN=$(CURDIR)/build/asan/ldir ROOT=$(CURDIR) sh tests/cli/golden.sh
+	@LDIR=$(CURDIR)/$(BIN) LDIR_ASAN=$(CURDIR)/build/asan/ldir ROOT=$(CURDIR) sh tests/cli/golden.sh
 
 clean:
 	rm -rf build build-fuzz

@@ -274,17 +274,19 @@ static double ldi_clampd(double x, double lim)
 }
 
 /* One side of a footprint box, measured from the LDI pixel centre: at least the LDI cell's half
- * (the point warp's pixel), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. A side within
+ * (the point warp's pixel; lo < 1/2: down to lo, a side toward a farther surface at an occlusion
+ * edge, ldi.h), at most LDI_FOOT_MAX_HALF. NaN -> 1/2. A side within
  * LDI_FOOT_SIDE_SNAP of the half is the half: the surface data's float storage (ldi.h) moves an
  * exact half pixel (a frontal cell in its own camera) by ~1e-7, which must not turn the LDI pixel
  * into a box a hair larger (the kernels' 1-pixel fast paths test for exactly 1/2). */
 #define LDI_FOOT_SIDE_SNAP 1e-4
-static float ldi_side(double x)
+static float ldi_side(double x, double lo)
 {
-    if (!(x > 0.5 + LDI_FOOT_SIDE_SNAP)) return 0.5f; /* also NaN */
+    if (x != x) return 0.5f;
+    if (lo < 0.5 && x < 0.5 - LDI_FOOT_SIDE_SNAP) return (float)(x > lo ? x : lo); /* an occlusion edge */
+    if (!(x > 0.5 + LDI_FOOT_SIDE_SNAP)) return 0.5f;
     return (float)ldi_fmin(x, LDI_FOOT_MAX_HALF);
 }
-
 /* What ldi_surface_src computes, in double: the point, the sample's world normal nw (the view's
  * normal where given, else the cell's, from its edges) and the corners. */
 typedef struct ldi_src_full {
@@ -347,7 +349,7 @@ static void ldi_plane_grad(double ifx, double ify, v3 PL, v3 NL, double *gxo, do
 
 /* The LDI half, part 2 (only for samples that keep a box, ldi_foot_refine): the box sides
  * side[0..3] = (xlo, xhi, ylo, yhi) of pixel S landed in LDI pixel (qx, qy). */
-static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, int qy, float side[4])
+static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, int qy, double lo, float side[4])
 {
     v3 P = v3_make(S->P[0], S->P[1], S->P[2]);
     v3 PL = ldi_mpoint(&G->M, P);
@@ -372,10 +374,10 @@ static void ldi_surface_box(const ldi_geo *G, const ldi_src_surface *S, int qx, 
     }
     if (ok) {
         double cx = qx + 0.5, cy = qy + 0.5;
-        side[0] = ldi_side(cx - xmin);
-        side[1] = ldi_side(xmax - cx);
-        side[2] = ldi_side(cy - ymin);
-        side[3] = ldi_side(ymax - cy);
+        side[0] = ldi_side(cx - xmin, lo);
+        side[1] = ldi_side(xmax - cx, lo);
+        side[2] = ldi_side(cy - ymin, lo);
+        side[3] = ldi_side(ymax - cy, lo);
     }
 }
 
@@ -961,6 +963,26 @@ static uint32_t ldi_neighbour_at(const ldi *L, int x, int y, double d, double sl
     return LDI_NO_NEIGHBOUR;
 }
 
+/* Occlusion edges (ldi.h): neighbour layer n of sample k (k in LDI pixel p) on k's surface, unless
+ * another layer of p lies nearer n's depth than k does (n's surface goes on in p, behind or before
+ * k: the depth step between k and n is an occlusion edge, however gentle); LDI_NO_NEIGHBOUR then. */
+static uint32_t ldi_own_surface(const ldi *L, size_t p, uint32_t k, uint32_t n)
+{
+    if (n == LDI_NO_NEIGHBOUR) return n;
+    double dn = L->depth[n], dk = fabs(L->depth[k] - dn);
+    for (uint32_t t = L->off[p]; t < L->off[p + 1]; t++)
+        if (t != k && fabs(L->depth[t] - dn) < dk) return LDI_NO_NEIGHBOUR;
+    return n;
+}
+
+/* 1 when LDI pixel (x, y) holds layers and all of them lie behind depth d. */
+static int ldi_only_farther(const ldi *L, int x, int y, double d)
+{
+    if (x < 0 || y < 0 || x >= L->w || y >= L->h) return 0;
+    size_t p = (size_t)y * (size_t)L->w + (size_t)x;
+    return L->off[p] < L->off[p + 1] && L->depth[L->off[p]] > d;
+}
+
 /* Colour differences of sample k along one axis from its neighbours a (before) and b (after) on
  * its surface (ldi.h, "Colour gradients"): g[0..2] forward (b - k), g[3..5] backward (k - a), 0
  * where that neighbour is missing. */
@@ -988,54 +1010,67 @@ static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, flo
  * silhouette at its outermost input; measured on the mannequin orbit (docs/render.md) the mean
  * gives +0.2 dB and fewer wrong-surface pixels for 0.013 % more holes. The same neighbour lookups
  * give the colour gradients (cgrad, when allocated). */
-static void ldi_foot_refine(ldi *L, const ldi_view *views)
+static void ldi_foot_refine(ldi *L, const ldi_view *views, int edges)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     double sx = slant / L->c.fx, sy = slant / L->c.fy;
     const ldi_raw *raw = L->raw;
     const ldi_geo *geo = L->geo;
+    const ldi_key *keys = L->keys;
     for (int y = 0; y < L->h; y++)
         for (int x = L->span[2 * y]; x <= L->span[2 * y + 1]; x++) { /* the row's non-empty span */
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
             for (uint32_t k = L->off[p]; k < L->off[p + 1]; k++) {
                 double d = L->depth[k];
-                uint32_t nl = ldi_neighbour_at(L, x - 1, y, d, sx), nrt = ldi_neighbour_at(L, x + 1, y, d, sx);
-                uint32_t nu = ldi_neighbour_at(L, x, y - 1, d, sy), nd = ldi_neighbour_at(L, x, y + 1, d, sy);
+                uint32_t n[4] = {ldi_neighbour_at(L, x - 1, y, d, sx), ldi_neighbour_at(L, x + 1, y, d, sx),
+                                 ldi_neighbour_at(L, x, y - 1, d, sy), ldi_neighbour_at(L, x, y + 1, d, sy)};
                 if (L->cgrad) {
-                    ldi_cgrad_axis(L, k, nl, nrt, L->cgrad + LDI_CGRAD_N * (size_t)k);
-                    ldi_cgrad_axis(L, k, nu, nd, L->cgrad + LDI_CGRAD_N * (size_t)k + 6);
+                    ldi_cgrad_axis(L, k, n[0], n[1], L->cgrad + LDI_CGRAD_N * (size_t)k);
+                    ldi_cgrad_axis(L, k, n[2], n[3], L->cgrad + LDI_CGRAD_N * (size_t)k + 6);
                 }
-                int tx = nl != LDI_NO_NEIGHBOUR && nrt != LDI_NO_NEIGHBOUR;
-                int ty = nu != LDI_NO_NEIGHBOUR && nd != LDI_NO_NEIGHBOUR;
+                /* occlusion edges (ldi.h): which sides face a pixel showing only a farther surface */
+                int far[4] = {0, 0, 0, 0}, anyfar = 0;
+                if (edges) {
+                    static const int DX[4] = {-1, 1, 0, 0}, DY[4] = {0, 0, -1, 1};
+                    for (int s = 0; s < 4; s++) {
+                        n[s] = ldi_own_surface(L, p, k, n[s]);
+                        if (n[s] == LDI_NO_NEIGHBOUR) anyfar |= far[s] = ldi_only_farther(L, x + DX[s], y + DY[s], d);
+                    }
+                }
+                int tx = n[0] != LDI_NO_NEIGHBOUR && n[1] != LDI_NO_NEIGHBOUR;
+                int ty = n[2] != LDI_NO_NEIGHBOUR && n[3] != LDI_NO_NEIGHBOUR;
                 if (tx && ty) continue; /* the 1-pixel box ldi_merge_pixel left */
-                double xlo = 0, xhi = 0, ylo = 0, yhi = 0;
-                uint32_t r0 = L->mref[2 * (size_t)k], nr = L->mref[2 * (size_t)k + 1];
-                if (nr > LDI_BOX_INPUTS) nr = LDI_BOX_INPUTS;
-                for (uint32_t t = r0; t < r0 + nr; t++) {
-                    const ldi_raw *in = &raw[ldi_key_i(((const ldi_key *)L->keys)[t])];
+                /* sides (xlo, xhi, ylo, yhi): the mean of the first inputs' boxes; a side toward a
+                 * farther surface the union of more inputs' cells, below 1/2 where they end */
+                double sd[4] = {0, 0, 0, 0}, un[4] = {0, 0, 0, 0};
+                uint32_t r0 = L->mref[2 * (size_t)k], nin = L->mref[2 * (size_t)k + 1];
+                uint32_t nr = nin < LDI_BOX_INPUTS ? nin : LDI_BOX_INPUTS;
+                uint32_t nu = anyfar ? (nin < LDI_EDGE_INPUTS ? nin : LDI_EDGE_INPUTS) : 0;
+                for (uint32_t t = r0; t < r0 + (nr > nu ? nr : nu); t++) {
+                    const ldi_raw *in = &raw[ldi_key_i(keys[t])];
                     const ldi_view *v = &views[in->view];
                     const ldi_geo *G = &geo[in->view];
                     ldi_src_surface tmp;
                     float side[4];
-                    ldi_surface_box(G, ldi_surf_of(v, G, in->pix, &tmp), x, y, side);
-                    xlo += side[0];
-                    xhi += side[1];
-                    ylo += side[2];
-                    yhi += side[3];
+                    ldi_surface_box(G, ldi_surf_of(v, G, in->pix, &tmp), x, y, anyfar ? LDI_EDGE_SIDE_MIN : 0.5, side);
+                    for (int s = 0; s < 4; s++) {
+                        if (t < r0 + nr) sd[s] += side[s];
+                        if (t < r0 + nu && side[s] > un[s]) un[s] = side[s];
+                    }
                 }
-                double cnt = nr;
-                xlo /= cnt;
-                xhi /= cnt;
-                ylo /= cnt;
-                yhi /= cnt;
+                for (int s = 0; s < 4; s++) {
+                    sd[s] /= (double)nr;
+                    if (far[s]) sd[s] = un[s];
+                    else if (sd[s] < 0.5) sd[s] = 0.5; /* (only when anyfar: the inputs' raw sides) */
+                }
                 float *f = L->foot + LDI_FOOT_N * (size_t)k;
                 if (!tx) {
-                    f[0] = (float)(0.5 * (xlo + xhi));
-                    f[4] = (float)(0.5 * (xhi - xlo));
+                    f[0] = (float)(0.5 * (sd[0] + sd[1]));
+                    f[4] = (float)(0.5 * (sd[1] - sd[0]));
                 }
                 if (!ty) {
-                    f[1] = (float)(0.5 * (ylo + yhi));
-                    f[5] = (float)(0.5 * (yhi - ylo));
+                    f[1] = (float)(0.5 * (sd[2] + sd[3]));
+                    f[5] = (float)(0.5 * (sd[3] - sd[2]));
                 }
             }
         }
@@ -1176,7 +1211,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         }
         L->cgrad = L->cg_buf;
     }
-    ldi_foot_refine(L, views); /* also the colour gradients (cgrad) */
+    ldi_foot_refine(L, views, o && o->edge_cover); /* also the colour gradients (cgrad) */
     L->serial = atomic_fetch_add(&ldi_serial_next, 1);
 cleanup:
     if (rc) {

@@ -60,8 +60,10 @@
  * - Stored relative to the LDI pixel centre (x + 1/2, y + 1/2): the box is
  *   [x + 1/2 + ox - ex, x + 1/2 + ox + ex] x [y + 1/2 + oy - ey, y + 1/2 + oy + ey]; each side
  *   reaches at least 1/2 from the centre (the LDI pixel itself, as the point warp) and at most
- *   LDI_FOOT_MAX_HALF, so ex >= 1/2 and |ox| <= ex - 1/2 (oy likewise). ex = 1/2, ox = 0 is the
- *   LDI pixel (the 1-pixel fast path).
+ *   LDI_FOOT_MAX_HALF, so ex >= 1/2 and |ox| <= ex - 1/2 (oy likewise), except a side toward a
+ *   farther surface at an occlusion edge with edge_cover (below), which may be as small as
+ *   LDI_EDGE_SIDE_MIN (then ex < 1/2 is possible; the box still holds the centre). ex = 1/2,
+ *   ox = 0 is the LDI pixel (the 1-pixel fast path).
  * - gx, gy: the disparity gradient per LDI pixel (disparity is affine on a plane) of the layer's
  *   tangent plane: through its point (its LDI pixel centre's ray at its depth) with its normal
  *   nrm, so parallax is part of the warp's Jacobian. One per layer, from the merged normal (until
@@ -96,6 +98,20 @@
  * truth. A layer with nothing behind it is kept (a silhouette against nothing stays covered, so
  * no hole opens), and so is every layer whose inputs cover the centre; the test runs only in
  * pixels with two or more layers.
+ * The same option places such edges inside the pixel for the frames that reuse the LDI (session
+ * 7): a near sample kept in an edge pixel stands for a surface that may end anywhere between its
+ * centre and the next pixel's, and a reuse frame's pixel centre in between (the near surface
+ * slides over the far one by parallax) took the near colour from it. So in the footprint (see
+ * "Per-sample surface data"), a neighbour counts as on a sample's surface only if no other layer of
+ * the sample's own pixel lies nearer the neighbour's depth (else the neighbour's surface goes on
+ * behind or before the sample: an occlusion edge, however gentle the depth step; the bear's arm
+ * against its body is 2.6 % of the depth, within the slant test); and a side toward a pixel that
+ * shows only a farther surface is the union of the cells of the sample's first LDI_EDGE_INPUTS
+ * inputs, down to LDI_EDGE_SIDE_MIN instead of 1/2: the inputs are surface points from views
+ * denser or offset from the LDI, their cells end where the surface was last seen. The kernels draw
+ * such a box without the containing pixel except as weak coverage (render/recon.h). Measured
+ * (mannequin orbit): wrong surface 0.767 -> 0.695 %, holes 0.091 -> 0.090 %, PSNR unchanged;
+ * golden pooled bear 28.46 -> 28.53 dB, mannequin 25.25 -> 25.29.
 
  * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
  * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
@@ -139,6 +155,11 @@
  * (orbit: holes 0.089 % against 0.088 %, PSNR 26.27 against 26.28 dB, wrong surface 0.80 % against
  * 0.81 %; one input: 0.095 % holes) for a fifth off the LDI build (docs/render.md). */
 #define LDI_BOX_INPUTS 2
+/* Occlusion edges in the footprint (edge_cover, "Occlusion edges" above): a side toward an LDI
+ * pixel that shows only a farther surface is the union of the cells of the sample's first
+ * LDI_EDGE_INPUTS inputs in depth order, and may be as small as LDI_EDGE_SIDE_MIN. */
+#define LDI_EDGE_INPUTS 6
+#define LDI_EDGE_SIDE_MIN 0.05
 /* Floats per sample in ldi.foot: (ex, ey, gx, gy, ox, oy), see "Per-sample surface data". */
 #define LDI_FOOT_N 6
 /* Occlusion edges (edge_cover): an input covers its LDI pixel's centre when the centre ray meets

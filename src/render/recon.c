@@ -27,6 +27,7 @@ static inline long recon_floor(double x)
 typedef struct recon_geo {
     double hu, hv, bu, bv;
     long fu, fv;
+    int sub; /* a side below 1/2 (ldi.h "Occlusion edges"): RECON_BLEND's containing pixel is weak */
     double jxu, jxv, jyu, jyv; /* the Jacobian: d(u, v)/dx = (jxu, jxv), d(u, v)/dy = (jyu, jyv) */
 } recon_geo;
 
@@ -66,6 +67,7 @@ static inline __attribute__((always_inline)) int recon_geom(const double T[3][4]
     g->jxv = jxv;
     g->jyu = jyu;
     g->jyv = jyv;
+    g->sub = f[0] < 0.5f || f[1] < 0.5f;
     g->fu = recon_floor(u); /* the containing pixel, as the point warp */
     g->fv = recon_floor(v);
     return 1;
@@ -86,6 +88,15 @@ static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo 
     if (g->fv + 1 > b[3]) b[3] = g->fv + 1;
 }
 
+/* recon_geo_box without the containing pixel: the pixel centres in the box alone (may be empty). */
+static inline __attribute__((always_inline)) void recon_geo_box_strict(const recon_geo *g, long b[4])
+{
+    b[0] = -recon_floor(-(g->bu - g->hu - 0.5));
+    b[1] = -recon_floor(-(g->bu + g->hu - 0.5));
+    b[2] = -recon_floor(-(g->bv - g->hv - 0.5));
+    b[3] = -recon_floor(-(g->bv + g->hv - 0.5));
+}
+
 /* 1 when recon_geo_box(g) is the single pixel (fu, fv), decided on the same doubles without the
  * four conversions (the common case: 87 % of the mannequin's samples, and the conversions were the
  * tail of the kernel's dependency chain). For integer n, ceil(y) >= n iff y > n - 1 and
@@ -94,6 +105,7 @@ static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo 
 static inline __attribute__((always_inline)) int recon_geo_one(const recon_geo *g)
 {
     double fu = (double)g->fu, fv = (double)g->fv;
+    if (g->sub) return 0;
     return (g->bu - g->hu - 0.5 > fu - 1) & (g->bu + g->hu - 0.5 <= fu + 1) & (g->bv - g->hv - 0.5 > fv - 1) &
            (g->bv + g->hv - 0.5 <= fv + 1);
 }
@@ -115,8 +127,9 @@ static inline __attribute__((always_inline)) int recon_box(const double T[3][4],
 }
 
 /* RECON_BLEND's frame during the pass (recon.h): rgb = sum w c, a = W = sum w (0: empty), z = sum w Z
- * (Z the output camera depth), src = the contribution of largest weight, wmax its weight, cov = 1
- * when a footprint box (not only a fringe) reached the pixel. Reusing the frame's own arrays for
+ * (Z the output camera depth), src = the contribution of largest weight, wmax its weight, cov the
+ * strongest coverage that reached the pixel: 0 only fringes, 1 weak (a sub-pixel edge sample's
+ * containing pixel, recon.h), 2 a footprint box. Reusing the frame's own arrays for
  * the sums leaves only wmax and cov as scratch. */
 typedef struct recon_acc {
     float *rgb, *a, *z;
@@ -136,8 +149,9 @@ static inline __attribute__((always_inline)) void recon_span_add(const recon_acc
     if (x1 > s[1]) s[1] = (int32_t)x1;
 }
 
-/* One weighted contribution of sample k (colour c, output depth Z) to pixel p; box = 1 when p is in
- * the sample's footprint box. McMillan's order is the visibility rule (recon.h). */
+/* One weighted contribution of sample k (colour c, output depth Z) to pixel p; box = its coverage
+ * (2 in the sample's footprint box, 1 weak, 0 a fringe). McMillan's order is the visibility rule
+ * (recon.h). */
 static inline __attribute__((always_inline)) void recon_blend_add(const recon_acc *A, size_t p, uint32_t k,
                                                                   float w, float Z, const float *c, int box)
 {
@@ -151,14 +165,14 @@ static inline __attribute__((always_inline)) void recon_blend_add(const recon_ac
             A->rgb[3 * p + 2] += w * c[2];
             A->a[p] = W + w;
             A->z[p] = ZW + w * Z;
-            A->cov[p] |= (unsigned char)box;
+            if (box > A->cov[p]) A->cov[p] = (unsigned char)box;
             if (w >= A->wmax[p]) { /* ties: the later, as RECON_FOOT */
                 A->wmax[p] = w;
                 A->src[p] = k;
             }
             return;
         }
-        if (!box && A->cov[p]) return; /* a fringe never hides a covered pixel */
+        if (A->cov[p] > box) return; /* a fringe never hides a covered pixel, a weak one a box's */
     }
     /* empty, or another surface: later in McMillan's order, so in front */
     A->rgb[3 * p] = w * c[0];
@@ -249,7 +263,7 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
             size_t p = (size_t)fv * (size_t)P->ow + (size_t)fu;
             if (blend) {
                 recon_span_add(A, fv, fu, fu + 1);
-                recon_blend_add(A, p, k, 1.0f, Z, recon_tc_at(&tc, fu, fv, cc), 1);
+                recon_blend_add(A, p, k, 1.0f, Z, recon_tc_at(&tc, fu, fv, cc), 2);
             } else {
                 A->src[p] = k;
                 A->z[p] = (float)h2;
@@ -257,8 +271,13 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
         }
         return;
     }
-    long b[4];
+    long b[4], sb[4];
     recon_geo_box(&g, b);
+    if (g.sub) {
+        recon_geo_box_strict(&g, sb);
+    } else {
+        sb[0] = b[0]; sb[1] = b[1]; sb[2] = b[2]; sb[3] = b[3];
+    }
     double hh[4] = {g.hu, g.hv, g.bu, g.bv};
     if (!blend) {
         long x0 = b[0] < 0 ? 0 : b[0], x1 = b[1] > P->ow ? P->ow : b[1];
@@ -300,10 +319,10 @@ static inline __attribute__((always_inline)) void recon_sample(const warp_plan *
     for (long y = y0; y < y1; y++) {
         recon_span_add(A, y, x0, x1);
         double wv = 1.0 - fabs(y + 0.5 - v) * irv;
-        int iny = y >= b[2] && y < b[3];
+        int iny = y >= b[2] && y < b[3], isy = y >= sb[2] && y < sb[3];
         size_t row = (size_t)y * (size_t)P->ow;
         for (long x = x0; x < x1; x++) {
-            int box = iny && x >= b[0] && x < b[1];
+            int box = isy && x >= sb[0] && x < sb[1] ? 2 : iny && x >= b[0] && x < b[1] ? 1 : 0;
             float w = (float)((1.0 - fabs(x + 0.5 - u) * iru) * wv);
             if (!(w > 0)) { /* a fringe centre on the tent's rim after rounding */
                 LDIR_ASSERT(!box);

@@ -56,10 +56,12 @@
  * order stays the visibility rule: a contribution whose depth is within RECON_BLEND_REL of the
  * pixel's accumulated mean depth is added to it; otherwise the later one replaces the accumulation
  * (it is in front), except that a fringe contribution never replaces a pixel some footprint box
- * covers (a fringe is interpolation support, not coverage). At the end a pixel is covered iff a
- * footprint box (not only a fringe) of its final accumulation reached it: rgb and z are the
+ * covers (a fringe is interpolation support, not coverage), nor a weak one (above) a pixel a box
+ * covers. At the end a pixel is covered iff a footprint box or a weak contribution (not only a
+ * fringe) of its final accumulation reached it: rgb and z are the
  * weighted means, a = 1, src the contributing sample of largest weight (ties: the later). So the
- * covered pixels are those of RECON_FOOT (up to depth ties), and on an unmagnified warp every pixel
+ * covered pixels are those of RECON_FOOT (up to depth ties and weak pixels, which RECON_FOOT gives the
+ * near sample), and on an unmagnified warp every pixel
  * one box covers is RECON_FOOT's pixel exactly; pixels two or more boxes cover are averaged.
  */
 #ifndef LDIR_RECON_H
@@ -104,7 +106,7 @@ enum { RECON_POINTS = 0, RECON_FOOT = 1, RECON_BLEND = 2, RECON_NMODES = 3 };
 typedef struct recon_buf {
     size_t cap;         /* pixels wmax and cov hold */
     float *wmax;        /* the largest weight of the pixel's accumulation */
-    unsigned char *cov; /* 1: a footprint box of the accumulation covers the pixel */
+    unsigned char *cov; /* coverage of the accumulation: 2 a footprint box, 1 weak, 0 fringes only */
     size_t cap_rows;    /* rows span holds */
     int32_t *span;      /* 2 per row: the last RECON_BLEND frame's covered span (see Usage) */
     int span_h;         /* rows span describes; 0: none (see Usage) */

@@ -486,7 +486,7 @@ static void test_behaviour_splat_holes(void **st)
     if (bad) fail_msg("splatting does not reduce holes in %d scene(s)", bad);
 }
 
-/* Per scene: the mannequin meets it (the colour step, session 4), the bear does not yet. */
+/* Per scene (the bear met it in session 7: one-sided colour steps and sub-pixel occlusion edges). */
 static void behaviour_adaptive_psnr(int s)
 {
     double pa = psnr_of(pool(SCENES[s], "adaptive")), pd = psnr_of(pool(SCENES[s], "dense"));
@@ -554,17 +554,17 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fresh_finite),
         cmocka_unit_test(test_fresh_match_goldens),
     };
-    /* Issue 5's behaviour checks that the method meets: they run with every fresh render (make
-     * test). The bear's PSNR (not met yet) and the wrong surface (met on the development machine,
-     * 0.98 % against 1 %: too thin a margin for llvmpipe on other CPUs) run on demand, `make
-     * behaviour`; they move up here when they hold with room to spare. */
+    /* Issue 5's behaviour checks: they run with every fresh render (make test). The bear's PSNR
+     * and the wrong surface ran on demand (`make behaviour`) until session 7: the first was not met,
+     * the second by too thin a margin (0.98 % against 1 %). Both hold now (bear 28.53 against the
+     * 28.50 it needs, mannequin wrong surface 0.87 %), and the set renders the same pixels with
+     * llvmpipe on 128-bit vectors as on this machine's native width (the capture and the truth are
+     * the same bits), so CPUs that differ there do not move them. */
     const struct CMUnitTest behaviour[] = {
         cmocka_unit_test(test_behaviour_adaptive_holes),
         cmocka_unit_test(test_behaviour_sparse_holes),
         cmocka_unit_test(test_behaviour_splat_holes),
         cmocka_unit_test(test_behaviour_adaptive_psnr_mannequin),
-    };
-    const struct CMUnitTest behaviour_open[] = {
         cmocka_unit_test(test_behaviour_adaptive_psnr_bear),
         cmocka_unit_test(test_behaviour_adaptive_wrong_surface),
     };
@@ -574,10 +574,6 @@ int main(int argc, char **argv)
                                        image_cache_free);
     int b = cmocka_run_group_tests_name("behaviour, issue 5 (fresh renders vs truth)", behaviour, NULL,
                                         image_cache_free);
-    const char *bh = getenv("LDIR_GOLDEN_BEHAVIOUR");
-    if (bh && *bh)
-        b += cmocka_run_group_tests_name("behaviour, issue 5, not yet in make test", behaviour_open, NULL,
-                                         image_cache_free);
     if (r) fprintf(stderr, "test_golden: %d regression test(s) failed: pixels differ from tests/golden/\n", r);
     if (b) fprintf(stderr, "test_golden: %d behaviour assertion(s) failed (issue 5)\n", b);
     return r || b;

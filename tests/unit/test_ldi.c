@@ -13,6 +13,8 @@
 #include "core/alloc.h"
 #include "core/camera.h"
 #include "render/ldi.h"
+#include "render/recon.h"
+#include "render/warp.h"
 #include "synth_quarter.h"
 
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
@@ -854,6 +856,76 @@ static void test_shared_pixels(void **st)
     ldi_free(&L1);
 }
 
+/* Occlusion edges in the footprint (ldi.h, LDI_EDGE_INPUTS): the source at 3x the LDI's
+ * resolution sees a near plane over LDI x < 10.7 and a far plane beyond. LDI column 10's centre
+ * (10.5) sees the near plane, which keeps it (edge_cover), but the near surface ends 0.2 past that
+ * centre: its last source column (centre 10.5, cell to 10.667) gives the side toward column 11
+ * (which shows only the far plane) 0.167 instead of the LDI cell's 1/2. Its other side and every
+ * other sample keep the half; without edge_cover the side is the half too. */
+static void test_edge_boxes(void **st)
+{
+    (void)st;
+    enum { LW = 24, LH = 8, SW = 3 * LW, SH = 3 * LH, SN = SW * SH };
+    ldir_err e = {0};
+    cam lc = cam_front(LW, LH), sc = cam_front(SW, SH);
+    static float rgb[3 * SN], depth[SN];
+    for (int j = 0; j < SH; j++)
+        for (int i = 0; i < SW; i++) {
+            int q = j * SW + i, near = (i + 0.5) / 3.0 < 10.7;
+            depth[q] = near ? 2.0f : 4.0f;
+            rgb[3 * q] = near ? 1.0f : 0.0f;
+            rgb[3 * q + 1] = 0.0f;
+            rgb[3 * q + 2] = near ? 0.0f : 1.0f;
+        }
+    ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth};
+    ldi A = {0}, B = {0};
+    ldi_opts o = {.edge_cover = 1};
+    assert_int_equal(ldi_build(&A, &lc, &v, 1, NULL, &e), 0);
+    assert_int_equal(ldi_build(&B, &lc, &v, 1, &o, &e), 0);
+    for (int y = 1; y < LH - 1; y++)
+        for (int x = 0; x < LW; x++) {
+            size_t p = (size_t)y * LW + (size_t)x;
+            uint32_t ka = A.off[p], kb = B.off[p];
+            assert_true(A.off[p + 1] > ka && B.off[p + 1] > kb);
+            const float *fa = A.foot + LDI_FOOT_N * (size_t)ka, *fb = B.foot + LDI_FOOT_N * (size_t)kb;
+            double ra = fa[0] + fa[4], la = fa[0] - fa[4], rb = fb[0] + fb[4], lb = fb[0] - fb[4];
+            assert_true(fabs(la - 0.5) < 1e-4 && fabs(lb - 0.5) < 1e-4 && fa[1] == 0.5f && fb[1] == 0.5f);
+            assert_true(fabs(ra - 0.5) < 1e-4);
+            if (x == 10) {
+                assert_true(B.rgb[3 * kb] == 1.0f); /* the near plane */
+                assert_true(fabs(rb - (10.0 + 2.0 / 3.0 - 10.5)) < 1e-3);
+            } else {
+                assert_true(fabs(rb - 0.5) < 1e-4);
+            }
+        }
+    /* warped (RECON_BLEND) by a camera turned so that the image moves 0.3 px left: the near edge
+     * at 10.4, output pixel 10's centre past it. The near sample of LDI column 10 lands at 10.2
+     * (in pixel 10) but its box ends at 10.37: pixel 10 shows the far plane, whose layer in LDI
+     * column 10 covers it; the box alone would leave the pixel a hole, the containing pixel's weak
+     * coverage (render/recon.h) does not take it from the far plane. Without edge_cover the near
+     * sample takes it. */
+    const double tx = 5.0 * 0.3 / A.c.fx;
+    cam oc;
+    assert_int_equal(cam_look_at(&oc, v3_make(0, 0, 5), v3_make(tx, 0, 0), 40, LW, LH, &e), 0);
+    warp_out fa = {0}, fb = {0};
+    assert_int_equal(warp_out_init(&fa, LW, LH, &e), 0);
+    assert_int_equal(warp_out_init(&fb, LW, LH, &e), 0);
+    assert_int_equal(warp_frame_recon(&A, &oc, RECON_BLEND, &fa, &e), 0);
+    assert_int_equal(warp_frame_recon(&B, &oc, RECON_BLEND, &fb, &e), 0);
+    for (int y = 1; y < LH - 1; y++)
+        for (int x = 0; x < LW - 1; x++) {
+            size_t p = (size_t)y * LW + (size_t)x;
+            assert_true(fa.a[p] == 1.0f && fb.a[p] == 1.0f); /* no holes */
+            int near_a = fa.rgb[3 * p] > 0.5f, near_b = fb.rgb[3 * p] > 0.5f;
+            assert_int_equal(near_a, x <= 10);
+            assert_int_equal(near_b, x <= 9);
+        }
+    warp_out_free(&fa);
+    warp_out_free(&fb);
+    ldi_free(&A);
+    ldi_free(&B);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -865,6 +937,7 @@ int main(void)
         cmocka_unit_test(test_footprint_cells),
         cmocka_unit_test(test_color_gradients),
         cmocka_unit_test(test_edge_cover),
+        cmocka_unit_test(test_edge_boxes),
         cmocka_unit_test(test_src_surface_same_bits),
         cmocka_unit_test(test_src_surface_errors),
         cmocka_unit_test(test_shared_pixels),
