@@ -720,6 +720,22 @@ static void test_color_gradients(void **st)
     ldi_free(&B);
 }
 
+/* A source 3x an LDI's resolution (sw x sh) seeing a near plane (depth 2, red) over LDI x < edge
+ * and, with far, a far plane (depth 4, blue) beyond it (else nothing there); valid may be NULL
+ * when far (every pixel valid). */
+static void edge_scene(float *rgb, float *depth, unsigned char *valid, int sw, int sh, double edge, int far)
+{
+    for (int j = 0; j < sh; j++)
+        for (int i = 0; i < sw; i++) {
+            int q = j * sw + i, near = (i + 0.5) / 3.0 < edge;
+            if (valid) valid[q] = (unsigned char)(near || far);
+            depth[q] = near ? 2.0f : 4.0f;
+            rgb[3 * q] = near ? 1.0f : 0.0f; /* red: near, blue: far */
+            rgb[3 * q + 1] = 0.0f;
+            rgb[3 * q + 2] = near ? 0.0f : 1.0f;
+        }
+}
+
 /* Occlusion edges (ldi.h, "Occlusion edges"): a source at 3x the LDI's resolution, same pose, sees
  * a near plane (depth 2) over LDI x < 10.3 and a far plane (depth 4) beyond it. LDI column 10 gets
  * the near plane's last source column (x = 10.17) and the far plane's first ones, but its centre
@@ -735,16 +751,7 @@ static void test_edge_cover(void **st)
     static float rgb[3 * SN], depth[SN];
     static unsigned char valid[SN];
     for (int far = 1; far >= 0; far--) {
-        for (int j = 0; j < SH; j++)
-            for (int i = 0; i < SW; i++) {
-                int q = j * SW + i;
-                int near = (i + 0.5) / 3.0 < 10.3;
-                valid[q] = (unsigned char)(near || far);
-                depth[q] = near ? 2.0f : 4.0f;
-                rgb[3 * q] = near ? 1.0f : 0.0f; /* red: near, blue: far */
-                rgb[3 * q + 1] = 0.0f;
-                rgb[3 * q + 2] = near ? 0.0f : 1.0f;
-            }
+        edge_scene(rgb, depth, valid, SW, SH, 10.3, far);
         ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
         ldi A = {0}, B = {0};
         ldi_opts o = {.edge_cover = 1};
@@ -869,14 +876,7 @@ static void test_edge_boxes(void **st)
     ldir_err e = {0};
     cam lc = cam_front(LW, LH), sc = cam_front(SW, SH);
     static float rgb[3 * SN], depth[SN];
-    for (int j = 0; j < SH; j++)
-        for (int i = 0; i < SW; i++) {
-            int q = j * SW + i, near = (i + 0.5) / 3.0 < 10.7;
-            depth[q] = near ? 2.0f : 4.0f;
-            rgb[3 * q] = near ? 1.0f : 0.0f;
-            rgb[3 * q + 1] = 0.0f;
-            rgb[3 * q + 2] = near ? 0.0f : 1.0f;
-        }
+    edge_scene(rgb, depth, NULL, SW, SH, 10.7, 1);
     ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth};
     ldi A = {0}, B = {0};
     ldi_opts o = {.edge_cover = 1};
