@@ -287,6 +287,7 @@ static float ldi_side(double x, double lo)
     if (!(x > 0.5 + LDI_FOOT_SIDE_SNAP)) return 0.5f;
     return (float)ldi_fmin(x, LDI_FOOT_MAX_HALF);
 }
+
 /* What ldi_surface_src computes, in double: the point, the sample's world normal nw (the view's
  * normal where given, else the cell's, from its edges) and the corners. */
 typedef struct ldi_src_full {

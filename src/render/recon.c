@@ -73,28 +73,25 @@ static inline __attribute__((always_inline)) int recon_geom(const double T[3][4]
     return 1;
 }
 
-/* The pixel box [b[0], b[1]) x [b[2], b[3]) of g (unclipped): the pixel centres i + 0.5 in
- * [bu - hu, bu + hu), i = ceil(bu - hu - 0.5) .. ceil(bu + hu - 0.5) - 1 (v likewise), and always
- * the containing pixel (fu, fv). */
-static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo *g, long b[4])
-{
-    b[0] = -recon_floor(-(g->bu - g->hu - 0.5));
-    b[1] = -recon_floor(-(g->bu + g->hu - 0.5));
-    b[2] = -recon_floor(-(g->bv - g->hv - 0.5));
-    b[3] = -recon_floor(-(g->bv + g->hv - 0.5));
-    if (g->fu < b[0]) b[0] = g->fu;
-    if (g->fu + 1 > b[1]) b[1] = g->fu + 1;
-    if (g->fv < b[2]) b[2] = g->fv;
-    if (g->fv + 1 > b[3]) b[3] = g->fv + 1;
-}
-
-/* recon_geo_box without the containing pixel: the pixel centres in the box alone (may be empty). */
+/* The pixel centres i + 0.5 in [bu - hu, bu + hu), i = ceil(bu - hu - 0.5) .. ceil(bu + hu - 0.5) -
+ * 1 (v likewise): g's box [b[0], b[1]) x [b[2], b[3]) alone (unclipped; may be empty). */
 static inline __attribute__((always_inline)) void recon_geo_box_strict(const recon_geo *g, long b[4])
 {
     b[0] = -recon_floor(-(g->bu - g->hu - 0.5));
     b[1] = -recon_floor(-(g->bu + g->hu - 0.5));
     b[2] = -recon_floor(-(g->bv - g->hv - 0.5));
     b[3] = -recon_floor(-(g->bv + g->hv - 0.5));
+}
+
+/* The pixel box of g (unclipped): recon_geo_box_strict's, and always the containing pixel
+ * (fu, fv). */
+static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo *g, long b[4])
+{
+    recon_geo_box_strict(g, b);
+    if (g->fu < b[0]) b[0] = g->fu;
+    if (g->fu + 1 > b[1]) b[1] = g->fu + 1;
+    if (g->fv < b[2]) b[2] = g->fv;
+    if (g->fv + 1 > b[3]) b[3] = g->fv + 1;
 }
 
 /* 1 when recon_geo_box(g) is the single pixel (fu, fv), decided on the same doubles without the
@@ -105,7 +102,7 @@ static inline __attribute__((always_inline)) void recon_geo_box_strict(const rec
 static inline __attribute__((always_inline)) int recon_geo_one(const recon_geo *g)
 {
     double fu = (double)g->fu, fv = (double)g->fv;
-    if (g->sub) return 0;
+    if (g->sub) return 0; /* RECON_BLEND tells its box from its containing pixel: the general path */
     return (g->bu - g->hu - 0.5 > fu - 1) & (g->bu + g->hu - 0.5 <= fu + 1) & (g->bv - g->hv - 0.5 > fv - 1) &
            (g->bv + g->hv - 0.5 <= fv + 1);
 }
