@@ -284,9 +284,10 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
 
 /* ---- datasets made for the sweeps and the growth runs ---- */
 
-/* A copy of scene src at dst with every rig's dense count multiplied by num/den. Tokens naming
- * files next to src (meshes, textures) become absolute paths so the copy loads from anywhere. */
-static int bench_scene_scaled(const char *src, const char *dst, int num, int den, ldir_err *e)
+/* A copy of scene src at dst with every rig's dense count multiplied by num/den and, when rw > 0,
+ * every rig's resolution rw x rh. Tokens naming files next to src (meshes, textures) become
+ * absolute paths so the copy loads from anywhere. */
+static int bench_scene_scaled(const char *src, const char *dst, int num, int den, int rw, int rh, ldir_err *e)
 {
     char *text = NULL, dir[BENCH_PATH_MAX];
     size_t len = 0;
@@ -309,7 +310,7 @@ static int bench_scene_scaled(const char *src, const char *dst, int num, int den
         char *hash = strchr(line, '#');
         if (hash) *hash = 0;
         char *save = NULL, *tok = strtok_r(line, " \t\r", &save);
-        int rig = tok && strcmp(tok, "rig") == 0, want_dense = 0;
+        int rig = tok && strcmp(tok, "rig") == 0, want_dense = 0, want_res = 0;
         for (; tok && !rc; tok = strtok_r(NULL, " \t\r", &save)) {
             char buf[PATH_MAX + 64], probe[PATH_MAX * 2];
             const char *w = tok;
@@ -318,8 +319,14 @@ static int bench_scene_scaled(const char *src, const char *dst, int num, int den
                 snprintf(buf, sizeof buf, "%ld", d < 1 ? 1 : d);
                 w = buf;
                 want_dense = 0;
+            } else if (want_res) { /* 2: the width, 1: the height */
+                snprintf(buf, sizeof buf, "%d", want_res == 2 ? rw : rh);
+                w = buf;
+                want_res--;
             } else if (rig && strcmp(tok, "dense") == 0) {
                 want_dense = 1;
+            } else if (rig && rw > 0 && strcmp(tok, "res") == 0) {
+                want_res = 2;
             } else if (tok[0] != '/') {
                 snprintf(probe, sizeof probe, "%s/%s", dir, tok);
                 if (fs_exists(probe) && !fs_is_dir(probe)) {
@@ -710,7 +717,7 @@ static int bench_growth_views(bench_ctx *c, ldir_err *e)
         {
             if ((rc = bench_pathf(dir, sizeof dir, e, "%s/views_%d_%d", c->data, num[i], den[i])) ||
                 (rc = bench_pathf(sc, sizeof sc, e, "%s/views_%d_%d.scene", c->data, num[i], den[i])) ||
-                (rc = bench_scene_scaled(c->o->scene, sc, num[i], den[i], e)))
+                (rc = bench_scene_scaled(c->o->scene, sc, num[i], den[i], 0, 0, e)))
                 break;
             log_info("bench: growth: capture and prep with %d/%d of the views", num[i], den[i]);
             prep_params pp;
@@ -733,6 +740,43 @@ static int bench_growth_views(bench_ctx *c, ldir_err *e)
         }
         dataset_close(&ds);
     }
+    return rc;
+}
+
+/* ---- the HD target, from a capture at its size ---- */
+
+/* The scene's rig at BENCH_HD_W x BENCH_HD_H (--quick: twice the frame size), captured and prepped
+ * into DIR/data/hd, and the measured frames of the path rendered at that size in adaptive, sparse
+ * and splat mode (one thread, no truth): the issue's "at least 30 fps at 1280x720 (from a capture
+ * at that size)". The growth run renders the main capture at that size instead, which is another
+ * question (fewer, larger patches). A mode that cannot run is n/a, as in the other runs. */
+static int bench_hd(bench_ctx *c, ldir_err *e)
+{
+    bench_hd_result *hd = &c->r->hd;
+    hd->w = c->o->quick ? 2 * c->r->w : BENCH_HD_W;
+    hd->h = c->o->quick ? 2 * c->r->h : BENCH_HD_H;
+    char dir[BENCH_PATH_MAX], sc[BENCH_PATH_MAX];
+    dataset ds;
+    int rc = 0;
+    if ((rc = bench_pathf(dir, sizeof dir, e, "%s/hd", c->data)) ||
+        (rc = bench_pathf(sc, sizeof sc, e, "%s/hd.scene", c->data)) ||
+        (rc = bench_scene_scaled(c->o->scene, sc, 1, 1, hd->w, hd->h, e)))
+        return rc;
+    log_info("bench: capture and prep at %dx%d", hd->w, hd->h);
+    prep_params pp;
+    params_defaults(&pp);
+    if ((rc = bench_capture(sc, dir, &hd->t_capture, NULL, NULL, e)) ||
+        (rc = bench_prep(dir, &pp, &hd->t_prep, NULL, NULL, e)) || (rc = dataset_open(dir, &ds, e)))
+        return rc;
+    hd->views = ds.nviews;
+    static const int modes[BENCH_HD_MODES] = {BENCH_ADAPTIVE, BENCH_SPARSE, BENCH_SPLAT};
+    for (int k = 0; k < BENCH_HD_MODES && !rc; k++) {
+        frame_opts fo = {.mode = bench_mode_frame[modes[k]], .w = hd->w, .h = hd->h};
+        log_info("bench: %s at %dx%d", bench_mode_names[modes[k]], hd->w, hd->h);
+        rc = bench_render(c, &ds, &fo, c->frames, c->nframes, 0, NULL, &hd->run[k], e);
+    }
+    dataset_close(&ds);
+    hd->ok = !rc;
     return rc;
 }
 
@@ -1132,6 +1176,8 @@ int bench_run(const bench_opts *o, bench_results **out, ldir_err *e)
         goto done;
     log_info("bench: growth");
     if ((rc = bench_growth_res(&c, e)) || (rc = bench_growth_views(&c, e))) goto done;
+    log_info("bench: the HD target");
+    if ((rc = bench_hd(&c, e))) goto done;
     log_info("bench: warp loop");
     if ((rc = bench_warp(&c, e))) goto done;
     log_info("bench: both cores");

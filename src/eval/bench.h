@@ -247,6 +247,19 @@ int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e);
  * res->ms_min, ms_max, ms_median (mean of the middle two for even n) and ms_mean. */
 void bench_time_stats(double *ms, long n, bench_run_result *res);
 
+/* The HD target's run (bench.c bench_hd): the scene captured at w x h (BENCH_HD_W x BENCH_HD_H;
+ * --quick: twice the frame size), prepped, and the measured frames rendered at that size in
+ * adaptive, sparse and splat mode (run[0..2]), timed only. */
+#define BENCH_HD_W 1280
+#define BENCH_HD_H 720
+#define BENCH_HD_MODES 3
+typedef struct bench_hd_result {
+    int ok;                        /* 0: not run (the bench stopped before it) */
+    int w, h, views;
+    double t_capture, t_prep;      /* seconds */
+    bench_run_result run[BENCH_HD_MODES]; /* adaptive, sparse, splat */
+} bench_hd_result;
+
 typedef struct bench_results {
     char cpu[128], date[64], date_end[64], scene[BENCH_PATH_MAX], path[BENCH_PATH_MAX], out[BENCH_PATH_MAX];
     int cores, quick;
@@ -272,6 +285,7 @@ typedef struct bench_results {
     int sheet_cols;
     char sheet_names[BENCH_NMODES + 1][16];
     bench_warp_result warp;        /* the bare warp loop (bench_warp_run) */
+    bench_hd_result hd;            /* the HD target from a capture at that size (bench_hd) */
     double t_total;
 } bench_results;
 

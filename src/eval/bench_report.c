@@ -187,8 +187,8 @@ static void bench_report_thesis(FILE *f, const bench_results *r)
 #define BENCH_TARGET_SMALL_W 296
 #define BENCH_TARGET_SMALL_H 222
 #define BENCH_TARGET_FPS_HD 30.0   /* fps at BENCH_TARGET_HD_W x _H, at least */
-#define BENCH_TARGET_HD_W 1280
-#define BENCH_TARGET_HD_H 720
+#define BENCH_TARGET_HD_W BENCH_HD_W
+#define BENCH_TARGET_HD_H BENCH_HD_H
 
 static const char *bench_verdict(double v, double need, int strict)
 {
@@ -204,6 +204,13 @@ static void bench_target_fps(const bench_results *r, int w, int h, double *mean,
     *mean = *median = NAN;
     snprintf(src, nsrc, "not measured at %dx%d", w, h);
     const bench_run_result *ad = &r->mode[BENCH_ADAPTIVE].run;
+    const bench_run_result *hd = &r->hd.run[0];
+    if (r->hd.ok && hd->ok && r->hd.w == w && r->hd.h == h) { /* a capture at that size */
+        *mean = bench_fps_mean(hd);
+        *median = bench_fps(hd);
+        snprintf(src, nsrc, "%dx%d capture, %ld frames (below)", w, h, hd->frames);
+        return;
+    }
     if (ad->ok && r->w == w && r->h == h) {
         *mean = bench_fps_mean(ad);
         *median = bench_fps(ad);
@@ -217,8 +224,8 @@ static void bench_target_fps(const bench_results *r, int w, int h, double *mean,
             if (g->x[i] == (double)w * (double)h) {
                 *median = g->t[i] > 0 ? 1e3 / g->t[i] : NAN;
                 *mean = g->tmean[i] > 0 ? 1e3 / g->tmean[i] : NAN;
-                snprintf(src, nsrc, "growth run, frames %ld–%ld", r->growth_first,
-                         r->growth_first + r->growth_frames - 1);
+                snprintf(src, nsrc, "growth run from the %dx%d capture, frames %ld–%ld", r->w, r->h,
+                         r->growth_first, r->growth_first + r->growth_frames - 1);
                 return;
             }
     }
@@ -279,6 +286,39 @@ static void bench_report_targets(FILE *f, const bench_results *r)
 }
 
 /* ---- the bare warp loop ---- */
+
+/* The HD run (bench.h bench_hd_result): each mode's frame times and its ratio to adaptive. */
+static void bench_report_hd(FILE *f, const bench_results *r)
+{
+    const bench_hd_result *hd = &r->hd;
+    if (!hd->ok) {
+        fprintf(f, "Not measured.\n\n");
+        return;
+    }
+    char a[64], b[64], d[64];
+    fprintf(f, "The scene's rig captured again at %dx%d (%d views: capture %.1f s, prep %.1f s) and "
+               "frames of the path rendered at that size, %ld of them, on one thread: the issue's "
+               "\"at least %.0f fps at 1280x720, from a capture at that size\". (The growth run above "
+               "renders the %dx%d capture at the larger sizes instead: fewer, larger patches.)\n\n",
+            hd->w, hd->h, hd->views, hd->t_capture, hd->t_prep, hd->run[0].frames, BENCH_TARGET_FPS_HD,
+            r->w, r->h);
+    fprintf(f, "| mode | median ms/frame (min–max); mean ms/frame | fps over the path (1000 / mean) | "
+               "by median frame | LDI (re)builds / frames | adaptive's fps (mean) / this mode's |\n"
+               "|---|---|---|---|---|---|\n");
+    static const char *const names[BENCH_HD_MODES] = {"adaptive", "sparse", "sparse + splatting"};
+    for (int k = 0; k < BENCH_HD_MODES; k++) {
+        const bench_run_result *q = &hd->run[k];
+        if (!q->ok) {
+            fprintf(f, "| %s | n/a: %s | | | | |\n", names[k], q->note);
+            continue;
+        }
+        fprintf(f, "| %s | %.2f ms (%.2f–%.2f); mean %.2f ms | %s | %s | %ld / %ld | %s |\n", names[k],
+                q->ms_median, q->ms_min, q->ms_max, q->ms_mean, bench_num(a, sizeof a, bench_fps_mean(q), 1, " fps"),
+                bench_num(b, sizeof b, bench_fps(q), 1, " fps"), q->regens, q->frames,
+                bench_num(d, sizeof d, bench_ratio(bench_fps_mean(&hd->run[0]), bench_fps_mean(q)), 2, "×"));
+    }
+    fprintf(f, "\n");
+}
 
 static void bench_report_warp(FILE *f, const bench_results *r)
 {
@@ -493,6 +533,8 @@ int bench_report_write(const bench_results *r, const char *path, ldir_err *e)
     bench_report_sweeps(f, r);
     fprintf(f, "## How cost grows with the work\n\n");
     bench_report_growth(f, r);
+    fprintf(f, "## At %dx%d from a capture at that size\n\n", r->hd.w, r->hd.h);
+    bench_report_hd(f, r);
     fprintf(f, "## Warp loop\n\n");
     bench_report_warp(f, r);
     fprintf(f, "## Both cores: %d threads against 1\n\n", BENCH_THREADS);

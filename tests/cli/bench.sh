@@ -38,6 +38,15 @@ grep -q 'time / sparse.s default' "$R" || fail "sweeps lack the time ratio colum
 grep -q 'consecutive and in order' "$R" && grep -q 'LDI built for [0-9]* of [0-9]* frames' "$R" ||
   fail "growth section does not say it times consecutive frames"
 
+# the HD target's own capture (--quick: twice the frame size, 128x96 here), every mode of it timed
+grep -q '^## At 128x96 from a capture at that size$' "$R" || fail "no section for the capture at the HD size"
+grep -q '^The scene.s rig captured again at 128x96 ([0-9]* views: capture [0-9.]* s, prep [0-9.]* s)' "$R" ||
+  fail "the HD section does not say what it captured"
+for m in adaptive sparse 'sparse + splatting'; do
+  grep -q "^| $m | [0-9.]* ms ([0-9.]*–[0-9.]*); mean [0-9.]* ms | [0-9.]* fps | [0-9.]* fps | [0-9]* / 4 | [0-9.]*× |\$" "$R" ||
+    fail "HD row for $m missing: $(grep "^| $m |" "$R" | tail -1)"
+done
+
 # both cores: prep and every LDI mode with 1 and 2 threads, a speed-up, identical outputs
 grep -q '^## Both cores: 2 threads against 1$' "$R" || fail "no both-cores section"
 grep -q '^| prep (prep_opts.threads) | [0-9]* views | [0-9.]* s | [0-9.]* s | [0-9.]*× | yes (patches.bin, lookup.bin byte for byte) |$' "$R" ||

@@ -501,7 +501,9 @@ static void test_report_targets_follow_numbers(void **st)
     assert_row(text, "adaptive ≥ 10× dense", "| 10.00× | met | 9.50× | **not met** |");
     assert_row(text, "adaptive faster than mesh", "| 1.00× | **not met** | 1.50× | met |");
     assert_row(text, "adaptive at 296x222", "| 250.0 fps | **not met** | 500.0 fps | met | Table 5.1 run");
-    assert_row(text, "adaptive at 1280x720", "| 20.0 fps | **not met** | 40.0 fps | met | growth run, frames 0–29 |");
+    assert_row(text, "adaptive at 1280x720",
+               "| 20.0 fps | **not met** | 40.0 fps | met | growth run from the 296x222 capture, frames 0–29 |");
+    assert_non_null(strstr(text, "\n## At 0x0 from a capture at that size\n\nNot measured.\n"));
     assert_row(text, "bare warp loop within 3× of 750 M samples/s", "| 240 M/s | **not met** | 260 M/s | met |");
     /* the frame-rate rows give both measures; the ratio table labels both */
     assert_row(text, "fps: over the path (1000 / mean ms), by median frame", "| 250.0 fps, 500.0 fps | 200.0 fps, 1000.0 fps |");
@@ -509,6 +511,21 @@ static void test_report_targets_follow_numbers(void **st)
     assert_non_null(strstr(text, "| ratio | thesis, mannequin | thesis, bear | this run, throughput (mean) | this run, median frame |"));
     assert_row(text, "frame rate adaptive / dense", "| 8.23 | 4.42 | 10.00 | 9.50 |");
     assert_non_null(strstr(text, "\n## Warp loop\n"));
+    /* a capture at 1280x720 (bench_hd) decides that target instead of the growth run: adaptive
+     * mean 40 ms (25 fps, not met), median 20 ms (50 fps, met); sparse and splat beside it */
+    r->hd.ok = 1;
+    r->hd.w = 1280;
+    r->hd.h = 720;
+    r->hd.views = 128;
+    set_run(&r->hd.run[0], 40, 20);
+    set_run(&r->hd.run[1], 50, 10);
+    set_run(&r->hd.run[2], 60, 15);
+    write_report(r, path, dir, text, sizeof text);
+    assert_row(text, "adaptive at 1280x720", "| 25.0 fps | **not met** | 50.0 fps | met | 1280x720 capture, ");
+    assert_non_null(strstr(text, "\n## At 1280x720 from a capture at that size\n"));
+    assert_row(text, "sparse + splatting", "| 15.00 ms (15.00–15.00); mean 60.00 ms | 16.7 fps | 66.7 fps | 0 / 10 | 1.50× |");
+    assert_row(text, "sparse", "| 10.00 ms (10.00–10.00); mean 50.00 ms | 20.0 fps | 100.0 fps | 0 / 10 | 1.25× |");
+    r->hd.ok = 0;
     /* a mode without numbers gives n/a, not a verdict */
     r->mode[BENCH_MESH].run.ok = 0;
     r->warp.ok = 0;
