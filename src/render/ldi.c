@@ -1009,8 +1009,11 @@ static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, flo
  * boxes of its first LDI_BOX_INPUTS inputs in merged (depth) order. Footprint sides are averaged
  * like the point they belong to: the union (max) is the safe bound for coverage but puts a merged
  * silhouette at its outermost input; measured on the mannequin orbit (docs/render.md) the mean
- * gives +0.2 dB and fewer wrong-surface pixels for 0.013 % more holes. The same neighbour lookups
- * give the colour gradients (cgrad, when allocated). */
+ * gives +0.2 dB and fewer wrong-surface pixels for 0.013 % more holes. With edges (edge_cover,
+ * ldi.h "Occlusion edges") a neighbour counts only if it is on the sample's own surface
+ * (ldi_own_surface), and a side toward a pixel showing only a farther surface is the union of the
+ * first LDI_EDGE_INPUTS inputs' cells instead, which may be below 1/2. The same neighbour lookups
+ * (before the own-surface test) give the colour gradients (cgrad, when allocated). */
 static void ldi_foot_refine(ldi *L, const ldi_view *views, int edges)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
