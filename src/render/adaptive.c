@@ -13,27 +13,93 @@
 #define ADAPTIVE_PI 3.14159265358979323846
 
 /* A selection ORs the lists of every band and cell it names into one patch bitmap (~20 lists of
- * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is pw = 24 sequential
- * words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive build. A circle
- * gets bitmaps only when they take at most this many times the bytes of its id lists (a dataset
- * with many patches and short lists keeps the ids). */
-#define ADAPTIVE_LBITS_RATIO 2
+ * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is a few runs of
+ * sequential words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive
+ * build. A circle gets bitmaps only when they take at most this many times the bytes of its id
+ * lists (a dataset with many patches and short lists keeps the ids). */
+
+void adaptive_lruns_free(adaptive_lruns *r)
+{
+    if (!r) return;
+    ldir_free(r->roff);
+    ldir_free(r->woff);
+    ldir_free(r->run);
+    ldir_free(r->word);
+    ldir_free(r);
+}
+
+/* Grow *p (elements of size sz, capacity *cap) to hold need; 0 ok, -1 out of memory. */
+static int adaptive_grow(void **p, size_t *cap, size_t need, size_t sz)
+{
+    if (need <= *cap) return 0;
+    size_t c = *cap ? *cap : 1024;
+    while (c < need) c *= 2;
+    size_t bytes;
+    if (alloc_size3(c, sz, 1, &bytes)) return -1;
+    void *q = ldir_realloc(*p, bytes);
+    if (!q) return -1;
+    *p = q;
+    *cap = c;
+    return 0;
+}
+
+int adaptive_lruns_make(const lookup_table *t, size_t pw, uint64_t *tmp, adaptive_lruns **out, ldir_err *e)
+{
+    *out = NULL;
+    const size_t nids = t->list_off[t->nlist];
+    if (!t->nlist || !pw || pw > ADAPTIVE_RUN_WORD_MAX) return 0;
+    adaptive_lruns *r = ldir_calloc(1, sizeof *r);
+    size_t cap_run = 0, cap_word = 0, nrun = 0, nword = 0;
+    if (!r || !(r->roff = ldir_calloc((size_t)t->nlist + 1, sizeof *r->roff)) ||
+        !(r->woff = ldir_calloc((size_t)t->nlist + 1, sizeof *r->woff)))
+        goto oom;
+    for (uint32_t li = 0; li < t->nlist; li++) {
+        for (uint32_t k = t->list_off[li]; k < t->list_off[li + 1]; k++)
+            tmp[t->ids[k] >> 6] |= (uint64_t)1 << (t->ids[k] & 63);
+        for (size_t w = 0; w < pw;) {
+            if (!tmp[w]) {
+                w++;
+                continue;
+            }
+            size_t w1 = w;
+            while (w1 < pw && tmp[w1] && w1 - w < ADAPTIVE_RUN_LEN_MAX) w1++;
+            if (adaptive_grow((void **)&r->run, &cap_run, nrun + 1, sizeof *r->run) ||
+                adaptive_grow((void **)&r->word, &cap_word, nword + (w1 - w), sizeof *r->word))
+                goto oom;
+            r->run[nrun++] = (uint32_t)w << 8 | (uint32_t)(w1 - w - 1);
+            for (; w < w1; w++) {
+                r->word[nword++] = tmp[w];
+                tmp[w] = 0;
+            }
+        }
+        if (nrun > UINT32_MAX - 1) goto skip; /* (no dataset comes near) */
+        r->roff[li + 1] = (uint32_t)nrun;
+        r->woff[li + 1] = nword;
+        /* too big already: the id lists serve this circle */
+        if ((nrun * sizeof(uint32_t) + nword * sizeof(uint64_t)) > ADAPTIVE_LBITS_RATIO * nids * sizeof(uint32_t))
+            goto skip;
+    }
+    *out = r;
+    return 0;
+skip:
+    memset(tmp, 0, pw * sizeof *tmp);
+    adaptive_lruns_free(r);
+    return 0;
+oom:
+    adaptive_lruns_free(r);
+    return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
+}
 
 static int adaptive_lbits(adaptive_set *a, ldir_err *e)
 {
     const size_t pw = ((size_t)a->st.npatch + 63) / 64;
-    for (uint32_t c = 0; c < a->lut.ncircle; c++) {
-        const lookup_table *t = &a->lut.circles[c];
-        const size_t nids = t->list_off[t->nlist], words = (size_t)t->nlist * pw;
-        if (!words || words * sizeof(uint64_t) > ADAPTIVE_LBITS_RATIO * nids * sizeof(uint32_t)) continue;
-        uint64_t *b = ldir_calloc(words, sizeof *b);
-        if (!b) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
-        for (uint32_t li = 0; li < t->nlist; li++)
-            for (uint32_t k = t->list_off[li]; k < t->list_off[li + 1]; k++)
-                b[li * pw + (t->ids[k] >> 6)] |= (uint64_t)1 << (t->ids[k] & 63);
-        a->lbits[c] = b;
-    }
-    return 0;
+    uint64_t *tmp = ldir_calloc(pw ? pw : 1, sizeof *tmp);
+    if (!tmp) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
+    int rc = 0;
+    for (uint32_t c = 0; c < a->lut.ncircle && !rc; c++)
+        rc = adaptive_lruns_make(&a->lut.circles[c], pw, tmp, &a->lruns[c], e);
+    ldir_free(tmp);
+    return rc;
 }
 
 /* Patch boxes (6 doubles each): world AABB of the valid pixels, unprojected through pixel centres
@@ -109,7 +175,7 @@ void adaptive_close(adaptive_set *a)
 {
     if (!a) return;
     store_close(&a->st);
-    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) ldir_free(a->lbits[c]);
+    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) adaptive_lruns_free(a->lruns[c]);
     lookup_set_free(&a->lut);
     ldir_free(a->box);
     memset(a, 0, sizeof *a);
@@ -207,17 +273,21 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
     const lookup_table *t = &a->lut.circles[q.circle];
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     uint64_t *seen = mk->seen + mk->seen_off[q.circle];
-    const uint64_t *lb = a->lbits[q.circle];
-    const size_t pw = ((size_t)a->st.npatch + 63) / 64;
+    const adaptive_lruns *lr = a->lruns[q.circle];
     for (uint32_t b = q.band0; b < q.band1; b++) {
         const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
         LDIR_ASSERT(li < t->nlist);
         const uint64_t bit = (uint64_t)1 << (li & 63);
         if (seen[li >> 6] & bit) continue;
         seen[li >> 6] |= bit;
-        if (lb) { /* the same bits, a word at a time */
-            const uint64_t *w = lb + (size_t)li * pw;
-            for (size_t i = 0; i < pw; i++) mk->bits[i] |= w[i];
+        if (lr) { /* the same bits, a word at a time */
+            const uint64_t *w = lr->word + lr->woff[li];
+            for (uint32_t k = lr->roff[li]; k < lr->roff[li + 1]; k++) {
+                uint64_t *o = mk->bits + (lr->run[k] >> 8);
+                const uint32_t len = (lr->run[k] & 0xffu) + 1;
+                for (uint32_t i = 0; i < len; i++) o[i] |= w[i];
+                w += len;
+            }
             continue;
         }
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
@@ -393,11 +463,15 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
     for (uint32_t b = q.band0; b < q.band1 && *yes; b++) {
         const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
         if (seen[li >> 6] >> (li & 63) & 1) continue;
-        if (a->lbits[q.circle]) { /* the list's patches not listed by W, a word at a time */
-            const uint64_t *lw = a->lbits[q.circle] + (size_t)li * pw;
-            for (size_t w = 0; w < pw && *yes; w++)
-                for (uint64_t m = lw[w] & ~listed[w]; m && *yes; m &= m - 1)
-                    if (!adaptive_culled(a, c, pl, (uint32_t)(w * 64 + (size_t)__builtin_ctzll(m)))) *yes = 0;
+        const adaptive_lruns *lr = a->lruns[q.circle];
+        if (lr) { /* the list's patches not listed by W, a word at a time */
+            const uint64_t *lw = lr->word + lr->woff[li];
+            for (uint32_t k = lr->roff[li]; k < lr->roff[li + 1] && *yes; k++) {
+                const size_t w0 = lr->run[k] >> 8, len = (lr->run[k] & 0xffu) + 1;
+                for (size_t w = w0; w < w0 + len && *yes; w++)
+                    for (uint64_t m = *lw++ & ~listed[w]; m && *yes; m &= m - 1)
+                        if (!adaptive_culled(a, c, pl, (uint32_t)(w * 64 + (size_t)__builtin_ctzll(m)))) *yes = 0;
+            }
             continue;
         }
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
@@ -409,9 +483,7 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
         if (adaptive_culled(a, c, pl, p)) continue;
         for (uint32_t b = q.band0; b < q.band1; b++) {
             const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
-            const uint64_t *lb = a->lbits[q.circle];
-            if (lb ? (int)(lb[(size_t)li * pw + (p >> 6)] >> (p & 63) & 1)
-                   : adaptive_in_list(t->ids + t->list_off[li], t->list_off[li + 1] - t->list_off[li], p)) {
+            if (adaptive_in_list(t->ids + t->list_off[li], t->list_off[li + 1] - t->list_off[li], p)) {
                 *yes = 0;
                 break;
             }

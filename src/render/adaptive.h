@@ -42,6 +42,23 @@
 /* Near plane (metres, camera depth): a box corner closer than this counts as at this depth. */
 #define ADAPTIVE_NEAR 1e-3
 
+/* A circle's lists as patch bitmaps (bit p of word w: patch 64 w + p), zero words left out: list
+ * li is the runs run[roff[li] .. roff[li + 1]) of consecutive nonzero words, a run being its first
+ * word index (bits 8..31) and its length - 1 (bits 0..7: longer runs are split), and its words
+ * word[woff[li] ..] in run order. At 1280x720 a list's bitmap is 239 words, 32 % of them nonzero
+ * in ~28 runs: the dense bitmaps took 744 MiB and a selection read 13.5 MB of them. */
+typedef struct adaptive_lruns {
+    uint32_t *roff;  /* [nlist + 1] */
+    uint64_t *woff;  /* [nlist + 1] */
+    uint32_t *run;   /* [roff[nlist]] */
+    uint64_t *word;  /* [woff[nlist]] */
+} adaptive_lruns;
+#define ADAPTIVE_RUN_LEN_MAX 256u                /* words in a run (8 bits of length) */
+#define ADAPTIVE_RUN_WORD_MAX ((uint32_t)1 << 24) /* word indices a run can start at (24 bits) */
+/* Circles get adaptive_lruns only where they take at most this many times the bytes of the id
+ * lists (a dataset with many patches and short lists keeps the ids). */
+#define ADAPTIVE_LBITS_RATIO 2
+
 typedef struct adaptive_set {
     store st;             /* the patch store, index in memory, pixels on disk */
     lookup_set lut;       /* the lookup table */
@@ -51,10 +68,9 @@ typedef struct adaptive_set {
     const dataset *ds;
     int frustum_only;     /* set after adaptive_open, before sharing: 1 = skip step 2, every patch
                              goes to the cull (diagnostics: the lookup's recall vs cracks) */
-    uint64_t *lbits[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or each list as a patch bitmap:
-                             list li is words [li * pw, (li + 1) * pw), pw = ceil(npatch / 64);
-                             made at open where no larger than ADAPTIVE_LBITS_RATIO times the
-                             circle's id lists (adaptive.c) */
+    adaptive_lruns *lruns[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or its lists as patch bitmaps
+                             without their zero words (adaptive_lruns); made at open where no
+                             larger than ADAPTIVE_LBITS_RATIO times the circle's id lists */
 } adaptive_set;
 
 typedef struct adaptive_stats {
@@ -65,6 +81,11 @@ typedef struct adaptive_stats {
 } adaptive_stats;
 
 int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e);
+/* (adaptive_open's, exposed for tests) Table t's lists (ids ascending, below 64 pw) as runs in
+ * *out, or *out = NULL where they would take more than ADAPTIVE_LBITS_RATIO times the bytes of its
+ * id lists or pw exceeds ADAPTIVE_RUN_WORD_MAX. tmp: pw words of zeros, left zero. LDIR_ENOMEM. */
+int adaptive_lruns_make(const lookup_table *t, size_t pw, uint64_t *tmp, adaptive_lruns **out, ldir_err *e);
+void adaptive_lruns_free(adaptive_lruns *r);
 /* ids[cap] with cap >= a->st.npatch (LDIR_EUSAGE otherwise); st may be NULL. */
 int adaptive_select(const adaptive_set *a, const cam *c, int guard, uint32_t *ids, uint32_t cap,
                     uint32_t *n, adaptive_stats *st, ldir_err *e);
