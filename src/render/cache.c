@@ -54,9 +54,6 @@ static void cache_drop(cache *c, int i)
     cache_unlink(c, i);
     if (i < c->nviews) dataset_pixels_free(&x->u.view);
     else store_patch_free(&x->u.patch);
-    ldir_free(x->surf);
-    x->surf = NULL;
-    x->surf_nrm = NULL;
     x->has_cone = 0;
     c->bytes -= x->bytes;
     x->bytes = 0;
@@ -150,54 +147,6 @@ int cache_patch(cache *c, const store *s, uint32_t id, const store_patch **p, in
 
 /* The camera has no padding (two ints, then doubles), so memcmp compares exactly its fields. */
 _Static_assert(sizeof(cam) == 2 * sizeof(int) + 4 * sizeof(double) + 2 * sizeof(m4), "cam is padded");
-
-/* Entry i's surface data for LDI view v (cache.h); d, valid, w, h: the entry's own arrays and size. */
-static int cache_surf(cache *c, int i, const float *d, const unsigned char *valid, int w, int h,
-                      const ldi_view *v, const ldi_src_surface **sf, ldir_err *e)
-{
-    cache_ent *x = &c->ent[i];
-    if (!x->resident || x->epoch != c->epoch)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "cache: surface data of entry %d, which is not pinned", i);
-    if (!v || !v->c || v->depth != d || v->valid != valid || v->c->w != w || v->c->h != h)
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "cache: the LDI view is not made from entry %d", i);
-    if (x->surf && x->surf_nrm == v->normal && !memcmp(&x->surf_cam, v->c, sizeof(cam))) {
-        *sf = x->surf;
-        return 0;
-    }
-    size_t npx = (size_t)w * (size_t)h, bytes;
-    if (alloc_size3(npx, sizeof(ldi_src_surface), 1, &bytes))
-        return err_set(e, LDIR_ERANGE, NULL, 0, "cache: %dx%d surface data is too large", w, h);
-    if (x->surf) { /* recomputed for another view of the same pixels */
-        ldir_free(x->surf);
-        x->surf = NULL;
-        x->bytes -= bytes;
-        c->bytes -= bytes;
-    }
-    cache_make_room(c, bytes);
-    ldi_src_surface *s = ldir_malloc(bytes);
-    if (!s) return err_set(e, LDIR_ENOMEM, NULL, 0, "cache: out of memory for %dx%d surface data", w, h);
-    int rc = ldi_src_surface_compute(v, s, e);
-    if (rc) {
-        ldir_free(s);
-        return rc;
-    }
-    x->surf = s;
-    x->surf_cam = *v->c;
-    x->surf_nrm = v->normal;
-    x->bytes += bytes;
-    c->bytes += bytes;
-    if (c->bytes > c->peak_bytes) c->peak_bytes = c->bytes;
-    *sf = s;
-    return 0;
-}
-
-int cache_patch_surf(cache *c, uint32_t id, const ldi_view *v, const ldi_src_surface **sf, ldir_err *e)
-{
-    if (id >= c->npatch) return err_set(e, LDIR_ERANGE, NULL, 0, "patch %u outside 0..%u", id, c->npatch - 1);
-    int i = c->nviews + (int)id;
-    const store_patch *p = &c->ent[i].u.patch;
-    return cache_surf(c, i, p->depth, p->valid, p->w, p->h, v, sf, e);
-}
 
 int cache_patch_cone(cache *c, uint32_t id, const ldi_view *v, const ldi_cone **k, ldir_err *e)
 {

@@ -21,22 +21,14 @@
  * index by id: O(1)); not thread-safe: one cache per renderer (thread).
  * Errors: those of dataset_load_view / store_load_patch, LDIR_ERANGE for an id out of range.
  *
- * Surface data (render/ldi.h, ldi_src_surface): after cache_patch, the LDI view made from the
- * patch (its camera: the view's with the principal point moved; its depth, valid and normal
- * arrays) can ask for that view's per-pixel surface data:
- *     const ldi_src_surface *sf;
- *     cache_patch_surf(&c, pid, &lv, &sf, &e);  lv.surf = sf;
- * (Not offered for whole views: measured slower for sparse and splat, frame.c.)
- * The first call after a load computes it (ldi_src_surface_compute) and counts its bytes
- * (sizeof(ldi_src_surface) = 64 a pixel) in the entry; later calls return the same array as long
- * as lv's camera and arrays are the ones it was computed for (else it is recomputed). It lives and
- * dies with the entry's pixels, and is valid under the same pinning rule. LDIR_EUSAGE if the entry
- * was not asked for in this epoch or lv is not made from it; the errors of ldi_src_surface_compute.
+ * Surface data (render/ldi.h, ldi_src_surface) is not cached: until session 8 cache_patch_surf
+ * computed a patch's for all its pixels at load (64 bytes a pixel), but the build reads it only
+ * for kept boxes and occlusion edges, a few of the pixels it lands, and computes those itself
+ * (docs/render.md, "Surface data on the fly").
  *
  * Back-face bound (render/ldi.h, ldi_cone): cache_patch_cone(&c, pid, &lv, &k, &e) gives the
  * whole-patch view lv's cone, computed once per load under the same rules (no bytes counted). A
- * renderer asks for the cone first and for the surface data only of patches ldi_cone_back does
- * not drop: the build never reads a dropped view's surface data.
+ * renderer asks for the cone first: a patch ldi_cone_back drops is not handed to the build.
  */
 #ifndef LDIR_CACHE_H
 #define LDIR_CACHE_H
@@ -56,10 +48,7 @@ typedef struct cache_ent {
     int resident;           /* 1 = loaded */
     unsigned long epoch;    /* last epoch it was asked for (== cache epoch: pinned) */
     int prev, next;         /* LRU list of resident entries, head = most recent; -1 = none */
-    size_t bytes;           /* pixels + surface data */
-    ldi_src_surface *surf;  /* NULL until cache_patch_surf; owned */
-    cam surf_cam;           /* what surf was computed for */
-    const float *surf_nrm;
+    size_t bytes;           /* its pixels */
     int has_cone;           /* cone valid (cache_patch_cone), computed for cone_cam, cone_nrm */
     ldi_cone cone;
     cam cone_cam;
@@ -88,7 +77,6 @@ int cache_view(cache *c, const dataset *ds, int id, const dataset_pixels **px, i
                 ldir_err *e);
 int cache_patch(cache *c, const store *s, uint32_t id, const store_patch **p, int *loaded,
                  ldir_err *e);
-int cache_patch_surf(cache *c, uint32_t id, const ldi_view *v, const ldi_src_surface **sf, ldir_err *e);
 int cache_patch_cone(cache *c, uint32_t id, const ldi_view *v, const ldi_cone **k, ldir_err *e);
 void cache_free(cache *c);
 

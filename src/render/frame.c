@@ -273,14 +273,11 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
         views[i] = (ldi_view){.c = &pcams[i], .rgb = p->rgb, .depth = p->depth, .valid = p->valid,
                               .normal = p->normal, .src_id = (uint32_t)f->view + 1, .src_x0 = p->x0,
                               .src_y0 = p->y0, .src_w = vc->w, .src_h = vc->h};
-        /* the patch's back-face bound, and unless that drops the patch, its LDI-independent
-         * surface data: both computed once per load (cache.h), a patch stays cached across builds */
-        if (r->cull && views[i].normal) {
+        /* the patch's back-face bound, computed once per load (cache.h): a patch stays cached
+         * across builds. Its surface data the build computes for the few pixels that need it
+         * (cache.h: not cached). */
+        if (r->cull && views[i].normal)
             if ((rc = cache_patch_cone(&r->cache, (uint32_t)f->patch, &views[i], &views[i].cone, e))) break;
-            double eye[3] = {kc.c2w.m[0][3], kc.c2w.m[1][3], kc.c2w.m[2][3]};
-            if (ldi_cone_back(views[i].cone, views[i].c, eye)) continue;
-        }
-        if ((rc = cache_patch_surf(&r->cache, (uint32_t)f->patch, &views[i], &views[i].surf, e))) break;
     }
     double t2 = now_seconds();
     if (!rc) {
