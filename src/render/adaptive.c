@@ -90,6 +90,53 @@ oom:
     return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
 }
 
+void adaptive_bands_free(adaptive_bands *b)
+{
+    if (!b) return;
+    ldir_free(b->li);
+    ldir_free(b->off);
+    ldir_free(b->id);
+    ldir_free(b);
+}
+
+int adaptive_bands_make(const lookup_table *t, adaptive_bands **out, ldir_err *e)
+{
+    *out = NULL;
+    const size_t ncol = (size_t)t->nr * t->nth, n = ncol * t->nband;
+    if (!n) return 0;
+    adaptive_bands *B = ldir_calloc(1, sizeof *B);
+    size_t cap = 0, m = 0;
+    if (!B || !(B->li = ldir_calloc(n, sizeof *B->li)) || !(B->off = ldir_calloc(n + 1, sizeof *B->off)))
+        goto oom;
+    for (size_t col = 0; col < ncol; col++)
+        for (uint32_t b = 0; b < t->nband; b++) {
+            const size_t x = col * t->nband + b;
+            const uint32_t li = t->cell[(size_t)b * ncol + col];
+            B->li[x] = li;
+            if (b > 0 && li != B->li[x - 1]) { /* ids of li not in the previous band's list */
+                const uint32_t lp = B->li[x - 1];
+                const uint32_t *l = t->ids + t->list_off[li], nl = t->list_off[li + 1] - t->list_off[li];
+                const uint32_t *pr = t->ids + t->list_off[lp], np = t->list_off[lp + 1] - t->list_off[lp];
+                for (uint32_t i = 0, j = 0; i < nl; i++) { /* both ascending (lookup.h) */
+                    while (j < np && pr[j] < l[i]) j++;
+                    if (j < np && pr[j] == l[i]) continue;
+                    if (m >= UINT32_MAX) goto skip; /* (no dataset comes near) */
+                    if (adaptive_grow((void **)&B->id, &cap, m + 1, sizeof *B->id)) goto oom;
+                    B->id[m++] = l[i];
+                }
+            }
+            B->off[x + 1] = (uint32_t)m;
+        }
+    *out = B;
+    return 0;
+skip:
+    adaptive_bands_free(B);
+    return 0;
+oom:
+    adaptive_bands_free(B);
+    return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's band additions");
+}
+
 static int adaptive_lbits(adaptive_set *a, ldir_err *e)
 {
     const size_t pw = ((size_t)a->st.npatch + 63) / 64;
@@ -97,7 +144,8 @@ static int adaptive_lbits(adaptive_set *a, ldir_err *e)
     if (!tmp) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
     int rc = 0;
     for (uint32_t c = 0; c < a->lut.ncircle && !rc; c++)
-        rc = adaptive_lruns_make(&a->lut.circles[c], pw, tmp, &a->lruns[c], e);
+        if (!(rc = adaptive_lruns_make(&a->lut.circles[c], pw, tmp, &a->lruns[c], e)))
+            rc = adaptive_bands_make(&a->lut.circles[c], &a->bands[c], e);
     ldir_free(tmp);
     return rc;
 }
@@ -175,7 +223,10 @@ void adaptive_close(adaptive_set *a)
 {
     if (!a) return;
     store_close(&a->st);
-    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) adaptive_lruns_free(a->lruns[c]);
+    for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) {
+        adaptive_lruns_free(a->lruns[c]);
+        adaptive_bands_free(a->bands[c]);
+    }
     lookup_set_free(&a->lut);
     ldir_free(a->box);
     memset(a, 0, sizeof *a);
@@ -274,12 +325,19 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     uint64_t *seen = mk->seen + mk->seen_off[q.circle];
     const adaptive_lruns *lr = a->lruns[q.circle];
+    const adaptive_bands *B = a->bands[q.circle];
+    const size_t x0 = ((size_t)q.ir * t->nth + q.ith) * t->nband; /* the column in B */
     for (uint32_t b = q.band0; b < q.band1; b++) {
-        const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
+        const uint32_t li = B ? B->li[x0 + b] : t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
         LDIR_ASSERT(li < t->nlist);
         const uint64_t bit = (uint64_t)1 << (li & 63);
-        if (seen[li >> 6] & bit) continue;
+        if (seen[li >> 6] & bit) continue; /* in the bitmap already */
         seen[li >> 6] |= bit;
+        if (B && b > q.band0) { /* the previous band's list is in: only what this one adds */
+            for (uint32_t k = B->off[x0 + b]; k < B->off[x0 + b + 1]; k++)
+                mk->bits[B->id[k] >> 6] |= (uint64_t)1 << (B->id[k] & 63);
+            continue;
+        }
         if (lr) { /* the same bits, a word at a time */
             const uint64_t *w = lr->word + lr->woff[li];
             for (uint32_t k = lr->roff[li]; k < lr->roff[li + 1]; k++) {
@@ -460,9 +518,18 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
     const lookup_table *t = &a->lut.circles[q.circle];
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     const uint64_t *seen = listed + pw + off[q.circle];
+    const adaptive_bands *B = a->bands[q.circle];
+    const size_t x0 = ((size_t)q.ir * t->nth + q.ith) * t->nband; /* the column in B */
     for (uint32_t b = q.band0; b < q.band1 && *yes; b++) {
-        const uint32_t li = t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
-        if (seen[li >> 6] >> (li & 63) & 1) continue;
+        const uint32_t li = B ? B->li[x0 + b] : t->cell[((size_t)b * t->nr + q.ir) * t->nth + q.ith];
+        if (seen[li >> 6] >> (li & 63) & 1) continue; /* W has all of it */
+        if (B && b > q.band0) { /* the previous band's list is checked or in W: what this one adds */
+            for (uint32_t k = B->off[x0 + b]; k < B->off[x0 + b + 1] && *yes; k++) {
+                const uint32_t p = B->id[k];
+                if (!(listed[p >> 6] >> (p & 63) & 1) && !adaptive_culled(a, c, pl, p)) *yes = 0;
+            }
+            continue;
+        }
         const adaptive_lruns *lr = a->lruns[q.circle];
         if (lr) { /* the list's patches not listed by W, a word at a time */
             const uint64_t *lw = lr->word + lr->woff[li];

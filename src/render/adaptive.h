@@ -55,6 +55,20 @@ typedef struct adaptive_lruns {
 } adaptive_lruns;
 #define ADAPTIVE_RUN_LEN_MAX 256u                /* words in a run (8 bits of length) */
 #define ADAPTIVE_RUN_WORD_MAX ((uint32_t)1 << 24) /* word indices a run can start at (24 bits) */
+/* A circle's lists along the bands of each cell column (ir, ith): a selection ORs the lists of a
+ * run of consecutive bands, and the list of band b differs from that of band b - 1 by ~10 ids
+ * (1280x720 mannequin: 600 000 changes between neighbouring bands, 5.8 M ids added, against 142 M
+ * ids in the lists they name). Column col = ir * nth + ith, entry x = col * nband + b: li[x] is
+ * the cell's list (t->cell, column-major) and id[off[x] .. off[x + 1]) the ids of list li[x] that
+ * list li[x - 1] does not hold (b > 0; none for b = 0). The union of bands b0 .. b1 - 1 is list
+ * li[b0] and the additions of b0 + 1 .. b1 - 1: each band's list lies in its predecessor's and its
+ * additions. */
+typedef struct adaptive_bands {
+    uint32_t *li;   /* [ncol * nband] */
+    uint32_t *off;  /* [ncol * nband + 1] */
+    uint32_t *id;   /* [off[ncol * nband]] */
+} adaptive_bands;
+
 /* Circles get adaptive_lruns only where they take at most this many times the bytes of the id
  * lists (a dataset with many patches and short lists keeps the ids). */
 #define ADAPTIVE_LBITS_RATIO 2
@@ -71,6 +85,7 @@ typedef struct adaptive_set {
     adaptive_lruns *lruns[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or its lists as patch bitmaps
                              without their zero words (adaptive_lruns); made at open where no
                              larger than ADAPTIVE_LBITS_RATIO times the circle's id lists */
+    adaptive_bands *bands[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or its band additions */
 } adaptive_set;
 
 typedef struct adaptive_stats {
@@ -86,6 +101,10 @@ int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e);
  * id lists or pw exceeds ADAPTIVE_RUN_WORD_MAX. tmp: pw words of zeros, left zero. LDIR_ENOMEM. */
 int adaptive_lruns_make(const lookup_table *t, size_t pw, uint64_t *tmp, adaptive_lruns **out, ldir_err *e);
 void adaptive_lruns_free(adaptive_lruns *r);
+/* (adaptive_open's, exposed for tests) Table t's band additions (adaptive_bands) in *out, or NULL
+ * where they would need 2^32 ids or more. LDIR_ENOMEM. */
+int adaptive_bands_make(const lookup_table *t, adaptive_bands **out, ldir_err *e);
+void adaptive_bands_free(adaptive_bands *b);
 /* ids[cap] with cap >= a->st.npatch (LDIR_EUSAGE otherwise); st may be NULL. */
 int adaptive_select(const adaptive_set *a, const cam *c, int guard, uint32_t *ids, uint32_t cap,
                     uint32_t *n, adaptive_stats *st, ldir_err *e);

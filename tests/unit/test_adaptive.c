@@ -361,16 +361,20 @@ static int box_out(const adaptive_set *a, const cam *c, int g, uint32_t id)
     return out[0] | out[1] | out[2] | out[3] | out[4];
 }
 
-/* Hide (on = 0) or restore (on = 1) a's list bitmaps, so that a test runs the selection both
- * with them and with the id lists alone (adaptive.h: the two must agree). */
+/* Hide (on = 0) or restore (on = 1) a's list bitmaps and band additions, so that a test runs the
+ * selection both with them and with the id lists alone (adaptive.h: the two must agree). */
 static void lbits_use(adaptive_set *a, int on, adaptive_lruns *keep[LOOKUP_MAX_CIRCLES])
 {
+    static adaptive_bands *keep_b[LOOKUP_MAX_CIRCLES];
     for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) {
         if (!on) {
             keep[c] = a->lruns[c];
             a->lruns[c] = NULL;
+            keep_b[c] = a->bands[c];
+            a->bands[c] = NULL;
         } else {
             a->lruns[c] = keep[c];
+            a->bands[c] = keep_b[c];
         }
     }
 }
@@ -392,6 +396,7 @@ static void test_select_union(void **st)
     long repeats = 0, culled = 0;
     adaptive_lruns *keep[LOOKUP_MAX_CIRCLES];
     assert_non_null(a.lruns[0]); /* the test set's lists are long enough for bitmaps */
+    assert_non_null(a.bands[0]);
     for (int t = 0; t < 24; t++) {
         if (t == 12) lbits_use(&a, 0, keep); /* the second dozen: the id lists alone */
         cam c;
@@ -465,6 +470,7 @@ static void test_covers_exact(void **st)
     long yes = 0, no = 0, with_culled = 0;
     adaptive_lruns *keep[LOOKUP_MAX_CIRCLES];
     assert_non_null(a.lruns[0]);
+    assert_non_null(a.bands[0]);
     for (int fo = 0; fo < 3; fo++) { /* lookup, frustum_only, lookup without the list bitmaps */
         a.frustum_only = fo == 1;
         if (fo == 2) lbits_use(&a, 0, keep);
@@ -640,12 +646,37 @@ static void test_list_runs(void **st)
     free(got);
 }
 
+/* adaptive_bands_make (adaptive.h): per cell column in band order, each band's list and the ids
+ * it holds that the previous band's list does not. */
+static void test_band_additions(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    /* lists: 0 = {1, 2, 3}, 1 = {2, 3, 4, 5}, 2 = {5} */
+    uint32_t off[4] = {0, 3, 7, 8}, ids[8] = {1, 2, 3, 2, 3, 4, 5, 5};
+    /* 3 bands x 1 ring x 2 sectors, cell[(b * nr + ir) * nth + ith]: column 0 = lists 0, 1, 1;
+     * column 1 = lists 2, 0, 1 */
+    uint32_t cell[6] = {0, 2, 1, 0, 1, 1};
+    lookup_table t = {.nband = 3, .nr = 1, .nth = 2, .nlist = 3, .cell = cell, .list_off = off, .ids = ids};
+    adaptive_bands *B = NULL;
+    assert_int_equal(adaptive_bands_make(&t, &B, &e), 0);
+    assert_non_null(B);
+    const uint32_t li[6] = {0, 1, 1, 2, 0, 1};
+    assert_memory_equal(B->li, li, sizeof li);
+    const uint32_t want_off[7] = {0, 0, 2, 2, 2, 5, 7};
+    assert_memory_equal(B->off, want_off, sizeof want_off);
+    const uint32_t want_id[7] = {4, 5, /* col 0, band 1: 1 over 0 */ 1, 2, 3, /* col 1 band 1: 0 over 2 */ 4, 5};
+    assert_memory_equal(B->id, want_id, sizeof want_id);
+    adaptive_bands_free(B);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_select_visible),
         cmocka_unit_test(test_select_union),
         cmocka_unit_test(test_list_runs),
+        cmocka_unit_test(test_band_additions),
         cmocka_unit_test(test_covers_exact),
         cmocka_unit_test(test_schedule_definition),
         cmocka_unit_test(test_adaptive_schedule_and_cache),
