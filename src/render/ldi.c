@@ -853,9 +853,18 @@ static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw 
     const ldi_view *v = &views[r->view];
     const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
     const cam *lc = G->lc, *c = v->c;
-    ldi_src_surface tmp;
-    const ldi_src_surface *S = ldi_surf_of(v, G, r->pix, &tmp);
-    v3 PL = ldi_mpoint(&G->M, v3_make(S->P[0], S->P[1], S->P[2]));
+    /* only the point of its surface data (ldi_src_surface.P, in float as stored there): the whole
+     * of it, neighbours and corners, was a quarter of the merge at 1280x720 */
+    v3 P;
+    if (v->surf) {
+        const float *sp = v->surf[r->pix].P;
+        P = v3_make(sp[0], sp[1], sp[2]);
+    } else {
+        const uint32_t w = (uint32_t)c->w;
+        v3 Pd = ldi_src_point(c, r->pix % w + 0.5, r->pix / w + 0.5, v->depth[r->pix]);
+        P = v3_make((float)Pd.x, (float)Pd.y, (float)Pd.z);
+    }
+    v3 PL = ldi_mpoint(&G->M, P);
     double xl, yl;
     if (!ldi_cam_px(lc, PL, &xl, &yl)) return 0;
     double ccx = qx + 0.5, ccy = qy + 0.5;
