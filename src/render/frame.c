@@ -254,9 +254,6 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
                                   .x0 = f->x0, .y0 = f->y0, .x1 = f->x1, .y1 = f->y1,
                                   .normal = r->o.mode == FRAME_SPLAT ? px->nrm : NULL,
                                   .src_id = (uint32_t)f->view + 1, .src_w = vc->w, .src_h = vc->h};
-            /* no cached surface data for whole views: computing a whole view's (cache.h) cost
-             * sparse and splat more at load (+4 ms a frame on the mannequin orbit) than it saved
-             * in their builds (-0.2 ms), which use only rectangles of each view */
             continue;
         }
         const store_patch *p = NULL;

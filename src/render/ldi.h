@@ -173,9 +173,11 @@
 #define LDI_CGRAD_N 12
 
 /* Per source pixel, the part of its footprint (ldi.h, "Per-sample surface data") that depends only
- * on the source image and its camera, not on the LDI: computed once per cached reference
- * (render/cache.h) instead of at every build, and read only for the few samples that keep a box or
- * meet an occlusion edge. One 64-byte line, in source camera space. Stored in float, computed and
+ * on the source image and its camera, not on the LDI, read only for the few samples that keep a
+ * box (the occlusion-edge test reads only P). The build computes it for those (ldi_view.surf NULL,
+ * what the renderer does since session 8) or reads it precomputed (ldi_src_surface_compute: until
+ * session 8 the renderer's cache did that at every patch load, for every pixel, which cost more
+ * than it saved: docs/render.md, "Session 8"). One 64-byte line, in source camera space. Stored in float, computed and
  * used in double: each coordinate is within 2^-24 of its double (P: 0.25 um at 4 m; q: a fraction
  * of a micrometre), which moves a box side by about 1e-6 LDI pixel (test_ldi checks P). Until
  * session 5 it also held the cell's normal and the world normal in double (160 bytes): the build
