@@ -228,15 +228,25 @@ static int ldi_neighbour(const ldi_view *v, int i, int j, double d, double slope
  * (P to it), and from the backward one's (it to P); where a neighbour is missing the surface ends
  * in this pixel, and the step is the next ray's at the same depth, so that half of it is the pixel's
  * own half-width. */
+/* The cell's two half-steps along axis (di, dj) (ldi_cell_edge): *fs forward, *bs backward; *fwd,
+ * *bwd: whether those neighbours exist. */
+static inline void ldi_cell_sides(const ldi_view *v, int i, int j, int di, int dj, double d, double slope,
+                                  v3 P, v3 *fs, v3 *bs, int *fwd, int *bwd)
+{
+    const cam *c = v->c;
+    double dn, db;
+    *fwd = ldi_neighbour(v, i + di, j + dj, d, slope, &dn);
+    *bwd = ldi_neighbour(v, i - di, j - dj, d, slope, &db);
+    *fs = v3_sub(ldi_src_point(c, i + di + 0.5, j + dj + 0.5, *fwd ? dn : d), P);
+    *bs = v3_sub(P, ldi_src_point(c, i - di + 0.5, j - dj + 0.5, *bwd ? db : d));
+}
+
 static v3 ldi_cell_edge(const ldi_view *v, int i, int j, int di, int dj, double d, double slope, v3 P, v3 nc,
                         v3 *fs, v3 *bs)
 {
     const cam *c = v->c;
-    double dn, db;
-    int fwd = ldi_neighbour(v, i + di, j + dj, d, slope, &dn);
-    int bwd = ldi_neighbour(v, i - di, j - dj, d, slope, &db);
-    *fs = v3_sub(ldi_src_point(c, i + di + 0.5, j + dj + 0.5, fwd ? dn : d), P);
-    *bs = v3_sub(P, ldi_src_point(c, i - di + 0.5, j - dj + 0.5, bwd ? db : d));
+    int fwd, bwd;
+    ldi_cell_sides(v, i, j, di, dj, d, slope, P, fs, bs, &fwd, &bwd);
     if (fwd) return *fs;
     if (bwd) return *bs;
     v3 r = ldi_src_point(c, i + di + 0.5, j + dj + 0.5, 1.0); /* the ray at depth 1 */
@@ -686,15 +696,31 @@ static void ldi_surf_full(const ldi_view *v, const ldi_geo *G, size_t p, ldi_src
     ldi_surface_src(v, i, j, v->depth[p], G->slope_x, G->slope_y, o);
 }
 
+/* Pixel p's ldi_src_surface alone, as ldi_surface_src then ldi_surface_store give it, bit for bit:
+ * the point and the corners need the neighbours and none of the normal work (slopes: G's). */
+static void ldi_surf_cell(const ldi_view *v, const ldi_geo *G, size_t p, ldi_src_surface *o)
+{
+    int i = (int)(p % (size_t)v->c->w), j = (int)(p / (size_t)v->c->w);
+    double d = v->depth[p];
+    v3 P = ldi_src_point(v->c, i + 0.5, j + 0.5, d);
+    v3 af, ab, bf, bb;
+    int f0, b0, f1, b1;
+    ldi_cell_sides(v, i, j, 1, 0, d, G->slope_x, P, &af, &ab, &f0, &b0);
+    ldi_cell_sides(v, i, j, 0, 1, d, G->slope_y, P, &bf, &bb, &f1, &b1);
+    ldi_src_full f = {.P = P};
+    for (int sa = 0; sa < 2; sa++) /* as ldi_surface_src */
+        for (int sb = 0; sb < 2; sb++)
+            f.q[2 * sa + sb] = v3_add(v3_scale(sa ? af : ab, sa ? 0.5 : -0.5), v3_scale(sb ? bf : bb, sb ? 0.5 : -0.5));
+    ldi_surface_store(&f, o);
+}
+
 /* Pixel p's LDI-independent surface data: the view's cached entry, else computed into *tmp (the
  * same float values either way). */
 static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_geo *G, size_t p,
                                                  ldi_src_surface *tmp)
 {
     if (v->surf) return &v->surf[p];
-    ldi_src_full f;
-    ldi_surf_full(v, G, p, &f);
-    ldi_surface_store(&f, tmp);
+    ldi_surf_cell(v, G, p, tmp);
     return tmp;
 }
 
