@@ -651,6 +651,26 @@ int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
     return l * cdiff + k->r < -LDI_CONE_MARGIN * (l + k->r);
 }
 
+int ldi_cone_front(const ldi_cone *k, const cam *vc, const double eye[3])
+{
+    if (!k || !vc || !eye || !k->usable) return 0;
+    /* The mirror of ldi_cone_back: with unit normals (the test's sign does not depend on a
+     * normal's length), n . (E - P) = n . D + n . (c - P) >= n . D - r, and n . D >=
+     * |D| cos(phi + theta) while phi + theta <= pi. All front when that bound minus r is above zero
+     * by the margin. */
+    v3 E = ldi_mpoint(&vc->w2c, v3_make(eye[0], eye[1], eye[2]));
+    v3 D = v3_sub(E, v3_make(k->c[0], k->c[1], k->c[2]));
+    double l = sqrt(v3_dot(D, D));
+    if (!(l > k->r) || !isfinite(l)) return 0; /* the eye inside the ball (or NaN): no bound */
+    double cphi = v3_dot(D, v3_make(k->a[0], k->a[1], k->a[2])) / l;
+    if (cphi > 1.0) cphi = 1.0;
+    if (cphi < -1.0) cphi = -1.0;
+    if (!(cphi > -k->cos_t)) return 0; /* phi + theta >= pi: some normal may point away */
+    double sphi = sqrt(1.0 - cphi * cphi);
+    double csum = cphi * k->cos_t - sphi * k->sin_t; /* cos(phi + theta), phi + theta in [0, pi) */
+    return l * csum - k->r > LDI_CONE_MARGIN * (l + k->r);
+}
+
 /* Eq. 3.4's T = C_L C_i^-1 for the LDI camera lc and view camera c, each C = K4 w2c with
  * K4 = [[fx, 0, cx, 0], [0, fy, cy, 0], [0, 0, 1, 0], [0, 0, 0, 1]] (cam_proj_matrix): C_i^-1 =
  * c2w K4^-1, so T = K4_L M K4_i^-1 with M = w2c_L c2w_i, the source -> LDI rigid motion the
@@ -743,12 +763,14 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
         if (rc) return rc;
         if (!(v->c->fx != 0 && v->c->fy != 0 && isfinite(1.0 / v->c->fx) && isfinite(1.0 / v->c->fy)))
             return err_set(e, LDIR_EDEGENERATE, NULL, 0, "ldi_build: view %d: singular camera", vi);
-        const int cull = o && o->cull_back && v->normal;
+        int cull = o && o->cull_back && v->normal;
         if (cull && v->cone && ldi_cone_back(v->cone, v->c, o->eye)) { /* the whole view faces away */
             L->stats.in_valid += v->cone->nvalid;
             L->stats.dropped_back += v->cone->nvalid;
             continue;
         }
+        /* the whole view faces the eye: the per-pixel test would keep every pixel */
+        if (cull && v->cone && ldi_cone_front(v->cone, v->c, o->eye)) cull = 0;
         geo[vi] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
                             .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
                             .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};

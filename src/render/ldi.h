@@ -310,6 +310,10 @@ int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e);
  * eye by the cull's test, with a margin (LDI_CONE_MARGIN): never 1 for a view the per-pixel test
  * would keep a pixel of. 0 otherwise (also when unusable or not sure). */
 int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3]);
+/* 1 when every valid pixel of that view faces eye by the cull's test, with the margin: the build
+ * then skips the per-pixel test for it (same LDI). Never 1 for a view the per-pixel test would drop
+ * a pixel of; 0 otherwise (also when unusable or not sure). */
+int ldi_cone_front(const ldi_cone *k, const cam *vc, const double eye[3]);
 
 /* Camera `out` enlarged by g pixels on every side, same focal length and pose (a guard band, so
  * samples just outside the output view are kept for nearby frames). LDIR_ERANGE if too large. */

@@ -110,6 +110,55 @@ static void test_cone_sound(void **st)
     assert_true(culled > all_back / 4); /* useful: catches a good part of the back-facing cases */
 }
 
+/* ldi_cone_front, the mirror: whenever it says "all front", no valid pixel is back-facing by the
+ * per-pixel test (so the build may skip that test), and it says so for a fair share of the eyes
+ * that see only front faces. */
+static void test_cone_front_sound(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    unsigned seed = 11;
+    static float depth[CN], rgb[3 * CN], nrm[3 * CN];
+    static unsigned char valid[CN];
+    int said = 0, all_front = 0, trials = 0;
+    for (int t = 0; t < 60; t++) {
+        cam c;
+        double az = 360.0 * urand(&seed), fov = 4.0 + 20.0 * urand(&seed);
+        assert_int_equal(cam_turntable(&c, 2.0 + urand(&seed), 0.3 * urand(&seed), az, fov, CW, CH, &e), 0);
+        v3 s = v3_make(0.1 * (urand(&seed) - 0.5), 0.2 * (urand(&seed) - 0.5), 0.1 * (urand(&seed) - 0.5));
+        double rad = 0.3 + 0.5 * urand(&seed);
+        if (sphere_view(&c, s, rad, depth, rgb, nrm, valid) < 10) continue;
+        ldi_view v = {.c = &c, .rgb = rgb, .depth = depth, .valid = valid, .normal = nrm};
+        ldi_cone k;
+        assert_int_equal(ldi_cone_compute(&v, &k, &e), 0);
+        if (!k.usable) continue;
+        v3 o = cam_center(&c);
+        for (int q = 0; q < 200; q++) {
+            /* eyes round the camera, near and far: many see the cap's front only */
+            double a = 2 * C_PI * urand(&seed), el = C_PI * (urand(&seed) - 0.5), r = 3.0 * urand(&seed);
+            v3 eye = v3_add(o, v3_make(r * cos(el) * sin(a), r * sin(el), r * cos(el) * cos(a)));
+            double ew[3] = {eye.x, eye.y, eye.z};
+            int every = 1;
+            for (int p = 0; p < CN && every; p++)
+                if (valid[p]) {
+                    v3 P = cam_unproject(&c, p % CW + 0.5, p / CW + 0.5, depth[p]);
+                    every = v3_dot(v3_make(nrm[3 * p], nrm[3 * p + 1], nrm[3 * p + 2]), v3_sub(eye, P)) > 0;
+                }
+            int f = ldi_cone_front(&k, &c, ew);
+            trials++;
+            if (f) {
+                assert_true(every); /* sound: never skips the test for a pixel it would drop */
+                assert_int_equal(ldi_cone_back(&k, &c, ew), 0);
+                said++;
+            }
+            all_front += every;
+        }
+    }
+    assert_true(trials > 1000);
+    assert_true(all_front > 100);
+    assert_true(said > all_front / 4);
+}
+
 /* A plane facing the camera: an eye behind it is "all back", the camera itself is not; one pixel
  * without a normal (which the cull keeps) or no normals at all make the bound unusable. */
 static void test_cone_plane(void **st)
@@ -173,9 +222,16 @@ static void test_cone_same_ldi(void **st)
     ldi_view v[NV], w[NV];
     ldi_cone k[NV];
     for (int i = 0; i < NV; i++) {
-        assert_int_equal(cam_turntable(&c[i], 2.5, 0.1, 60.0 * i, 30.0, CW, CH, &e), 0);
+        /* view NV - 1: near the LDI camera, only the middle of the sphere (a patch) */
+        assert_int_equal(cam_turntable(&c[i], 2.5, 0.1, i == NV - 1 ? 12.0 : 60.0 * i, 30.0, CW, CH, &e), 0);
         assert_true(sphere_view(&c[i], v3_make(0, 0.1, 0), 0.5, depth[i], rgb[i], nrm[i], valid[i]) > 50);
         v[i] = (ldi_view){.c = &c[i], .rgb = rgb[i], .depth = depth[i], .valid = valid[i], .normal = nrm[i]};
+        if (i == NV - 1) {
+            v[i].x0 = CW / 2 - 3;
+            v[i].x1 = CW / 2 + 3;
+            v[i].y0 = CH / 2 - 3;
+            v[i].y1 = CH / 2 + 3;
+        }
         assert_int_equal(ldi_cone_compute(&v[i], &k[i], &e), 0);
         w[i] = v[i];
         w[i].cone = &k[i];
@@ -185,6 +241,9 @@ static void test_cone_same_ldi(void **st)
     int dropped = 0;
     for (int i = 0; i < NV; i++) dropped += ldi_cone_back(&k[i], &c[i], o.eye);
     assert_true(dropped >= 1); /* the views from behind the sphere */
+    int fronts = 0;
+    for (int i = 0; i < NV; i++) fronts += ldi_cone_front(&k[i], &c[i], o.eye);
+    assert_true(fronts >= 1); /* the rectangle seen from near the LDI camera: no per-pixel test */
     ldi A = {0}, B = {0};
     assert_int_equal(ldi_build(&A, &lc, v, NV, &o, &e), 0);
     assert_int_equal(ldi_build(&B, &lc, w, NV, &o, &e), 0);
@@ -213,6 +272,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_cone_sound),
+        cmocka_unit_test(test_cone_front_sound),
         cmocka_unit_test(test_cone_plane),
         cmocka_unit_test(test_cone_same_ldi),
     };
