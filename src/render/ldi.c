@@ -631,43 +631,44 @@ int ldi_cone_compute(const ldi_view *v, ldi_cone *k, ldir_err *e)
     return 0;
 }
 
-int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
+/* The eye against cone k (camera vc): *l = |D|, D = E - c the eye from the ball's centre in the
+ * view's camera space, *cphi = cos of the angle between D and the cone's axis. 0 when there is no
+ * bound: unusable, the eye inside the ball, or not finite. Both bounds below: with unit normals
+ * (the test's sign does not depend on a normal's length), n . (E - P) = n . D + n . (c - P), the
+ * second term within +-r, and n . D between |D| cos(phi + theta) and |D| cos(max(0, phi - theta))
+ * (phi the angle between a and D, theta the cone's half-angle). */
+static int ldi_cone_eye(const ldi_cone *k, const cam *vc, const double eye[3], double *l, double *cphi)
 {
     if (!k || !vc || !eye || !k->usable) return 0;
-    /* n . (E - P) = n . D + n . (c - P) <= n . D + r, D = E - c; with phi the angle between a and D
-     * and theta the cone's half-angle, n . D <= |D| cos(max(0, phi - theta)). All back when that
-     * bound plus r is below zero by the margin. */
     v3 E = ldi_mpoint(&vc->w2c, v3_make(eye[0], eye[1], eye[2]));
     v3 D = v3_sub(E, v3_make(k->c[0], k->c[1], k->c[2]));
-    double l = sqrt(v3_dot(D, D));
-    if (!(l > k->r) || !isfinite(l)) return 0; /* the eye inside the ball (or NaN): no bound */
-    double cphi = v3_dot(D, v3_make(k->a[0], k->a[1], k->a[2])) / l;
-    if (cphi > 1.0) cphi = 1.0;
-    if (cphi < -1.0) cphi = -1.0;
-    double sphi = sqrt(1.0 - cphi * cphi);
+    *l = sqrt(v3_dot(D, D));
+    if (!(*l > k->r) || !isfinite(*l)) return 0; /* the eye inside the ball (or NaN): no bound */
+    double c = v3_dot(D, v3_make(k->a[0], k->a[1], k->a[2])) / *l;
+    *cphi = c > 1.0 ? 1.0 : c < -1.0 ? -1.0 : c;
+    return 1;
+}
+
+int ldi_cone_back(const ldi_cone *k, const cam *vc, const double eye[3])
+{
+    double l, cphi;
+    if (!ldi_cone_eye(k, vc, eye, &l, &cphi)) return 0;
     /* phi <= theta: some normal may point at the eye */
     if (!(cphi < k->cos_t)) return 0;
+    double sphi = sqrt(1.0 - cphi * cphi);
     double cdiff = cphi * k->cos_t + sphi * k->sin_t; /* cos(phi - theta), phi - theta in (0, pi] */
+    /* all back: n . (E - P) <= l cos(phi - theta) + r below zero by the margin */
     return l * cdiff + k->r < -LDI_CONE_MARGIN * (l + k->r);
 }
 
 int ldi_cone_front(const ldi_cone *k, const cam *vc, const double eye[3])
 {
-    if (!k || !vc || !eye || !k->usable) return 0;
-    /* The mirror of ldi_cone_back: with unit normals (the test's sign does not depend on a
-     * normal's length), n . (E - P) = n . D + n . (c - P) >= n . D - r, and n . D >=
-     * |D| cos(phi + theta) while phi + theta <= pi. All front when that bound minus r is above zero
-     * by the margin. */
-    v3 E = ldi_mpoint(&vc->w2c, v3_make(eye[0], eye[1], eye[2]));
-    v3 D = v3_sub(E, v3_make(k->c[0], k->c[1], k->c[2]));
-    double l = sqrt(v3_dot(D, D));
-    if (!(l > k->r) || !isfinite(l)) return 0; /* the eye inside the ball (or NaN): no bound */
-    double cphi = v3_dot(D, v3_make(k->a[0], k->a[1], k->a[2])) / l;
-    if (cphi > 1.0) cphi = 1.0;
-    if (cphi < -1.0) cphi = -1.0;
+    double l, cphi;
+    if (!ldi_cone_eye(k, vc, eye, &l, &cphi)) return 0;
     if (!(cphi > -k->cos_t)) return 0; /* phi + theta >= pi: some normal may point away */
     double sphi = sqrt(1.0 - cphi * cphi);
     double csum = cphi * k->cos_t - sphi * k->sin_t; /* cos(phi + theta), phi + theta in [0, pi) */
+    /* all front: n . (E - P) >= l cos(phi + theta) - r above zero by the margin */
     return l * csum - k->r > LDI_CONE_MARGIN * (l + k->r);
 }
 

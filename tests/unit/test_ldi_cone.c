@@ -65,29 +65,36 @@ static double urand(unsigned *s)
     return ((*s >> 8) & 0xffffff) / (double)0x1000000;
 }
 
+/* A random sphere cap seen from a random turntable camera *c into the arrays, and its cone *k;
+ * 0 when fewer than 10 pixels see the sphere or the cone is unusable. */
+static int random_cap(unsigned *seed, cam *c, float *depth, float *rgb, float *nrm, unsigned char *valid, ldi_cone *k)
+{
+    ldir_err e = {0};
+    double az = 360.0 * urand(seed), fov = 4.0 + 20.0 * urand(seed);
+    assert_int_equal(cam_turntable(c, 2.0 + urand(seed), 0.3 * urand(seed), az, fov, CW, CH, &e), 0);
+    v3 s = v3_make(0.1 * (urand(seed) - 0.5), 0.2 * (urand(seed) - 0.5), 0.1 * (urand(seed) - 0.5));
+    double rad = 0.3 + 0.5 * urand(seed);
+    if (sphere_view(c, s, rad, depth, rgb, nrm, valid) < 10) return 0;
+    ldi_view v = {.c = c, .rgb = rgb, .depth = depth, .valid = valid, .normal = nrm};
+    assert_int_equal(ldi_cone_compute(&v, k, &e), 0);
+    assert_true(k->nvalid >= 10);
+    return k->usable;
+}
+
 /* Random sphere caps seen from random cameras, random eyes: whenever the bound says "all back",
  * every valid pixel is back-facing by the per-pixel test; and the bound does say so for a fair
  * share of the eyes that see only back faces (it is not trivially 0). */
 static void test_cone_sound(void **st)
 {
     (void)st;
-    ldir_err e = {0};
     unsigned seed = 7;
     static float depth[CN], rgb[3 * CN], nrm[3 * CN];
     static unsigned char valid[CN];
     int culled = 0, all_back = 0, trials = 0;
     for (int t = 0; t < 60; t++) {
         cam c;
-        double az = 360.0 * urand(&seed), fov = 4.0 + 20.0 * urand(&seed);
-        assert_int_equal(cam_turntable(&c, 2.0 + urand(&seed), 0.3 * urand(&seed), az, fov, CW, CH, &e), 0);
-        v3 s = v3_make(0.1 * (urand(&seed) - 0.5), 0.2 * (urand(&seed) - 0.5), 0.1 * (urand(&seed) - 0.5));
-        double rad = 0.3 + 0.5 * urand(&seed);
-        if (sphere_view(&c, s, rad, depth, rgb, nrm, valid) < 10) continue;
-        ldi_view v = {.c = &c, .rgb = rgb, .depth = depth, .valid = valid, .normal = nrm};
         ldi_cone k;
-        assert_int_equal(ldi_cone_compute(&v, &k, &e), 0);
-        assert_true(k.nvalid >= 10);
-        if (!k.usable) continue;
+        if (!random_cap(&seed, &c, depth, rgb, nrm, valid, &k)) continue;
         for (int q = 0; q < 200; q++) {
             /* eyes all around, near and far */
             double a = 2 * C_PI * urand(&seed), el = C_PI * (urand(&seed) - 0.5), r = 0.5 + 6.0 * urand(&seed);
@@ -116,22 +123,14 @@ static void test_cone_sound(void **st)
 static void test_cone_front_sound(void **st)
 {
     (void)st;
-    ldir_err e = {0};
     unsigned seed = 11;
     static float depth[CN], rgb[3 * CN], nrm[3 * CN];
     static unsigned char valid[CN];
     int said = 0, all_front = 0, trials = 0;
     for (int t = 0; t < 60; t++) {
         cam c;
-        double az = 360.0 * urand(&seed), fov = 4.0 + 20.0 * urand(&seed);
-        assert_int_equal(cam_turntable(&c, 2.0 + urand(&seed), 0.3 * urand(&seed), az, fov, CW, CH, &e), 0);
-        v3 s = v3_make(0.1 * (urand(&seed) - 0.5), 0.2 * (urand(&seed) - 0.5), 0.1 * (urand(&seed) - 0.5));
-        double rad = 0.3 + 0.5 * urand(&seed);
-        if (sphere_view(&c, s, rad, depth, rgb, nrm, valid) < 10) continue;
-        ldi_view v = {.c = &c, .rgb = rgb, .depth = depth, .valid = valid, .normal = nrm};
         ldi_cone k;
-        assert_int_equal(ldi_cone_compute(&v, &k, &e), 0);
-        if (!k.usable) continue;
+        if (!random_cap(&seed, &c, depth, rgb, nrm, valid, &k)) continue;
         v3 o = cam_center(&c);
         for (int q = 0; q < 200; q++) {
             /* eyes round the camera, near and far: many see the cap's front only */
