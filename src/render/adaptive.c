@@ -15,7 +15,8 @@
 /* A selection ORs the lists of every band and cell it names into one patch bitmap (~20 lists of
  * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is a few runs of
  * sequential words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive
- * build. A circle gets bitmaps only when they take at most this many times the bytes of its id
+ * build (since session 8 only the first band's list of each cell: adaptive_bands). A circle gets
+ * bitmaps only when they take at most ADAPTIVE_LBITS_RATIO (adaptive.h) times the bytes of its id
  * lists (a dataset with many patches and short lists keeps the ids). */
 
 void adaptive_lruns_free(adaptive_lruns *r)
@@ -137,6 +138,7 @@ oom:
     return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's band additions");
 }
 
+/* Each circle's lists as runs and its band additions (adaptive.h), where they pay. */
 static int adaptive_lbits(adaptive_set *a, ldir_err *e)
 {
     const size_t pw = ((size_t)a->st.npatch + 63) / 64;
