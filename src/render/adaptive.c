@@ -12,23 +12,6 @@
 
 #define ADAPTIVE_PI 3.14159265358979323846
 
-/* A selection ORs the lists of every band and cell it names into one patch bitmap (~20 lists of
- * ~100 ids per cell on the mannequin, 1477 patches). As bitmaps, a list is a few runs of
- * sequential words instead of ~100 scattered bit sets: the selection was ~8 % of an adaptive
- * build (since session 8 only the first band's list of each cell: adaptive_bands). A circle gets
- * bitmaps only when they take at most ADAPTIVE_LBITS_RATIO (adaptive.h) times the bytes of its id
- * lists (a dataset with many patches and short lists keeps the ids). */
-
-void adaptive_lruns_free(adaptive_lruns *r)
-{
-    if (!r) return;
-    ldir_free(r->roff);
-    ldir_free(r->woff);
-    ldir_free(r->run);
-    ldir_free(r->word);
-    ldir_free(r);
-}
-
 /* Grow *p (elements of size sz, capacity *cap) to hold need; 0 ok, -1 out of memory. */
 static int adaptive_grow(void **p, size_t *cap, size_t need, size_t sz)
 {
@@ -42,53 +25,6 @@ static int adaptive_grow(void **p, size_t *cap, size_t need, size_t sz)
     *p = q;
     *cap = c;
     return 0;
-}
-
-int adaptive_lruns_make(const lookup_table *t, size_t pw, uint64_t *tmp, adaptive_lruns **out, ldir_err *e)
-{
-    *out = NULL;
-    const size_t nids = t->list_off[t->nlist];
-    if (!t->nlist || !pw || pw > ADAPTIVE_RUN_WORD_MAX) return 0;
-    adaptive_lruns *r = ldir_calloc(1, sizeof *r);
-    size_t cap_run = 0, cap_word = 0, nrun = 0, nword = 0;
-    if (!r || !(r->roff = ldir_calloc((size_t)t->nlist + 1, sizeof *r->roff)) ||
-        !(r->woff = ldir_calloc((size_t)t->nlist + 1, sizeof *r->woff)))
-        goto oom;
-    for (uint32_t li = 0; li < t->nlist; li++) {
-        for (uint32_t k = t->list_off[li]; k < t->list_off[li + 1]; k++)
-            tmp[t->ids[k] >> 6] |= (uint64_t)1 << (t->ids[k] & 63);
-        for (size_t w = 0; w < pw;) {
-            if (!tmp[w]) {
-                w++;
-                continue;
-            }
-            size_t w1 = w;
-            while (w1 < pw && tmp[w1] && w1 - w < ADAPTIVE_RUN_LEN_MAX) w1++;
-            if (adaptive_grow((void **)&r->run, &cap_run, nrun + 1, sizeof *r->run) ||
-                adaptive_grow((void **)&r->word, &cap_word, nword + (w1 - w), sizeof *r->word))
-                goto oom;
-            r->run[nrun++] = (uint32_t)w << 8 | (uint32_t)(w1 - w - 1);
-            for (; w < w1; w++) {
-                r->word[nword++] = tmp[w];
-                tmp[w] = 0;
-            }
-        }
-        if (nrun > UINT32_MAX - 1) goto skip; /* (no dataset comes near) */
-        r->roff[li + 1] = (uint32_t)nrun;
-        r->woff[li + 1] = nword;
-        /* too big already: the id lists serve this circle */
-        if ((nrun * sizeof(uint32_t) + nword * sizeof(uint64_t)) > ADAPTIVE_LBITS_RATIO * nids * sizeof(uint32_t))
-            goto skip;
-    }
-    *out = r;
-    return 0;
-skip:
-    memset(tmp, 0, pw * sizeof *tmp);
-    adaptive_lruns_free(r);
-    return 0;
-oom:
-    adaptive_lruns_free(r);
-    return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
 }
 
 void adaptive_bands_free(adaptive_bands *b)
@@ -138,17 +74,11 @@ oom:
     return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's band additions");
 }
 
-/* Each circle's lists as runs and its band additions (adaptive.h), where they pay. */
-static int adaptive_lbits(adaptive_set *a, ldir_err *e)
+/* Each circle's band additions (adaptive.h). */
+static int adaptive_bands_all(adaptive_set *a, ldir_err *e)
 {
-    const size_t pw = ((size_t)a->st.npatch + 63) / 64;
-    uint64_t *tmp = ldir_calloc(pw ? pw : 1, sizeof *tmp);
-    if (!tmp) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for the lookup's list bitmaps");
     int rc = 0;
-    for (uint32_t c = 0; c < a->lut.ncircle && !rc; c++)
-        if (!(rc = adaptive_lruns_make(&a->lut.circles[c], pw, tmp, &a->lruns[c], e)))
-            rc = adaptive_bands_make(&a->lut.circles[c], &a->bands[c], e);
-    ldir_free(tmp);
+    for (uint32_t c = 0; c < a->lut.ncircle && !rc; c++) rc = adaptive_bands_make(&a->lut.circles[c], &a->bands[c], e);
     return rc;
 }
 
@@ -214,7 +144,7 @@ int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e)
     snprintf(lut, sizeof lut, "%s/%s", dir, PREP_LOOKUP);
     if ((rc = lookup_read(lut, a->st.npatch, &a->lut, e))) goto fail;
     if ((rc = adaptive_boxes(a, e))) goto fail;
-    if ((rc = adaptive_lbits(a, e))) goto fail;
+    if ((rc = adaptive_bands_all(a, e))) goto fail;
     return 0;
 fail:
     adaptive_close(a);
@@ -226,7 +156,6 @@ void adaptive_close(adaptive_set *a)
     if (!a) return;
     store_close(&a->st);
     for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) {
-        adaptive_lruns_free(a->lruns[c]);
         adaptive_bands_free(a->bands[c]);
     }
     lookup_set_free(&a->lut);
@@ -326,7 +255,6 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
     const lookup_table *t = &a->lut.circles[q.circle];
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     uint64_t *seen = mk->seen + mk->seen_off[q.circle];
-    const adaptive_lruns *lr = a->lruns[q.circle];
     const adaptive_bands *B = a->bands[q.circle];
     const size_t x0 = ((size_t)q.ir * t->nth + q.ith) * t->nband; /* the column in B */
     for (uint32_t b = q.band0; b < q.band1; b++) {
@@ -338,16 +266,6 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
         if (B && b > q.band0) { /* the previous band's list is in: only what this one adds */
             for (uint32_t k = B->off[x0 + b]; k < B->off[x0 + b + 1]; k++)
                 mk->bits[B->id[k] >> 6] |= (uint64_t)1 << (B->id[k] & 63);
-            continue;
-        }
-        if (lr) { /* the same bits, a word at a time */
-            const uint64_t *w = lr->word + lr->woff[li];
-            for (uint32_t k = lr->roff[li]; k < lr->roff[li + 1]; k++) {
-                uint64_t *o = mk->bits + (lr->run[k] >> 8);
-                const uint32_t len = (lr->run[k] & 0xffu) + 1;
-                for (uint32_t i = 0; i < len; i++) o[i] |= w[i];
-                w += len;
-            }
             continue;
         }
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
@@ -529,17 +447,6 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
             for (uint32_t k = B->off[x0 + b]; k < B->off[x0 + b + 1] && *yes; k++) {
                 const uint32_t p = B->id[k];
                 if (!(listed[p >> 6] >> (p & 63) & 1) && !adaptive_culled(a, c, pl, p)) *yes = 0;
-            }
-            continue;
-        }
-        const adaptive_lruns *lr = a->lruns[q.circle];
-        if (lr) { /* the list's patches not listed by W, a word at a time */
-            const uint64_t *lw = lr->word + lr->woff[li];
-            for (uint32_t k = lr->roff[li]; k < lr->roff[li + 1] && *yes; k++) {
-                const size_t w0 = lr->run[k] >> 8, len = (lr->run[k] & 0xffu) + 1;
-                for (size_t w = w0; w < w0 + len && *yes; w++)
-                    for (uint64_t m = *lw++ & ~listed[w]; m && *yes; m &= m - 1)
-                        if (!adaptive_culled(a, c, pl, (uint32_t)(w * 64 + (size_t)__builtin_ctzll(m)))) *yes = 0;
             }
             continue;
         }

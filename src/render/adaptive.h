@@ -42,19 +42,6 @@
 /* Near plane (metres, camera depth): a box corner closer than this counts as at this depth. */
 #define ADAPTIVE_NEAR 1e-3
 
-/* A circle's lists as patch bitmaps (bit p of word w: patch 64 w + p), zero words left out: list
- * li is the runs run[roff[li] .. roff[li + 1]) of consecutive nonzero words, a run being its first
- * word index (bits 8..31) and its length - 1 (bits 0..7: longer runs are split), and its words
- * word[woff[li] ..] in run order. At 1280x720 a list's bitmap is 239 words, 32 % of them nonzero
- * in ~28 runs: the dense bitmaps took 744 MiB and a selection read 13.5 MB of them. */
-typedef struct adaptive_lruns {
-    uint32_t *roff;  /* [nlist + 1] */
-    uint64_t *woff;  /* [nlist + 1] */
-    uint32_t *run;   /* [roff[nlist]] */
-    uint64_t *word;  /* [woff[nlist]] */
-} adaptive_lruns;
-#define ADAPTIVE_RUN_LEN_MAX 256u                /* words in a run (8 bits of length) */
-#define ADAPTIVE_RUN_WORD_MAX ((uint32_t)1 << 24) /* word indices a run can start at (24 bits) */
 /* A circle's lists along the bands of each cell column (ir, ith): a selection ORs the lists of a
  * run of consecutive bands, and the list of band b differs from that of band b - 1 by ~10 ids
  * (1280x720 mannequin: 600 000 changes between neighbouring bands, 5.8 M ids added, against 142 M
@@ -62,16 +49,13 @@ typedef struct adaptive_lruns {
  * the cell's list (t->cell, column-major) and id[off[x] .. off[x + 1]) the ids of list li[x] that
  * list li[x - 1] does not hold (b > 0; none for b = 0). The union of bands b0 .. b1 - 1 is list
  * li[b0] and the additions of b0 + 1 .. b1 - 1: each band's list lies in its predecessor's and its
- * additions. */
+ * additions. A selection so ORs one whole list per cell: the lists as patch bitmaps (session 6,
+ * 744 MiB at 1280x720) are gone. */
 typedef struct adaptive_bands {
     uint32_t *li;   /* [ncol * nband] */
     uint32_t *off;  /* [ncol * nband + 1] */
     uint32_t *id;   /* [off[ncol * nband]] */
 } adaptive_bands;
-
-/* Circles get adaptive_lruns only where they take at most this many times the bytes of the id
- * lists (a dataset with many patches and short lists keeps the ids). */
-#define ADAPTIVE_LBITS_RATIO 2
 
 typedef struct adaptive_set {
     store st;             /* the patch store, index in memory, pixels on disk */
@@ -82,9 +66,6 @@ typedef struct adaptive_set {
     const dataset *ds;
     int frustum_only;     /* set after adaptive_open, before sharing: 1 = skip step 2, every patch
                              goes to the cull (diagnostics: the lookup's recall vs cracks) */
-    adaptive_lruns *lruns[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or its lists as patch bitmaps
-                             without their zero words (adaptive_lruns); made at open where no
-                             larger than ADAPTIVE_LBITS_RATIO times the circle's id lists */
     adaptive_bands *bands[LOOKUP_MAX_CIRCLES]; /* per circle, NULL or its band additions */
 } adaptive_set;
 
@@ -96,11 +77,6 @@ typedef struct adaptive_stats {
 } adaptive_stats;
 
 int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e);
-/* (adaptive_open's, exposed for tests) Table t's lists (ids ascending, below 64 pw) as runs in
- * *out, or *out = NULL where they would take more than ADAPTIVE_LBITS_RATIO times the bytes of its
- * id lists or pw exceeds ADAPTIVE_RUN_WORD_MAX. tmp: pw words of zeros, left zero. LDIR_ENOMEM. */
-int adaptive_lruns_make(const lookup_table *t, size_t pw, uint64_t *tmp, adaptive_lruns **out, ldir_err *e);
-void adaptive_lruns_free(adaptive_lruns *r);
 /* (adaptive_open's, exposed for tests) Table t's band additions (adaptive_bands) in *out, or NULL
  * where they would need 2^32 ids or more. LDIR_ENOMEM. */
 int adaptive_bands_make(const lookup_table *t, adaptive_bands **out, ldir_err *e);

@@ -361,20 +361,16 @@ static int box_out(const adaptive_set *a, const cam *c, int g, uint32_t id)
     return out[0] | out[1] | out[2] | out[3] | out[4];
 }
 
-/* Hide (on = 0) or restore (on = 1) a's list bitmaps and band additions, so that a test runs the
- * selection both with them and with the id lists alone (adaptive.h: the two must agree). */
-static void lbits_use(adaptive_set *a, int on, adaptive_lruns *keep[LOOKUP_MAX_CIRCLES])
+/* Hide (on = 0) or restore (on = 1) a's band additions, so that a test runs the selection both
+ * with them and with the id lists alone (adaptive.h: the two must agree). */
+static void bands_use(adaptive_set *a, int on, adaptive_bands *keep[LOOKUP_MAX_CIRCLES])
 {
-    static adaptive_bands *keep_b[LOOKUP_MAX_CIRCLES];
     for (uint32_t c = 0; c < LOOKUP_MAX_CIRCLES; c++) {
         if (!on) {
-            keep[c] = a->lruns[c];
-            a->lruns[c] = NULL;
-            keep_b[c] = a->bands[c];
+            keep[c] = a->bands[c];
             a->bands[c] = NULL;
         } else {
-            a->lruns[c] = keep[c];
-            a->bands[c] = keep_b[c];
+            a->bands[c] = keep[c];
         }
     }
 }
@@ -394,11 +390,10 @@ static void test_select_union(void **st)
     assert_non_null(ids);
     assert_non_null(in);
     long repeats = 0, culled = 0;
-    adaptive_lruns *keep[LOOKUP_MAX_CIRCLES];
-    assert_non_null(a.lruns[0]); /* the test set's lists are long enough for bitmaps */
+    adaptive_bands *keep[LOOKUP_MAX_CIRCLES];
     assert_non_null(a.bands[0]);
     for (int t = 0; t < 24; t++) {
-        if (t == 12) lbits_use(&a, 0, keep); /* the second dozen: the id lists alone */
+        if (t == 12) bands_use(&a, 0, keep); /* the second dozen: the id lists alone */
         cam c;
         const int g = t % 3 * 4;
         assert_int_equal(cam_turntable(&c, 2.6 + 0.1 * (t % 5), 0.3 + 0.05 * (t % 4), 30.0 * (t % 12),
@@ -433,7 +428,7 @@ static void test_select_union(void **st)
         assert_int_equal(k, n);
         assert_int_equal(as.listed - as.culled, n);
     }
-    lbits_use(&a, 1, keep);
+    bands_use(&a, 1, keep);
     print_message("lists repeated across bands: %ld; culled %ld\n", repeats, culled);
     assert_true(repeats > 0);
     assert_true(culled > 0);
@@ -468,12 +463,11 @@ static void test_covers_exact(void **st)
     assert_non_null(wid);
     assert_non_null(own);
     long yes = 0, no = 0, with_culled = 0;
-    adaptive_lruns *keep[LOOKUP_MAX_CIRCLES];
-    assert_non_null(a.lruns[0]);
+    adaptive_bands *keep[LOOKUP_MAX_CIRCLES];
     assert_non_null(a.bands[0]);
-    for (int fo = 0; fo < 3; fo++) { /* lookup, frustum_only, lookup without the list bitmaps */
+    for (int fo = 0; fo < 3; fo++) { /* lookup, frustum_only, lookup without the band additions */
         a.frustum_only = fo == 1;
-        if (fo == 2) lbits_use(&a, 0, keep);
+        if (fo == 2) bands_use(&a, 0, keep);
         for (int t = 0; t < 6; t++) {
             cam kc;
             const double kaz = 60.0 * t + 7, kfov = t == 2 ? 12 : 35;
@@ -509,7 +503,7 @@ static void test_covers_exact(void **st)
         }
     }
     a.frustum_only = 0;
-    lbits_use(&a, 1, keep);
+    bands_use(&a, 1, keep);
     print_message("covers: %ld yes, %ld no, %ld keys with culled patches\n", yes, no, with_culled);
     assert_true(yes > 5);
     assert_true(no > 5);
@@ -584,68 +578,6 @@ static void test_schedule_definition(void **st)
     path_free(&p);
 }
 
-/* adaptive_lruns_make (adaptive.h): every list's runs give back the bitmap of its ids, runs longer
- * than ADAPTIVE_RUN_LEN_MAX words are split, zero words are left out, the scratch comes back zero;
- * lists too short for bitmaps get none. */
-static void test_list_runs(void **st)
-{
-    (void)st;
-    ldir_err e = {0};
-    enum { NP = 20000, PW = (NP + 63) / 64 };
-    static uint32_t ids[NP + 16];
-    uint32_t off[5] = {0}, n = 0;
-    for (uint32_t i = 0; i < NP; i++) ids[n++] = i; /* list 0: every patch, 313 words in one row */
-    off[1] = n;
-    const uint32_t sparse[] = {5, 700, 701, 4095, 4096, NP - 1}; /* list 1: words 0, 10, 63, 64, 312 */
-    for (size_t i = 0; i < sizeof sparse / sizeof *sparse; i++) ids[n++] = sparse[i];
-    off[2] = n;
-    off[3] = n; /* list 2: empty */
-    ids[n++] = 128; /* list 3: one id */
-    off[4] = n;
-    lookup_table t = {.nlist = 4, .list_off = off, .ids = ids};
-    uint64_t *tmp = calloc(PW, sizeof *tmp), *want = calloc(PW, sizeof *want), *got = calloc(PW, sizeof *got);
-    assert_non_null(tmp);
-    assert_non_null(want);
-    assert_non_null(got);
-    adaptive_lruns *r = NULL;
-    assert_int_equal(adaptive_lruns_make(&t, PW, tmp, &r, &e), 0);
-    assert_non_null(r);
-    for (uint32_t li = 0; li < t.nlist; li++) {
-        memset(want, 0, PW * sizeof *want);
-        memset(got, 0, PW * sizeof *got);
-        for (uint32_t k = off[li]; k < off[li + 1]; k++) want[ids[k] >> 6] |= (uint64_t)1 << (ids[k] & 63);
-        const uint64_t *w = r->word + r->woff[li];
-        for (uint32_t k = r->roff[li]; k < r->roff[li + 1]; k++) {
-            const uint32_t w0 = r->run[k] >> 8, len = (r->run[k] & 0xffu) + 1;
-            assert_true(len <= ADAPTIVE_RUN_LEN_MAX);
-            assert_true(w0 + len <= PW);
-            for (uint32_t i = 0; i < len; i++) {
-                assert_true(w[i] != 0); /* no zero word is stored */
-                got[w0 + i] = w[i];
-            }
-            w += len;
-        }
-        assert_true(w == r->word + r->woff[li + 1]);
-        assert_memory_equal(got, want, PW * sizeof *got);
-    }
-    assert_int_equal(r->roff[1] - r->roff[0], 2); /* 313 words: 256 + 57 */
-    assert_int_equal(r->roff[2] - r->roff[1], 4); /* words 0, 10, 63-64, 312 */
-    assert_int_equal(r->woff[2] - r->woff[1], 5);
-    assert_int_equal(r->roff[3], r->roff[2]);
-    for (uint32_t i = 0; i < PW; i++) assert_true(tmp[i] == 0);
-    adaptive_lruns_free(r);
-    /* one id per list: 4 bytes of ids against 12 of run and word, more than twice: no bitmaps */
-    uint32_t off1[3] = {0, 1, 2}, ids1[2] = {3, 19000};
-    lookup_table t1 = {.nlist = 2, .list_off = off1, .ids = ids1};
-    r = (adaptive_lruns *)1;
-    assert_int_equal(adaptive_lruns_make(&t1, PW, tmp, &r, &e), 0);
-    assert_null(r);
-    for (uint32_t i = 0; i < PW; i++) assert_true(tmp[i] == 0);
-    free(tmp);
-    free(want);
-    free(got);
-}
-
 /* adaptive_bands_make (adaptive.h): per cell column in band order, each band's list and the ids
  * it holds that the previous band's list does not. */
 static void test_band_additions(void **st)
@@ -675,7 +607,6 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_select_visible),
         cmocka_unit_test(test_select_union),
-        cmocka_unit_test(test_list_runs),
         cmocka_unit_test(test_band_additions),
         cmocka_unit_test(test_covers_exact),
         cmocka_unit_test(test_schedule_definition),
