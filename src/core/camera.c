@@ -77,6 +77,21 @@ v3 cam_unproject(const cam *c, double u, double v, double depth)
 
 v3 cam_center(const cam *c) { return v3_make(c->c2w.m[0][3], c->c2w.m[1][3], c->c2w.m[2][3]); }
 
+static int cam_whole_px(double d) { return fabs(d - nearbyint(d)) <= CAM_GRID_PX; }
+
+int cam_same_grid(const cam *a, const cam *b)
+{
+    v3 ca = cam_center(a), cb = cam_center(b), dc = v3_sub(ca, cb);
+    double s = fmax(fmax(v3_len(ca), v3_len(cb)), 1.0);
+    if (!(v3_len(dc) <= CAM_GRID_REL * s)) return 0;
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++)
+            if (!(fabs(a->w2c.m[r][k] - b->w2c.m[r][k]) <= CAM_GRID_REL)) return 0;
+    if (!(fabs(a->fx - b->fx) <= CAM_GRID_REL * fabs(a->fx) && fabs(a->fy - b->fy) <= CAM_GRID_REL * fabs(a->fy)))
+        return 0;
+    return cam_whole_px(a->cx - b->cx) && cam_whole_px(a->cy - b->cy);
+}
+
 v3 cam_ray_dir(const cam *c, double u, double v)
 {
     v3 d = v3_make((u - c->cx) / c->fx, (v - c->cy) / c->fy, 1.0);

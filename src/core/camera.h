@@ -47,6 +47,15 @@ v3 cam_ray_dir(const cam *c, double u, double v);
 /* 4x4 K*w2c with rows (fx r0 + cx r2, fy r1 + cy r2, r2, 0 0 0 1): maps (X,Y,Z,1) to
  * (u*d, v*d, d, 1). */
 m4 cam_proj_matrix(const cam *c);
+/* 1 when b's pixel centres are a's shifted by whole pixels, up to rounding: the same centre of
+ * projection (within CAM_GRID_REL of the larger distance from the origin, at least 1 m), the same
+ * rotation (each entry within CAM_GRID_REL), the same focal lengths (relative CAM_GRID_REL), and
+ * principal points that differ by whole pixels (within CAM_GRID_PX). Then every ray through a
+ * pixel centre of one is a ray through a pixel centre of the other: an image of a is b's image
+ * windowed, nothing to resample (a frame at a captured view; an LDI camera with a guard band). */
+#define CAM_GRID_REL 1e-9
+#define CAM_GRID_PX 1e-6
+int cam_same_grid(const cam *a, const cam *b);
 /* Horizontal and vertical fov in degrees derived from the intrinsics. */
 double cam_fov_h_deg(const cam *c);
 double cam_fov_v_deg(const cam *c);

@@ -27,18 +27,23 @@
 /* A ray within this cosine of parallel to a tangent plane does not meet it usefully (~89.4 deg). */
 #define LDI_FOOT_RAY_COS_MIN 0.01
 
+/* ldi_raw.exact: the input's point lies on its LDI pixel's centre ray (it landed on the centre),
+ * and its own ray is that ray (its view is co-centred with the LDI camera: ldi_cocentred). */
+enum { LDI_RAW_POINT = 1, LDI_RAW_RAY = 2 };
+
 /* One not-yet-merged sample (AoS: the merge reads it as a unit), written by the landing pass in
  * input order (view, row, column), so the writes stream; the counting sort then moves only 8-byte
  * keys (ldi_key), and the merge gathers the samples of a pixel through them. Its footprint box is
  * not here: most samples end with the 1-pixel box whatever their source cell says
  * (ldi_foot_refine), so the box is computed from (view, pix) only for the samples that keep one. */
-typedef struct ldi_raw { /* 44 bytes */
+typedef struct ldi_raw { /* 48 bytes */
     float d, r, g, b;
     float nx, ny, nz;     /* unit world normal */
     int32_t view;         /* its input: view index and pixel j * w + i */
     uint32_t pix;
     uint32_t q;           /* the LDI pixel it landed in */
     float w;              /* its colour's weight in the merge (ldi_centre_weight) */
+    int32_t exact;        /* LDI_RAW_*: on the LDI pixel's centre ray (ldi.h, "Exact inputs") */
 } ldi_raw;
 
 /* The merge's colour weight of an input landing (ox, oy) LDI pixels from its pixel's centre
@@ -140,7 +145,7 @@ static int ldi_view_rect(const ldi_view *v, int idx, int r[4], ldir_err *e)
 
 /* Where input pixel (i, j) at depth d lands: eq. 3.4 with the homogeneous input (u d, v d, d, 1).
  * Returns the LDI pixel index, -1 outside the image, -2 behind the LDI camera; *dl = LDI depth. */
-static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *dl, float *w)
+static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *dl, float *w, int *centre)
 {
     double u = i + 0.5, v = j + 0.5;
     double x = u * d, y = v * d;
@@ -156,7 +161,9 @@ static long ldi_land(const m4 *T, const ldi *L, int i, int j, double d, double *
     /* Half-open pixel [x, x+1): the comparisons also reject NaN and inf. */
     if (!(ul >= 0 && ul < L->w && vl >= 0 && vl < L->h)) return -1;
     long qx = (long)ul, qy = (long)vl;
-    *w = ldi_centre_weight(ul - (double)qx - 0.5, vl - (double)qy - 0.5);
+    const double ox = ul - (double)qx - 0.5, oy = vl - (double)qy - 0.5;
+    *w = ldi_centre_weight(ox, oy);
+    *centre = fabs(ox) <= LDI_EXACT_TOL && fabs(oy) <= LDI_EXACT_TOL;
     return qy * L->w + qx;
 }
 
@@ -750,6 +757,19 @@ static inline const ldi_src_surface *ldi_surf_of(const ldi_view *v, const ldi_ge
  * geo[view] for every view not dropped whole, drop statistics. Validation happens here, once. The
  * normal is the view's own, made unit as ldi_surface_src makes it, read from the 12-byte normal
  * array; only where there is none the cell's normal is computed on the spot. */
+/* Do cameras a and b share their centre of projection (ldi.h, "Exact inputs")? Within
+ * CAM_GRID_REL of the larger distance from the origin (at least 1 m), as cam_same_grid: two
+ * cameras built from the same pose by different routes (a view read from its dataset, a path
+ * frame from its azimuth) differ by rounding only. */
+static int ldi_cocentred(const cam *a, const cam *b)
+{
+    v3 ca = v3_make(a->c2w.m[0][3], a->c2w.m[1][3], a->c2w.m[2][3]);
+    v3 cb = v3_make(b->c2w.m[0][3], b->c2w.m[1][3], b->c2w.m[2][3]);
+    double s = sqrt(ldi_fmax(ldi_fmax(v3_dot(ca, ca), v3_dot(cb, cb)), 1.0));
+    v3 dlt = v3_sub(ca, cb);
+    return sqrt(v3_dot(dlt, dlt)) <= CAM_GRID_REL * s;
+}
+
 static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
                         size_t *nin, ldir_err *e)
 {
@@ -775,7 +795,8 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
         geo[vi] = (ldi_geo){.src = v->c, .lc = lcam, .M = m4_mul(lcam->w2c, v->c->c2w),
                             .slope_x = slant / v->c->fx, .slope_y = slant / v->c->fy,
                             .ifx = 1.0 / lcam->fx, .ify = 1.0 / lcam->fy};
-        if (o && o->edge_cover) geo[vi].Minv = m4_mul(v->c->w2c, lcam->c2w);
+        geo[vi].Minv = m4_mul(v->c->w2c, lcam->c2w);
+        const int cocentred = ldi_cocentred(v->c, lcam);
         const ldi_geo *G = &geo[vi];
         /* shared pixels (ldi.h): this view's bits, and the offset of its rows in them */
         uint64_t *seen = NULL;
@@ -817,7 +838,8 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                 }
                 double dl;
                 float wc = 0;
-                long q = ldi_land(&T, L, i, j, v->depth[p], &dl, &wc);
+                int centre = 0;
+                long q = ldi_land(&T, L, i, j, v->depth[p], &dl, &wc, &centre);
                 if (q == -1) L->stats.dropped_outside++;
                 if (q == -2) L->stats.dropped_behind++;
                 if (q < 0) continue;
@@ -846,6 +868,7 @@ static int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, c
                 sm->pix = (uint32_t)p;
                 sm->q = (uint32_t)q;
                 sm->w = wc;
+                sm->exact = centre ? LDI_RAW_POINT | (cocentred ? LDI_RAW_RAY : 0) : 0;
             }
         }
     }
@@ -893,11 +916,13 @@ int ldi_src_surface_compute(const ldi_view *v, ldi_src_surface *out, ldir_err *e
     return 0;
 }
 
-/* Does raw sample r, stored in LDI pixel (qx, qy), cover that pixel's centre (ldi.h, "Occlusion
- * edges")? The centre ray meets r's tangent plane (through its point with its normal: disparity
- * affine in the LDI image about its exact landing) at depth dc; the point there must lie inside
- * r's own source pixel. */
-static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy)
+/* Where LDI pixel (qx, qy)'s centre ray meets raw sample r's surface (ldi.h, "Occlusion edges" and
+ * "Centre-ray colour"): the ray meets r's tangent plane (through its point with its normal:
+ * disparity affine in the LDI image about its exact landing); (*us, *vs) is that point's position in r's own source image (pixel coordinates, centres at + 1/2). 0 when the plane
+ * does not meet the ray in front, or not within LDI_EDGE_DEPTH_REL of r's depth (grazing: no
+ * good estimate). */
+static int ldi_centre_src(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy,
+                          double *us, double *vs)
 {
     const ldi_view *v = &views[r->view];
     const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
@@ -921,14 +946,69 @@ static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw 
     ldi_plane_grad(G->ifx, G->ify, PL, ldi_mdir(&lc->w2c, v3_make(r->nx, r->ny, r->nz)), &gx, &gy);
     double dd = 1.0 / PL.z + gx * (ccx - xl) + gy * (ccy - yl);
     if (!(dd > 0)) return 0; /* the plane does not meet the centre ray in front (also NaN) */
-    double dc = 1.0 / dd;
-    if (!(fabs(dc - PL.z) <= LDI_EDGE_DEPTH_REL * PL.z)) return 0; /* grazing: no good estimate */
-    v3 Q = v3_make((ccx - lc->cx) * G->ifx * dc, (ccy - lc->cy) * G->ify * dc, dc);
+    double d = 1.0 / dd;
+    if (!(fabs(d - PL.z) <= LDI_EDGE_DEPTH_REL * PL.z)) return 0; /* grazing: no good estimate */
+    v3 Q = v3_make((ccx - lc->cx) * G->ifx * d, (ccy - lc->cy) * G->ify * d, d);
     v3 Ps = ldi_mpoint(&G->Minv, Q);
     if (!(Ps.z > 0)) return 0;
-    double us = c->fx * Ps.x / Ps.z + c->cx, vs = c->fy * Ps.y / Ps.z + c->cy;
-    double i = (double)(r->pix % (uint32_t)c->w) + 0.5, j = (double)(r->pix / (uint32_t)c->w) + 0.5;
+    *us = c->fx * Ps.x / Ps.z + c->cx;
+    *vs = c->fy * Ps.y / Ps.z + c->cy;
+    return 1;
+}
+
+/* Does raw sample r, stored in LDI pixel (qx, qy), cover that pixel's centre (ldi.h, "Occlusion
+ * edges")? The centre ray's point on r's surface (ldi_centre_src) must lie inside r's own source
+ * pixel. */
+static int ldi_covers_centre(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy)
+{
+    double us, vs;
+    if (!ldi_centre_src(L, views, r, qx, qy, &us, &vs)) return 0;
+    const uint32_t w = (uint32_t)views[r->view].c->w;
+    double i = (double)(r->pix % w) + 0.5, j = (double)(r->pix / w) + 0.5;
     return fabs(us - i) <= LDI_EDGE_CELL_HALF && fabs(vs - j) <= LDI_EDGE_CELL_HALF;
+}
+
+/* The colour of raw sample r's surface on LDI pixel (qx, qy)'s centre ray (ldi.h, "Centre-ray
+ * colour"): the bilinear interpolation of r's source image at the ray's point (ldi_centre_src),
+ * over the four source pixels round it that lie on r's surface (r's own, and neighbours within the
+ * slope test of LDI_FOOT_MAX_SLANT_DEG per pixel step), renormalised over those present. 0 (no
+ * estimate) when the point is not within one source pixel of r's own on both axes. *ox, *oy: the
+ * point's offset from r's pixel centre, in source pixels. */
+static int ldi_centre_colour(const ldi *L, const ldi_view *views, const ldi_raw *r, int qx, int qy,
+                             float rgb[3], double *ox, double *oy)
+{
+    double us, vs;
+    if (!ldi_centre_src(L, views, r, qx, qy, &us, &vs)) return 0;
+    const ldi_view *v = &views[r->view];
+    const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
+    const int w = v->c->w;
+    const int i = (int)(r->pix % (uint32_t)w), j = (int)(r->pix / (uint32_t)w);
+    double fx = us - 0.5, fy = vs - 0.5; /* in pixel-index units */
+    *ox = fx - i;
+    *oy = fy - j;
+    if (!(fabs(*ox) < 1.0 && fabs(*oy) < 1.0)) return 0;
+    const double d = v->depth[r->pix];
+    int i0 = (int)floor(fx), j0 = (int)floor(fy);
+    double ax = fx - i0, ay = fy - j0;
+    double s[3] = {0, 0, 0}, sw = 0;
+    for (int b = 0; b < 2; b++)
+        for (int a = 0; a < 2; a++) {
+            int ci = i0 + a, cj = j0 + b;
+            double wt = (a ? ax : 1 - ax) * (b ? ay : 1 - ay);
+            if (!(wt > 0)) continue;
+            double dn;
+            if (!(ci == i && cj == j) &&
+                !ldi_neighbour(v, ci, cj, d, G->slope_x * abs(ci - i) + G->slope_y * abs(cj - j), &dn))
+                continue;
+            size_t p = (size_t)cj * (size_t)w + (size_t)ci;
+            s[0] += wt * v->rgb[3 * p];
+            s[1] += wt * v->rgb[3 * p + 1];
+            s[2] += wt * v->rgb[3 * p + 2];
+            sw += wt;
+        }
+    if (!(sw > 0)) return 0;
+    for (int c = 0; c < 3; c++) rgb[c] = (float)(s[c] / sw);
+    return 1;
 }
 
 /* Does one of the raw samples ks[a .. b - 1] of LDI pixel (qx, qy) cover its centre? */
@@ -942,13 +1022,88 @@ static int ldi_any_covers(const ldi *L, const ldi_view *views, const ldi_key *ks
 
 /* Sort, merge (3.4.2 pixels c and d) and cap the k raw samples of LDI pixel (qx, qy); append the
  * layers to L at L->n. views: non-NULL for edge_cover (ldi.h, "Occlusion edges"). */
+/* The colour of the layer of inputs ks[i .. j - 1] of LDI pixel (qx, qy) on the pixel's centre ray
+ * (ldi.h, "Centre-ray colour"), as weighted sums *sr, *sg, *sb over *sw: an input whose own pixel
+ * centre lies on the ray is the surface there (the mean of such inputs); else each input's
+ * interpolation at the ray (ldi_centre_colour) with the weight 1 / (r^2 + LDI_CENTRE_EPS2), r its
+ * distance in source pixels from the input's pixel centre. Returns 0, leaving the sums alone, when
+ * no input gives an estimate. */
+static int ldi_layer_colour(const ldi *L, const ldi_view *views, const ldi_key *ks, size_t i, size_t j,
+                            int qx, int qy, double *sr, double *sg, double *sb, double *sw)
+{
+    const ldi_raw *raw = L->raw;
+    double ex[3] = {0, 0, 0}, c[3] = {0, 0, 0}, cw = 0;
+    int ne = 0;
+    for (size_t t = i; t < j; t++) {
+        const ldi_raw *r = &raw[ldi_key_i(ks[t])];
+        float rgb[3];
+        double ox, oy;
+        if (!ldi_centre_colour(L, views, r, qx, qy, rgb, &ox, &oy)) continue;
+        if (fabs(ox) <= LDI_EXACT_TOL && fabs(oy) <= LDI_EXACT_TOL) {
+            ex[0] += r->r;
+            ex[1] += r->g;
+            ex[2] += r->b;
+            ne++;
+        } else if (!ne) {
+            const double wt = 1.0 / (ox * ox + oy * oy + LDI_CENTRE_EPS2);
+            c[0] += wt * rgb[0];
+            c[1] += wt * rgb[1];
+            c[2] += wt * rgb[2];
+            cw += wt;
+        }
+    }
+    if (ne) {
+        *sr = ex[0];
+        *sg = ex[1];
+        *sb = ex[2];
+        *sw = ne;
+        return 1;
+    }
+    if (!(cw > 0)) return 0;
+    *sr = c[0];
+    *sg = c[1];
+    *sb = c[2];
+    *sw = cw;
+    return 1;
+}
+
+/* The landing-weighted mean's exception (ldi.h, "Exact inputs"): when inputs of the layer
+ * ks[i .. j - 1] landed on the centre, the layer's colour is their mean (sums *sr, *sg, *sb over
+ * *sw); otherwise the sums stay. */
+static void ldi_layer_exact(const ldi_raw *raw, const ldi_key *ks, size_t i, size_t j, double *sr, double *sg,
+                            double *sb, double *sw)
+{
+    double c[3] = {0, 0, 0};
+    int ne = 0;
+    for (size_t t = i; t < j; t++) {
+        const ldi_raw *r = &raw[ldi_key_i(ks[t])];
+        if (!(r->exact & LDI_RAW_POINT)) continue;
+        c[0] += r->r;
+        c[1] += r->g;
+        c[2] += r->b;
+        ne++;
+    }
+    if (!ne) return;
+    *sr = c[0];
+    *sg = c[1];
+    *sb = c[2];
+    *sw = ne;
+}
+
 static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_layers,
-                            const ldi_view *views, int qx, int qy)
+                            const ldi_view *edge_views, const ldi_view *centre_views, int qx, int qy)
 {
     const ldi_raw *raw = L->raw;
     const double ifx = 1.0 / L->c.fx, ify = 1.0 / L->c.fy;
     ldi_sort(ks, k, raw);
 #define s(t) raw[ldi_key_i(ks[t])]
+    /* the nearest input whose ray is the pixel's centre ray: nothing lies in front of it there */
+    size_t ray = k;
+    for (size_t t = 0; t < k; t++)
+        if (s(t).exact & LDI_RAW_RAY) {
+            ray = t;
+            break;
+        }
     int layers = 0;
     size_t i = 0;
     while (i < k) {
@@ -963,10 +1118,15 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
             nx += s(j).nx; ny += s(j).ny; nz += s(j).nz;
             j++;
         }
+        if (j <= ray && ray < k) { /* a layer the centre ray passes through */
+            L->stats.dropped_free += j - i;
+            i = j;
+            continue;
+        }
         /* occlusion edges: a layer in front that does not cover the centre yields to one behind
          * that does (only where there is a layer behind: j < k) */
-        if (views && j < k && !ldi_any_covers(L, views, ks, i, j, qx, qy) &&
-            ldi_any_covers(L, views, ks, j, k, qx, qy)) {
+        if (edge_views && j < k && !ldi_any_covers(L, edge_views, ks, i, j, qx, qy) &&
+            ldi_any_covers(L, edge_views, ks, j, k, qx, qy)) {
             L->stats.dropped_edge += j - i;
             i = j;
             continue;
@@ -978,6 +1138,8 @@ static void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int
         L->stats.merged += j - i - 1;
         size_t o = L->n++;
         double d = sd / cnt;
+        if (centre_views) ldi_layer_colour(L, centre_views, ks, i, j, qx, qy, &sr, &sg, &sb, &sw);
+        else ldi_layer_exact(raw, ks, i, j, &sr, &sg, &sb, &sw);
         L->depth[o] = (float)d;
         L->disp[o] = (float)(1.0 / (double)L->depth[o]); /* disparity of the stored depth */
         L->rgb[3 * o] = (float)(sr / sw);
@@ -1255,7 +1417,7 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
             L->off[p] = (uint32_t)L->n;
             if (end > start) {
                 ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
-                                o && o->edge_cover ? views : NULL, x, y);
+                                o && o->edge_cover ? views : NULL, o && o->centre_colour ? views : NULL, x, y);
                 if (lo > x) lo = x;
                 hi = x;
             }

@@ -40,6 +40,28 @@
  * first makes the result independent of the order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
  * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
  *
+ * Exact inputs: an input whose point lies on its LDI pixel's centre ray (it lands within
+ * LDI_EXACT_TOL of the centre) is the surface on that ray: a layer holding such inputs takes their
+ * colour (their mean), whatever else merges into it. When the input's view also shares the LDI
+ * camera's centre of projection, its ray is that centre ray and the view saw nothing in front of
+ * the input along it: every layer nearer than the nearest such input is dropped (the carve,
+ * stats.dropped_free). An invalid pixel of such a view carves nothing (no surface, or a scanner
+ * dropout: the format does not tell them apart). So an LDI built in the camera of a captured view
+ * (a frame on a view, frame.h) holds that view's pixels as its nearest layers, unresampled, and
+ * the point warp into the same camera gives the view back.
+ *
+ * Centre-ray colour (centre_colour): instead of the landing-weighted mean, a layer's colour is
+ * its surface's on the pixel's centre ray. For each input, the ray meets the input's tangent plane
+ * (its normal through its point); that point projected into the input's own view is interpolated
+ * bilinearly over the four source pixels round it that lie on the input's surface (the slope test
+ * of LDI_FOOT_MAX_SLANT_DEG per pixel step), renormalised over those present; the inputs'
+ * estimates are averaged with the weights 1 / (r^2 + LDI_CENTRE_EPS2), r the point's distance in
+ * source pixels from the input's pixel centre. Exact inputs above still win. One resampling of
+ * each view instead of a nearest sample shifted by up to half an LDI pixel; with many views the
+ * nearest of their samples dominates. An input with no estimate (grazing, or the point more than a
+ * pixel from its own) is left out; a layer none of whose inputs gives one keeps the mean. Off by
+ * default (frame.h, docs/decisions.md).
+ *
  * Shared pixels: views cut from one image may overlap (the adaptive store's patches are rectangles
  * of their chosen view, and rectangles of different patches chosen from one view overlap: on the
  * mannequin orbit 35 % of the valid pixels an adaptive build is offered are such repeats). A view
@@ -168,6 +190,16 @@
  * of the input's pixel centre on both axes (inside its own pixel). */
 #define LDI_EDGE_DEPTH_REL 0.05
 #define LDI_EDGE_CELL_HALF 0.5
+/* "Exact inputs": an input lands on its LDI pixel's centre when it lands within LDI_EXACT_TOL LDI
+ * pixels of it on both axes (a view on the LDI camera's pixel grid lands within ~1e-12: rounding);
+ * its own pixel centre is on a layer's centre ray when the ray's point is within LDI_EXACT_TOL
+ * source pixels of it. */
+#define LDI_EXACT_TOL 1e-3
+/* "Centre-ray colour": an input's estimate at r source pixels from its own pixel centre weighs
+ * 1 / (r^2 + LDI_CENTRE_EPS2): inverse squared distance, so the inputs nearest the ray dominate
+ * (many views: the union of their samples is far denser than one view's grid), softened so that
+ * two estimates a few hundredths of a pixel off still average. */
+#define LDI_CENTRE_EPS2 0.003
 /* Floats per sample in ldi.cgrad: the forward and backward differences of (r, g, b) along x, then
  * along y (see "Colour gradients"). */
 #define LDI_CGRAD_N 12
@@ -230,6 +262,8 @@ typedef struct ldi_opts {
     int color_grad;   /* 1: also fill ldi.cgrad (below: the blend kernel's colour gradients) */
     int edge_cover;   /* 1: at occlusion edges a layer yields to one behind that covers the pixel
                          centre (above, "Occlusion edges") */
+    int centre_colour; /* 1: a layer's colour is its surface's on the pixel's centre ray
+                          ("Centre-ray colour" above); 0: the landing-weighted mean ("Merging") */
 } ldi_opts;
 
 typedef struct ldi_stats {
@@ -241,6 +275,7 @@ typedef struct ldi_stats {
     size_t dropped_back;    /* back-facing input samples removed by the cull (cull_back) */
     size_t dropped_edge;    /* input samples of layers that yielded at occlusion edges (edge_cover) */
     size_t dropped_dup;     /* valid input pixels an earlier view of the same src_id already offered */
+    size_t dropped_free;    /* input samples in front of an input whose ray is the pixel's centre ray */
     int max_layers_seen;    /* most layers in one pixel (after the cap) */
     size_t pixels_used;     /* LDI pixels holding at least one layer */
 } ldi_stats;

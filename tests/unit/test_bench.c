@@ -549,8 +549,8 @@ static void test_warp_ldi(void **st)
     assert_int_equal(bench_warp_ldi(96, 72, &L, &E, &oc, &e), 0);
     assert_true(L.n > 3000); /* the central sphere alone fills a good part of each view */
     assert_int_equal(L.stats.merged, 0);
-    assert_int_equal(L.n + L.stats.dropped_outside + L.stats.dropped_behind + L.stats.dropped_cap,
-                     L.stats.in_valid);
+    assert_int_equal(L.n + L.stats.dropped_outside + L.stats.dropped_behind + L.stats.dropped_cap +
+                     L.stats.dropped_free, L.stats.in_valid);
     assert_true(L.stats.max_layers_seen >= 2); /* views disagree: several layers somewhere */
     assert_int_equal(E.n, 0);
     assert_int_equal(oc.w, 96);

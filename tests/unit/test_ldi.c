@@ -113,29 +113,34 @@ static void test_merge_example(void **st)
     ldi_free(&L);
 }
 
-/* The merge's colour weights (ldi.h, "Merging"): a view in the LDI camera lands on the pixel
- * centres, the same view shifted by (sx, sy) pixels lands (-sx, -sy) off them; at one depth both
- * merge, depth as the plain mean, colour weighted by (1 - r^2 / 0.6)^2. The pure-green view of the
- * centre (0.0) against the shifted one (1.0) gives red = w / (1 + w), which checks the weight
- * itself: a box mean would give 1/2 at every shift, a nearest-sample rule 0. */
+/* The merge's colour weights without centre_colour (ldi.h, "Merging"): a view in the LDI camera lands on
+ * the pixel centres, the same view shifted by (sx, sy) pixels lands (-sx, -sy) off them; at one
+ * depth both merge, depth as the plain mean, colour weighted by (1 - r^2 / 0.6)^2. The pure-green
+ * view near the centre (0.0, moved by A_SHIFT: one exactly on the centre would be the colour
+ * alone, "Exact inputs") against the shifted one (1.0) gives red = w / (wa + w), which checks the
+ * weight itself: a box mean would give 1/2 at every shift, a nearest-sample rule 0. */
 static void test_merge_weights(void **st)
 {
     (void)st;
     ldir_err e = {0};
-    cam c = cam_front(W, H);
+    cam c = cam_front(W, H), ca = c;
+    const double A_SHIFT = 0.01;
+    ca.cx += A_SHIFT;
     static flat a, b;
     flat_pair(&a, 2.0f, 0.0f, &b, 2.0f, 1.0f);
     const double shift[4][2] = {{0.25, 0.0}, {0.0, -0.4}, {0.3, 0.3}, {0.45, -0.45}};
+    const double wa = (1.0 - A_SHIFT * A_SHIFT / 0.6) * (1.0 - A_SHIFT * A_SHIFT / 0.6);
     double prev = 1.0;
     for (int t = 0; t < 4; t++) {
         cam cs = c; /* the same camera, its image moved: pixel i lands at LDI x = i + 1/2 - sx */
         cs.cx += shift[t][0];
         cs.cy += shift[t][1];
-        ldi_view v[2] = {{.c = &c, .rgb = a.rgb, .depth = a.depth}, {.c = &cs, .rgb = b.rgb, .depth = b.depth}};
+        ldi_view v[2] = {{.c = &ca, .rgb = a.rgb, .depth = a.depth}, {.c = &cs, .rgb = b.rgb, .depth = b.depth}};
         ldi L = {0};
-        assert_int_equal(ldi_build(&L, &c, v, 2, NULL, &e), 0);
+        const ldi_opts mean = {0};
+        assert_int_equal(ldi_build(&L, &c, v, 2, &mean, &e), 0);
         const double r2 = shift[t][0] * shift[t][0] + shift[t][1] * shift[t][1];
-        const double w = (1.0 - r2 / 0.6) * (1.0 - r2 / 0.6), want = w / (1.0 + w);
+        const double w = (1.0 - r2 / 0.6) * (1.0 - r2 / 0.6), want = w / (wa + w);
         int checked = 0;
         for (int y = 1; y < H - 1; y++)
             for (int x = 1; x < W - 1; x++) { /* inner pixels: both views land there */
@@ -149,6 +154,85 @@ static void test_merge_weights(void **st)
         assert_true(want < prev); /* farther from the centre, less weight */
         prev = want;
         ldi_free(&L);
+    }
+}
+
+/* Centre-ray colour (ldi.h): a view shifted by (sx, sy) pixels lands off the LDI pixel centres, and
+ * a layer's colour is the view's bilinear interpolation where the centre ray meets the surface:
+ * flat_fill's green is the column and blue the row, an affine ramp, so at inner LDI pixel (x, y)
+ * green = x + sx and blue = y + sy exactly (without centre_colour: the landed pixel's own column). */
+static void test_centre_colour(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    cam c = cam_front(W, H);
+    static flat b;
+    flat_fill(&b, 2.0f, 0.5f);
+    const double shift[3][2] = {{0.25, 0.0}, {-0.3, 0.2}, {0.45, -0.45}};
+    for (int t = 0; t < 3; t++) {
+        cam cs = c;
+        cs.cx += shift[t][0];
+        cs.cy += shift[t][1];
+        ldi_view v = {.c = &cs, .rgb = b.rgb, .depth = b.depth};
+        ldi L = {0};
+        const ldi_opts o = {.centre_colour = 1};
+        assert_int_equal(ldi_build(&L, &c, &v, 1, &o, &e), 0);
+        int checked = 0;
+        for (int y = 1; y < H - 1; y++)
+            for (int x = 1; x < W - 1; x++) {
+                const uint32_t k = L.off[y * W + x];
+                assert_int_equal(L.off[y * W + x + 1] - k, 1);
+                assert_true(fabs(L.rgb[3 * k] - 0.5) < 1e-6);
+                assert_true(fabs(L.rgb[3 * k + 1] - (x + shift[t][0])) < 1e-5);
+                assert_true(fabs(L.rgb[3 * k + 2] - (y + shift[t][1])) < 1e-5);
+                checked++;
+            }
+        assert_true(checked == (W - 2) * (H - 2));
+        ldi_free(&L);
+    }
+}
+
+/* Exact inputs (ldi.h): a view on the LDI camera's grid is the surface on each centre ray, so its
+ * colour comes back bit for bit however many off-grid views of the same surface merge with it (with
+ * the centre-ray colour and without);
+ * and nothing lies in front of its depth on those rays (the carve), while a pixel it marks
+ * invalid (no surface, or a dropout) carves nothing. */
+static void test_exact_inputs(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    cam c = cam_front(W, H), cs = c, cn = c;
+    cs.cx += 0.3; /* the same surface, off the grid */
+    cs.cy -= 0.2;
+    cn.cx -= 0.35; /* a nearer surface, off the grid */
+    static flat a, b, n;
+    flat_fill(&a, 2.0f, 0.25f);
+    flat_fill(&b, 2.0f, 0.75f);
+    flat_fill(&n, 1.5f, 0.9f);
+    static unsigned char va[N];
+    for (int i = 0; i < N; i++) va[i] = i != 2 * W + 2; /* one pixel without a surface */
+    ldi_view v[3] = {{.c = &cs, .rgb = b.rgb, .depth = b.depth},
+                     {.c = &c, .rgb = a.rgb, .depth = a.depth, .valid = va},
+                     {.c = &cn, .rgb = n.rgb, .depth = n.depth}};
+    for (int centre = 0; centre < 2; centre++) {
+    ldi L = {0};
+    const ldi_opts o = {.centre_colour = centre};
+    assert_int_equal(ldi_build(&L, &c, v, 3, &o, &e), 0);
+    size_t carved = 0;
+    for (int p = 0; p < N; p++) {
+        const uint32_t k = L.off[p];
+        if (p == 2 * W + 2) { /* no exact input: the nearer surface stays in front */
+            assert_true(L.off[p + 1] - k >= 1 && fabsf(L.depth[k] - 1.5f) < 1e-5f);
+            continue;
+        }
+        assert_int_equal(L.off[p + 1] - k, 1); /* the nearer surface carved, the other merged */
+        assert_true(fabsf(L.depth[k] - 2.0f) < 1e-5f);
+        assert_true(L.rgb[3 * k] == a.rgb[3 * p] && L.rgb[3 * k + 1] == a.rgb[3 * p + 1] &&
+                    L.rgb[3 * k + 2] == a.rgb[3 * p + 2]);
+        carved++;
+    }
+    assert_true(L.stats.dropped_free > 0 && L.stats.dropped_free <= carved);
+    ldi_free(&L);
     }
 }
 
@@ -194,6 +278,7 @@ static void test_landing(void **st)
     }
     ldi_view v = {.c = &vc, .rgb = rgb, .depth = dep, .valid = valid};
     ldi L = {0};
+    /* no centre-ray colour: each sample keeps its own colour (its source index), so it can be found */
     ldi_opts o = {.merge_rel = -1, .max_layers = LDI_MAX_LAYERS_LIMIT};
     assert_int_equal(ldi_build(&L, &lc, &v, 1, &o, &e), 0);
     /* expected: per LDI pixel the multiset of (LDI depth, source index) */
@@ -736,20 +821,38 @@ static void edge_scene(float *rgb, float *depth, unsigned char *valid, int sw, i
         }
 }
 
-/* Occlusion edges (ldi.h, "Occlusion edges"): a source at 3x the LDI's resolution, same pose, sees
- * a near plane (depth 2) over LDI x < 10.3 and a far plane (depth 4) beyond it. LDI column 10 gets
- * the near plane's last source column (x = 10.17) and the far plane's first ones, but its centre
- * (10.5) sees the far plane: with edge_cover the near layer yields there, and only there (column 9
- * and the columns beyond keep what they had). Without the far plane nothing yields (a silhouette
- * against nothing stays covered). */
+/* Occlusion edges (ldi.h, "Occlusion edges"): a source at 3x the LDI's resolution, same pose but
+ * its image moved by 0.3 source pixels (so that none of its pixel centres is on an LDI centre ray,
+ * which the carve of "Exact inputs" would settle alone), sees a near plane (depth 2) over LDI
+ * x < 10.3 and a far plane (depth 4) beyond it. LDI column 10 gets the near plane's last source
+ * column (x = 10.07) and the far plane's first ones, but its centre (10.5) sees the far plane:
+ * with edge_cover the near layer yields there, and only there (column 9 and the columns beyond
+ * keep what they had). Without the far plane nothing yields (a silhouette against nothing stays
+ * covered). On the LDI's grid (not moved) the source's pixel 31 is on column 10's centre ray and
+ * carves the near layer away without edge_cover. */
 static void test_edge_cover(void **st)
 {
     (void)st;
     enum { LW = 24, LH = 8, SW = 3 * LW, SH = 3 * LH, SN = SW * SH };
     ldir_err e = {0};
-    cam lc = cam_front(LW, LH), sc = cam_front(SW, SH);
+    cam lc = cam_front(LW, LH), sc = cam_front(SW, SH), sg = sc;
+    sc.cx += 0.3;
     static float rgb[3 * SN], depth[SN];
     static unsigned char valid[SN];
+    {
+        edge_scene(rgb, depth, valid, SW, SH, 10.3, 1);
+        ldi_view v = {.c = &sg, .rgb = rgb, .depth = depth, .valid = valid};
+        ldi G = {0};
+        assert_int_equal(ldi_build(&G, &lc, &v, 1, NULL, &e), 0);
+        for (int y = 0; y < LH; y++)
+            for (int x = 0; x < LW; x++) {
+                const uint32_t k = G.off[(size_t)y * LW + (size_t)x];
+                assert_true((G.rgb[3 * k] == 1.0f) == (x < 10));
+            }
+        assert_int_equal(G.stats.dropped_free, 3 * LH); /* column 10's near source column */
+        assert_int_equal(G.stats.dropped_edge, 0);
+        ldi_free(&G);
+    }
     for (int far = 1; far >= 0; far--) {
         edge_scene(rgb, depth, valid, SW, SH, 10.3, far);
         ldi_view v = {.c = &sc, .rgb = rgb, .depth = depth, .valid = valid};
@@ -930,7 +1033,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_merge_example), cmocka_unit_test(test_merge_weights),
-        cmocka_unit_test(test_layer_cap),
+        cmocka_unit_test(test_layer_cap), cmocka_unit_test(test_centre_colour),
+        cmocka_unit_test(test_exact_inputs),
         cmocka_unit_test(test_landing),       cmocka_unit_test(test_patch_rect),
         cmocka_unit_test(test_errors),        cmocka_unit_test(test_alloc_failure),
         cmocka_unit_test(test_reuse), cmocka_unit_test(test_backface_cull),
