@@ -70,6 +70,9 @@ static void render_usage(FILE *f)
             "      --edge on|off     at occlusion edges the LDI keeps the surface behind where\n"
             "                        it covers the pixel centre and the one in front does not\n"
             "                        (default: on for adaptive, off for the baselines)\n"
+            "      --centre on|off   an LDI layer's colour is its surface's on the pixel's centre\n"
+            "                        ray, interpolated in the source views (default: off, the\n"
+            "                        mean of the samples landing in the pixel)\n"
             "      --select SEL      adaptive patches: lookup (default, thesis 3.4.1) or frustum\n"
             "                        (every patch in view: diagnostics)\n"
             "  -h, --help            this text\n",
@@ -296,7 +299,7 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE, OPT_CENTRE
     };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
@@ -313,6 +316,7 @@ int cmd_render(int argc, char **argv)
         {"fill", required_argument, NULL, OPT_FILL},
         {"grad", required_argument, NULL, OPT_GRAD},
         {"edge", required_argument, NULL, OPT_EDGE},
+        {"centre", required_argument, NULL, OPT_CENTRE},
         {"dump-ldi", required_argument, NULL, OPT_DUMP},
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
@@ -377,10 +381,13 @@ int cmd_render(int argc, char **argv)
         case OPT_CULL:
         case OPT_FILL:
         case OPT_GRAD:
-        case OPT_EDGE: {
+        case OPT_EDGE:
+        case OPT_CENTRE: {
             /* the adaptive-default switches: 1 = on, -1 = off (frame.h) */
-            int *dst = c == OPT_CULL ? &fo.cull : c == OPT_FILL ? &fo.fill : c == OPT_GRAD ? &fo.grad : &fo.edge;
-            const char *name = c == OPT_CULL ? "cull" : c == OPT_FILL ? "fill" : c == OPT_GRAD ? "grad" : "edge";
+            int *dst = c == OPT_CULL ? &fo.cull : c == OPT_FILL ? &fo.fill : c == OPT_GRAD ? &fo.grad
+                     : c == OPT_EDGE ? &fo.edge : &fo.centre;
+            const char *name = c == OPT_CULL ? "cull" : c == OPT_FILL ? "fill" : c == OPT_GRAD ? "grad"
+                             : c == OPT_EDGE ? "edge" : "centre";
             if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
                 return cli_usage_error("render", "--%s wants on or off, got '%s'", name, optarg);
             *dst = strcmp(optarg, "on") == 0 ? 1 : -1;

@@ -161,6 +161,19 @@ static int frame_covers(frame_renderer *r, const cam *kc, const frame_ref *W, in
     return 0;
 }
 
+/* Is camera c on the pixel grid of a view the mode draws from (cam_same_grid: the sparse set for
+ * sparse and splat, every view for dense and adaptive, whose patches are cut from any view)? Such
+ * a frame is a key of its own (frame.h step 2): its LDI camera is then the view's, whose pixels
+ * land on LDI pixel centres and come back unresampled (ldi.h, "Exact inputs"). */
+static int frame_on_view(const frame_renderer *r, const cam *c)
+{
+    if (r->o.mode == FRAME_MESH) return 0;
+    int sparse_only = r->o.mode == FRAME_SPARSE || r->o.mode == FRAME_SPLAT;
+    for (int v = 0; v < r->ds->nviews; v++)
+        if ((!sparse_only || r->ds->views[v].sparse) && cam_same_grid(&r->ds->views[v].cam, c)) return 1;
+    return 0;
+}
+
 /* Start a run at frame s (frame.h step 2): its key is the last frame m in s..s +
  * FRAME_LOOKAHEAD_MAX such that the LDI at m's camera draws every frame s..m; frames s..m are then
  * assigned (scan_j = m). Looking ahead
@@ -172,9 +185,11 @@ static int frame_run_start(frame_renderer *r, long s, ldir_err *e)
     long m = s;
     cam cm; /* the key's camera */
     if (frame_camera(r, s, &cm, e)) return e ? e->code : 1;
-    for (long j = s + 1; j < r->path->nframes && j - s <= FRAME_LOOKAHEAD_MAX && r->o.regen_angle_deg >= 0.0; j++) {
+    int look = r->o.regen_angle_deg >= 0.0 && !frame_on_view(r, &cm); /* a view frame is its run's key */
+    for (long j = s + 1; j < r->path->nframes && j - s <= FRAME_LOOKAHEAD_MAX && look; j++) {
         cam cj, ci;
         if (frame_camera(r, j, &cj, e)) return e ? e->code : 1;
+        const int view = frame_on_view(r, &cj); /* if it fits, the key; else it starts a run */
         int ok = 1;
         for (long i = s; i <= j && ok; i++) { /* cameras first: cheap */
             if (frame_camera(r, i, &ci, e)) return e ? e->code : 1;
@@ -190,12 +205,14 @@ static int frame_run_start(frame_renderer *r, long s, ldir_err *e)
         if (!ok) break;
         m = j;
         cm = cj;
+        if (view) break;
     }
     /* the key's set (the last candidate's, usually still in the memo) */
     if (frame_sel(r, m, 1, r->scan_refs, &r->scan_n, NULL, &r->scan_cov, e)) return e ? e->code : 1;
     r->scan_cam = cm;
     r->run_s = s;
     r->scan_key = m;
+    r->scan_key_view = frame_on_view(r, &cm);
     r->scan_j = m;
     return 0;
 }
@@ -216,7 +233,9 @@ int frame_key(frame_renderer *r, long k, long *key, ldir_err *e)
         if (frame_camera(r, j, &c, e)) return e ? e->code : 1;
         if (frame_covers(r, &r->scan_cam, r->scan_refs, r->scan_n, &r->scan_cov, j, &c, &yes, e))
             return e ? e->code : 1;
-        if (yes) {
+        /* a view frame is a key of its own: the frames after it start the next run, whose
+         * key lies among them again (frame_run_start) */
+        if (yes && !frame_on_view(r, &c) && !r->scan_key_view) {
             r->scan_j = j;
         } else if (frame_run_start(r, j, e)) {
             return e ? e->code : 1;
@@ -286,6 +305,7 @@ static int frame_build(frame_renderer *r, long key, frame_stats *st, ldir_err *e
     /* the colour gradients only serve the blend kernel (splat draws with its own) */
     lo.color_grad = r->grad && r->recon == RECON_BLEND && r->o.mode != FRAME_SPLAT;
     lo.edge_cover = r->edge;
+    lo.centre_colour = r->centre;
     lo.eye[0] = kc.c2w.m[0][3]; /* the key camera's centre */
     lo.eye[1] = kc.c2w.m[1][3];
     lo.eye[2] = kc.c2w.m[2][3];
@@ -464,14 +484,15 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     if (o->recon < 0 || o->recon > RECON_NMODES)
         return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: unknown reconstruction %d", o->recon);
     r->recon = o->recon ? o->recon - 1 : o->mode == FRAME_ADAPTIVE ? RECON_BLEND : RECON_POINTS;
-    /* the switches whose default is the mode's: on for adaptive, off for the baselines */
-    const int sw_in[4] = {o->cull, o->fill, o->grad, o->edge};
-    static const char *const sw_name[4] = {"cull", "fill", "grad", "edge"};
-    int *sw_out[4] = {&r->cull, &r->fill, &r->grad, &r->edge};
-    for (int i = 0; i < 4; i++) {
+    /* the switches whose default is the mode's: on for adaptive, off for the baselines; the
+     * centre-ray colour is off by default in every mode (docs/decisions.md) */
+    const int sw_in[5] = {o->cull, o->fill, o->grad, o->edge, o->centre};
+    static const char *const sw_name[5] = {"cull", "fill", "grad", "edge", "centre"};
+    int *sw_out[5] = {&r->cull, &r->fill, &r->grad, &r->edge, &r->centre};
+    for (int i = 0; i < 5; i++) {
         if (sw_in[i] < -1 || sw_in[i] > 1)
             return err_set(e, LDIR_EUSAGE, NULL, 0, "frame_init: %s %d is not -1, 0 or 1", sw_name[i], sw_in[i]);
-        *sw_out[i] = sw_in[i] ? sw_in[i] > 0 : o->mode == FRAME_ADAPTIVE;
+        *sw_out[i] = sw_in[i] ? sw_in[i] > 0 : i < 4 && o->mode == FRAME_ADAPTIVE; /* centre: off */
     }
     r->ds = ds;
     r->path = p;

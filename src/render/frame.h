@@ -28,7 +28,11 @@
  *     keeps finding a key linear in the path on slow paths); frames after m stay in the run
  *     while m's LDI covers them; the first one it does not cover starts the next run. key(k) may
  *     come after k. It depends only on the path and the dataset, never on which frames were
- *     rendered before, so any frame range gives the same pixels as the whole path. (The scan
+ *     rendered before, so any frame range gives the same pixels as the whole path. A frame whose
+ *     camera is on the pixel grid of a view the mode draws from (cam_same_grid; the sparse set
+ *     for sparse and splat, every view for dense and adaptive) is always a key: the lookahead
+ *     stops there, and the frames after it start the next run; its LDI then holds that view's
+ *     pixels unresampled (ldi.h, "Exact inputs"). (The scan
  *     resumes from the last frame asked when frames come in increasing order: cameras and
  *     selection only, cheap: the last FRAME_MEMO selections are remembered by frame, and in
  *     adaptive mode "j's list is a subset" is decided from the key's adaptive_cover without
@@ -126,6 +130,9 @@ typedef struct frame_opts {
                                 baselines), 1 = on, -1 = off; only RECON_BLEND uses it */
     int edge;                /* occlusion edges at LDI build (ldi.h, edge_cover): 0 = the mode's
                                 default (on for adaptive, off for the baselines), 1 = on, -1 = off */
+    int centre;              /* centre-ray colour at LDI build (ldi.h, centre_colour): 0 = default
+                                (off in every mode: the landing-weighted mean; docs/decisions.md),
+                                1 = on, -1 = off */
 } frame_opts;
 
 typedef struct frame_stats {
@@ -165,6 +172,7 @@ typedef struct frame_renderer {
     /* schedule scan state: frames 0 .. scan_j assigned; the current run starts at run_s, its key
      * frame is scan_key (camera scan_cam, LDI reference set scan_refs) */
     long scan_j, scan_key, run_s;
+    int scan_key_view;     /* 1: the key is on a view's grid (frame.c frame_on_view) */
     cam scan_cam;
     frame_ref *scan_refs;  /* [maxrefs] */
     int scan_n;
@@ -189,6 +197,7 @@ typedef struct frame_renderer {
     int fill;              /* 1: crack fill after the warp (resolved frame_opts.fill) */
     int grad;              /* 1: LDIs with colour gradients for RECON_BLEND (resolved frame_opts.grad) */
     int edge;              /* 1: LDIs with the occlusion-edge rule (resolved frame_opts.edge) */
+    int centre;            /* 1: LDIs with centre-ray colours (resolved frame_opts.centre) */
     crack_buf crack;       /* its scratch (fill) */
     recon_buf rb;          /* RECON_BLEND's scratch */
     adaptive_stats ad_last; /* of the last adaptive_select in frame_refs */
