@@ -505,8 +505,21 @@ void lookup_query(const lookup_set *L, double y_lo, double y_hi, double r, doubl
         ops++;
         if (L->circles[mid].radius <= r) lo = mid + 1; else hi = mid;
     }
-    if (lo == 0) { q->flags |= LOOKUP_F_CIRCLE_CLAMPED; lo = 1; }
-    q->circle = lo - 1;
+    int flags = 0;
+    if (lo == 0) { flags = LOOKUP_F_CIRCLE_CLAMPED; lo = 1; }
+    lookup_query_in(L, lo - 1, y_lo, y_hi, r, az_rad, q);
+    q->flags |= flags;
+    q->ops += ops;
+}
+
+void lookup_query_in(const lookup_set *L, uint32_t circle, double y_lo, double y_hi, double r, double az_rad,
+                     lookup_result *q)
+{
+    LDIR_ASSERT(circle < L->ncircle);
+    memset(q, 0, sizeof *q);
+    long ops = 0;
+    if (!isfinite(r)) r = 0;
+    q->circle = circle;
     const lookup_table *t = &L->circles[q->circle];
 
     if (r < t->r_in) { r = t->r_in; q->flags |= LOOKUP_F_R_CLAMPED; }

@@ -44,7 +44,9 @@
  *
  * Circle choice (3.5.2): a camera at distance d from the axis uses the table of the largest radius
  * <= d (the circle whose samples are at least as dense as the camera needs); closer than every
- * circle, the smallest (flag LOOKUP_F_CIRCLE_CLAMPED). Then r is clamped into that table's annulus
+ * circle, the smallest (flag LOOKUP_F_CIRCLE_CLAMPED). Prep keeps a surface in an outer circle's
+ * set only where the inner circles' sets do not hold it, so a renderer also queries every circle
+ * inside the chosen one (lookup_query_in; render/adaptive.h). Then r is clamped into that table's annulus
  * (flag LOOKUP_F_R_CLAMPED) and the cell is found by two multiplications.
  *
  * File format, version 2 (what lookup_write writes; every integer little-endian, doubles IEEE-754
@@ -191,6 +193,11 @@ int lookup_sector_sees(double r0, double r1, double t0, double t1, double ax, do
  * line). Never fails; flags say what was clamped. */
 void lookup_query(const lookup_set *L, double y_lo, double y_hi, double r, double az_rad,
                   lookup_result *q);
+/* The same query in the table of circle `circle` (< L->ncircle), whatever r: q->circle = circle
+ * and LOOKUP_F_CIRCLE_CLAMPED is never set. A camera needs the samples of every circle no farther
+ * out than itself (render/adaptive.h): lookup_query's circle and the circles inside it. */
+void lookup_query_in(const lookup_set *L, uint32_t circle, double y_lo, double y_hi, double r, double az_rad,
+                     lookup_result *q);
 void lookup_query_xz(const lookup_set *L, double y_lo, double y_hi, double x, double z,
                      lookup_result *q);
 /* The patch ids (ascending) visible in band b (band0 <= b < band1) of the queried cell. */

@@ -245,11 +245,11 @@ typedef struct adaptive_marks {
 /* Mark the lists of every band [q.band0, q.band1) of the cell at (r, az). A list is ORed in once
  * however many bands and cells name it: identical lists are stored once (lookup.h), and bands and
  * the widening's neighbouring cells share many; the union, hence the selection, is unchanged. */
-static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, double r, double az,
-                          adaptive_marks *mk, int *flags)
+static void adaptive_mark_in(const adaptive_set *a, uint32_t circle, double y_lo, double y_hi, double r,
+                             double az, adaptive_marks *mk, int *flags)
 {
     lookup_result q;
-    lookup_query(&a->lut, y_lo, y_hi, r, az, &q);
+    lookup_query_in(&a->lut, circle, y_lo, y_hi, r, az, &q);
     *flags |= q.flags;
     if (q.band0 >= q.band1) return;
     const lookup_table *t = &a->lut.circles[q.circle];
@@ -271,6 +271,26 @@ static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, doubl
         const uint32_t *l = t->ids + t->list_off[li], m = t->list_off[li + 1] - t->list_off[li];
         for (uint32_t i = 0; i < m; i++) mk->bits[l[i] >> 6] |= (uint64_t)1 << (l[i] & 63);
     }
+}
+
+/* The circle a camera at distance r from the axis queries (lookup_query's: the largest radius
+ * <= r, or the smallest) with its flags. The camera needs that circle's samples and those of
+ * every circle inside it: theirs are denser (3.5.2), and prep keeps a surface in an outer circle's
+ * set only where the inner ones do not hold it, so an outer circle's table alone leaves holes. */
+static uint32_t adaptive_circle(const adaptive_set *a, double y_lo, double y_hi, double r, int *flags)
+{
+    lookup_result q;
+    lookup_query(&a->lut, y_lo, y_hi, r, 0.0, &q);
+    *flags |= q.flags & LOOKUP_F_CIRCLE_CLAMPED;
+    return q.circle;
+}
+
+/* Mark the lists of the cell at (r, az) in every circle the camera needs (adaptive_circle). */
+static void adaptive_mark(const adaptive_set *a, double y_lo, double y_hi, double r, double az,
+                          adaptive_marks *mk, int *flags)
+{
+    const uint32_t top = adaptive_circle(a, y_lo, y_hi, r, flags);
+    for (uint32_t ci = 0; ci <= top; ci++) adaptive_mark_in(a, ci, y_lo, y_hi, r, az, mk, flags);
 }
 
 /* Words of the patch bitmap and list offsets per circle (adaptive_marks layout). */
@@ -361,11 +381,15 @@ int adaptive_select_cover(const adaptive_set *a, const cam *c, int guard, double
     if (widen_deg > 0.0 || widen_ratio > 1.0) {
         /* every cell the range [az -+ widen] x [r / ratio, r * ratio] meets: sample it at half
          * the cell size, ends included (cells are convex in (r, az)) */
-        lookup_result q;
-        lookup_query(&a->lut, y_lo, y_hi, r, az, &q);
-        const lookup_table *t = &a->lut.circles[q.circle];
+        int fl = 0;
+        const uint32_t top = adaptive_circle(a, y_lo, y_hi, r * widen_ratio, &fl);
+        double dth = INFINITY, dr = INFINITY; /* half the smallest cell of the circles in use */
+        for (uint32_t ci = 0; ci <= top; ci++) {
+            const lookup_table *t = &a->lut.circles[ci];
+            dth = fmin(dth, ADAPTIVE_PI / t->nth);
+            dr = fmin(dr, 0.5 * (t->r_out - t->r_in) / t->nr);
+        }
         const double A = widen_deg * ADAPTIVE_PI / 180.0, r0 = r / widen_ratio, r1 = r * widen_ratio;
-        const double dth = ADAPTIVE_PI / t->nth, dr = 0.5 * (t->r_out - t->r_in) / t->nr;
         const int nth = (int)ceil(2.0 * A / dth), nr = (int)ceil((r1 - r0) / dr);
         for (int i = 0; i <= nr; i++)
             for (int j = 0; j <= nth; j++)
@@ -408,33 +432,17 @@ static int adaptive_in_list(const uint32_t *l, uint32_t m, uint32_t id)
  * at W's camera), U_c the lists c's query names. own is a subset of W iff every p in U_c outside
  * W is culled at c, and U_c \ W = (U_c \ U_W) + (U_c n C_W): the first part lies in the lists W
  * did not OR in (a list it did is inside U_W), the second is tested patch by patch (C_W is short). */
-int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam *c, int guard, int *yes,
-                    ldir_err *e)
+/* adaptive_covers for one circle's table: *yes = 0 if a patch its lists name at c's cell (every
+ * band [y_lo, y_hi] meets) is outside W and not culled at c. */
+static void adaptive_covers_in(const adaptive_set *a, const adaptive_cover *cov, uint32_t circle, size_t pw,
+                               const size_t *off, const cam *c, double pl[5][4], double y_lo, double y_hi,
+                               int *yes)
 {
-    *yes = 1;
-    size_t off[LOOKUP_MAX_CIRCLES + 1];
-    const size_t pw = adaptive_words(a, off);
-    if (!cov || !cov->bits || cov->np != a->st.npatch || cov->words != pw + off[a->lut.ncircle])
-        return err_set(e, LDIR_EUSAGE, NULL, 0, "adaptive_covers: the cover is not of this set");
-    if (guard < 0) guard = 0;
-    const uint32_t np = a->st.npatch;
-    double y_lo, y_hi;
-    if (np == 0 || !(a->lo[0] <= a->hi[0]) || !adaptive_y_range(a, c, guard, &y_lo, &y_hi))
-        return 0; /* c selects nothing */
     const v3 o = cam_center(c);
     lookup_result q;
-    lookup_query(&a->lut, y_lo, y_hi, hypot(o.x, o.z), atan2(o.x, o.z), &q);
-    double pl[5][4];
-    adaptive_planes(c, guard, pl);
+    lookup_query_in(&a->lut, circle, y_lo, y_hi, hypot(o.x, o.z), atan2(o.x, o.z), &q);
+    if (q.band0 >= q.band1) return; /* no list: U_c is empty */
     const uint64_t *listed = cov->bits;
-    if (a->frustum_only) { /* U_c is every patch */
-        for (uint32_t p = 0; p < np && *yes; p++)
-            if (!(listed[p >> 6] >> (p & 63) & 1) && !adaptive_culled(a, c, pl, p)) *yes = 0;
-        for (uint32_t i = 0; i < cov->nculled && *yes; i++)
-            if (!adaptive_culled(a, c, pl, cov->culled[i])) *yes = 0;
-        return 0;
-    }
-    if (q.band0 >= q.band1) return 0; /* no list: U_c is empty */
     const lookup_table *t = &a->lut.circles[q.circle];
     LDIR_ASSERT(q.band1 <= t->nband && q.ir < t->nr && q.ith < t->nth);
     const uint64_t *seen = listed + pw + off[q.circle];
@@ -465,6 +473,35 @@ int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam 
             }
         }
     }
+}
+
+int adaptive_covers(const adaptive_set *a, const adaptive_cover *cov, const cam *c, int guard, int *yes,
+                    ldir_err *e)
+{
+    *yes = 1;
+    size_t off[LOOKUP_MAX_CIRCLES + 1];
+    const size_t pw = adaptive_words(a, off);
+    if (!cov || !cov->bits || cov->np != a->st.npatch || cov->words != pw + off[a->lut.ncircle])
+        return err_set(e, LDIR_EUSAGE, NULL, 0, "adaptive_covers: the cover is not of this set");
+    if (guard < 0) guard = 0;
+    const uint32_t np = a->st.npatch;
+    double y_lo, y_hi;
+    if (np == 0 || !(a->lo[0] <= a->hi[0]) || !adaptive_y_range(a, c, guard, &y_lo, &y_hi))
+        return 0; /* c selects nothing */
+    const v3 o = cam_center(c);
+    double pl[5][4];
+    adaptive_planes(c, guard, pl);
+    const uint64_t *listed = cov->bits;
+    if (a->frustum_only) { /* U_c is every patch */
+        for (uint32_t p = 0; p < np && *yes; p++)
+            if (!(listed[p >> 6] >> (p & 63) & 1) && !adaptive_culled(a, c, pl, p)) *yes = 0;
+        for (uint32_t i = 0; i < cov->nculled && *yes; i++)
+            if (!adaptive_culled(a, c, pl, cov->culled[i])) *yes = 0;
+        return 0;
+    }
+    int flags = 0;
+    const uint32_t top = adaptive_circle(a, y_lo, y_hi, hypot(o.x, o.z), &flags);
+    for (uint32_t ci = 0; ci <= top && *yes; ci++) adaptive_covers_in(a, cov, ci, pw, off, c, pl, y_lo, y_hi, yes);
     return 0;
 }
 

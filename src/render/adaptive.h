@@ -19,7 +19,10 @@
  *     to B's, is [y_lo, y_hi] (conservative: it holds the y of every point of B in the frustum,
  *     since world y is affine on each cross-section of the frustum);
  *  2. (r, theta) = the camera centre's distance from the axis and azimuth atan2(x, z):
- *     lookup_query(y_lo, y_hi, r, theta), the union of the lists of every band touched;
+ *     lookup_query(y_lo, y_hi, r, theta), the union of the lists of every band touched, in the
+ *     table of the circle it chooses and in every circle inside it (lookup_query_in: prep
+ *     keeps a surface in an outer circle's set only where the inner sets lack it, so a camera
+ *     beyond an outer circle needs the inner circles' patches too; thesis 3.5.2);
  *  3. culling: a patch stays if its world box (of its valid pixels, unprojected with its view's
  *     camera at adaptive_open) is not entirely behind one of the five planes of that grown frustum
  *     (near plane z = ADAPTIVE_NEAR and the four sides). What the cull removes would fall outside
