@@ -39,7 +39,7 @@ BIN     := $(BUILD)/ldir
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
-.PHONY: all deps test unit demo clean golden fuzz behaviour
+.PHONY: all deps test unit demo clean golden fuzz behaviour corpus
 all: $(BIN)
 
 deps:
@@ -87,6 +87,10 @@ demo: deps $(BIN)
 FUZZ_SECONDS ?= 30
 fuzz: deps
 	@sh scripts/fuzz.sh $(FUZZ_SECONDS)
+
+# The scene corpus in every mode (docs/corpus.md): out/corpus/report.md and a contact sheet per scene.
+corpus: deps $(BIN)
+	@sh scripts/corpus.sh $(BIN) out/corpus
 
 # Regenerate the golden frames on purpose (say why in the commit); prints what changed.
 golden: deps $(BIN)
