@@ -13,7 +13,7 @@ ifeq ($(origin CXX),default)
 CXX := g++
 endif
 
-PKGS := osmesa OpenImageIO OpenEXR assimp
+PKGS := osmesa OpenImageIO OpenEXR assimp libcjson
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wformat=2
 # No -ffast-math anywhere: pixels are compared against goldens and NaN must stay NaN.

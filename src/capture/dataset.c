@@ -172,7 +172,20 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
     long n;
     int views_line = 0;
     if (rc) goto cleanup;
-    if (!lex_next(&L) || !lex_is(&L, 0, "circles")) {
+    int have = lex_next(&L);
+    if (have && lex_is(&L, 0, "source")) {
+        if ((rc = lex_want(&L, 17, "source", e))) goto cleanup;
+        for (int k = 0; k < 16; k++)
+            if ((rc = lex_num(&L, 1 + k, "source matrix entry", &ds->source.m[k / 4][k % 4], e)))
+                goto cleanup;
+        if (!dataset_is_rigid(&ds->source)) {
+            rc = lex_err(&L, e, LDIR_EDEGENERATE, "source matrix is not rigid (rotation + translation)");
+            goto cleanup;
+        }
+        ds->has_source = 1;
+        have = lex_next(&L);
+    }
+    if (!have || !lex_is(&L, 0, "circles")) {
         rc = lex_err(&L, e, LDIR_ESYNTAX, "expected 'circles N'");
         goto cleanup;
     }
@@ -264,11 +277,17 @@ int dataset_write_index(const char *file, const char *magic, const dataset *ds, 
     if (alloc_size3((size_t)ds->ncircles + 8, 256, 1, &cap))
         return err_set(e, LDIR_ERANGE, file, 0, "too many circles");
     for (int i = 0; i < ds->nviews; i++) cap += 27 * 25 + 32 + strlen(ds->views[i].file);
+    cap += 16 * 25 + 96; /* the source line */
     char *buf = ldir_malloc(cap);
     if (!buf) return err_set(e, LDIR_ENOMEM, file, 0, "out of memory");
     size_t n = 0;
 #define DS_PUT(...) n += (size_t)snprintf(buf + n, cap - n, __VA_ARGS__)
     DS_PUT("%s %d\n", magic, DATASET_VERSION);
+    if (ds->has_source) {
+        DS_PUT("# source M(16, row-major): the source's world -> ldir's, p_ldir = M p_source\nsource");
+        for (int k = 0; k < 16; k++) DS_PUT(" %.17g", ds->source.m[k / 4][k % 4]);
+        DS_PUT("\n");
+    }
     DS_PUT("# circle INDEX RADIUS HEIGHT DENSE SPARSE_EVERY\n");
     DS_PUT("circles %d\n", ds->ncircles);
     for (int c = 0; c < ds->ncircles; c++)

@@ -63,6 +63,10 @@ typedef struct dataset_view {
 
 typedef struct dataset {
     char dir[DATASET_PATH_MAX];
+    /* Imports only: the rigid map from the source's world into ldir's (p_ldir = source * p_src);
+     * views.txt line `source M00..M33` before `circles`. has_source = 0: captures (identity). */
+    int has_source;
+    m4 source;
     int ncircles;
     dataset_circle circles[SCENE_MAX_RIGS];
     int nviews, nsparse;
