@@ -200,21 +200,33 @@ static void tf_line_col(const char *text, const char *at, int *line, int *col)
     }
 }
 
+/* cJSON allocates through ldir's hooks (fault injection reaches it); a failed allocation is
+ * remembered because cJSON reports it as a syntax error. Imports run on one thread. */
+static int tf_oom;
+
+static void *tf_malloc(size_t n)
+{
+    void *p = ldir_malloc(n);
+    if (!p) tf_oom = 1;
+    return p;
+}
+
 int transforms_parse(const char *text, size_t len, const char *what, const char *dir,
                      transforms_probe_fn probe, import_set *s, ldir_err *e)
 {
     memset(s, 0, sizeof *s);
     snprintf(s->what, sizeof s->what, "%s", what);
-    cJSON_Hooks hooks = {ldir_malloc, ldir_free};
+    cJSON_Hooks hooks = {tf_malloc, ldir_free};
     cJSON_InitHooks(&hooks);
+    tf_oom = 0;
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithLengthOpts(text, len, &end, 0);
     int rc = 0;
     if (!root) {
+        if (tf_oom) return err_set(e, LDIR_ENOMEM, what, 0, "out of memory for the JSON tree");
         if (!end || end < text || end > text + len) end = text + len;
         int line, col;
         tf_line_col(text, end, &line, &col);
-        /* cJSON gives no reason; out of memory looks the same as bad syntax to it */
         return err_set(e, LDIR_ESYNTAX, NULL, 0, "%s:%d:%d: JSON does not parse here", what, line,
                        col);
     }

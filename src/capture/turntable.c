@@ -195,53 +195,65 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         }
     }
 
-    /* per view: on the circle, at its height, looking at the axis, level */
+    /* per view: on the circle, at its height, looking at the axis, level. The worst view of
+     * each kind is the one named: an outlier also pulls the fit, so others may exceed a little. */
+    int wk[4] = {0, 0, 0, 0}; /* worst view: radial, height, look, roll */
+    double wv[4] = {-1, -1, -1, -1};
     for (int k = 0; k < n; k++) {
         const int g = group_of[k];
         const cam *c = &cams[v[k].src];
-        const char *nm = names[v[k].src];
         const double dx = v[k].px - qx, dz = v[k].pz - qz, r = hypot(dx, dz);
-        const double er = fabs(r - R[g]) / R[g], eh = fabs(v[k].h - H[g]) / R[g];
-        if (!(er <= TURNTABLE_TOL_RADIAL)) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is off its circle by %.3g %% of the radius %.6g (tolerance %.3g %%)", nm,
-                         100 * er, R[g], 100 * TURNTABLE_TOL_RADIAL);
-            goto cleanup;
-        }
-        if (!(eh <= TURNTABLE_TOL_HEIGHT)) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is off its circle's height %.6g by %.3g %% of the radius (tolerance %.3g %%)",
-                         nm, H[g], 100 * eh, 100 * TURNTABLE_TOL_HEIGHT);
-            goto cleanup;
-        }
         const v3 f = tt_col(&c->c2w, 2), x = tt_col(&c->c2w, 0), up = v3_scale(tt_col(&c->c2w, 1), -1);
-        const double fa = v3_dot(f, a);
-        if (!(fabs(fa) < cos(DEG2RAD(TURNTABLE_MIN_TILT_DEG)))) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0, "%s looks along the axis, not at it", nm);
+        if (!(fabs(v3_dot(f, a)) < cos(DEG2RAD(TURNTABLE_MIN_TILT_DEG)))) {
+            rc = err_set(e, LDIR_EDEGENERATE, what, 0, "%s looks along the axis, not at it",
+                         names[v[k].src]);
             goto cleanup;
         }
         const double fx = v3_dot(f, xp), fz = v3_dot(f, zp);
-        /* angle between the forward direction in the plane and the direction to the axis (-d) */
-        const double look = RAD2DEG(atan2(fabs(fx * -dz - fz * -dx), -(fx * dx + fz * dz)));
-        if (!(look <= TURNTABLE_TOL_LOOK_DEG)) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s does not look at the axis: %.3g degrees off (tolerance %.3g)", nm, look,
-                         TURNTABLE_TOL_LOOK_DEG);
-            goto cleanup;
-        }
         const double roll = RAD2DEG(asin(fmin(1.0, fabs(v3_dot(x, a)))));
-        if (!(roll <= TURNTABLE_TOL_ROLL_DEG) || !(v3_dot(up, a) > 0)) {
+        const double err[4] = {
+            fabs(r - R[g]) / R[g], fabs(v[k].h - H[g]) / R[g],
+            /* the forward direction in the plane against the direction to the axis (-d) */
+            RAD2DEG(atan2(fabs(fx * -dz - fz * -dx), -(fx * dx + fz * dz))),
+            v3_dot(up, a) > 0 ? roll : 180 - roll, /* upside down: rolled by more than 90 */
+        };
+        for (int q = 0; q < 4; q++)
+            if (!(err[q] <= wv[q])) { /* NaN counts as the worst */
+                wv[q] = err[q];
+                wk[q] = k;
+            }
+        v[k].theta = tt_wrap360(RAD2DEG(atan2(dx, dz)));
+    }
+    {
+        const int g0 = group_of[wk[0]], g1 = group_of[wk[1]];
+        if (!(wv[0] <= TURNTABLE_TOL_RADIAL)) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is rolled %.3g degrees about its optical axis%s (tolerance %.3g)", nm,
-                         v3_dot(up, a) > 0 ? roll : 180 - roll,
-                         v3_dot(up, a) > 0 ? "" : " (upside down)", TURNTABLE_TOL_ROLL_DEG);
+                         "%s is off its circle by %.3g %% of the radius %.6g (tolerance %.3g %%)",
+                         names[v[wk[0]].src], 100 * wv[0], R[g0], 100 * TURNTABLE_TOL_RADIAL);
             goto cleanup;
         }
-        v[k].theta = tt_wrap360(RAD2DEG(atan2(dx, dz)));
-        t->worst_radial = fmax(t->worst_radial, er);
-        t->worst_height = fmax(t->worst_height, eh);
-        t->worst_look_deg = fmax(t->worst_look_deg, look);
-        t->worst_roll_deg = fmax(t->worst_roll_deg, roll);
+        if (!(wv[1] <= TURNTABLE_TOL_HEIGHT)) {
+            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
+                         "%s is off its circle's height %.6g by %.3g %% of the radius (tolerance %.3g %%)",
+                         names[v[wk[1]].src], H[g1], 100 * wv[1], 100 * TURNTABLE_TOL_HEIGHT);
+            goto cleanup;
+        }
+        if (!(wv[2] <= TURNTABLE_TOL_LOOK_DEG)) {
+            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
+                         "%s does not look at the axis: %.3g degrees off (tolerance %.3g)",
+                         names[v[wk[2]].src], wv[2], TURNTABLE_TOL_LOOK_DEG);
+            goto cleanup;
+        }
+        if (!(wv[3] <= TURNTABLE_TOL_ROLL_DEG)) {
+            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
+                         "%s is rolled %.3g degrees about its optical axis (tolerance %.3g)",
+                         names[v[wk[3]].src], wv[3], TURNTABLE_TOL_ROLL_DEG);
+            goto cleanup;
+        }
+        t->worst_radial = wv[0];
+        t->worst_height = wv[1];
+        t->worst_look_deg = wv[2];
+        t->worst_roll_deg = wv[3];
     }
 
     /* 4. phases (circular mean of the azimuths modulo the step), ldir's +Z from circle 0's */

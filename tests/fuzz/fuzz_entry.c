@@ -10,8 +10,10 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "capture/colmap.h"
 #include "capture/dataset.h"
 #include "capture/rangemap.h"
+#include "capture/transforms.h"
 #include "core/alloc.h"
 #include "core/err.h"
 #include "core/fsutil.h"
@@ -556,10 +558,98 @@ int fuzz_store(const uint8_t *data, size_t len)
     return 0;
 }
 
+/* An accepted import set keeps import.h's promises: named views, sizes and intrinsics in range,
+ * rigid poses, paths. */
+static void fuzz_check_import_set(const import_set *s)
+{
+    LDIR_ASSERT(s->n >= 1 && s->n <= DATASET_MAX_VIEWS && s->v);
+    for (int i = 0; i < s->n; i++) {
+        const import_view *v = &s->v[i];
+        LDIR_ASSERT(v->name[0] && v->color[0] && v->depth[0]);
+        LDIR_ASSERT(v->cam.w >= 1 && v->cam.w <= CAM_MAX_RES && v->cam.h >= 1 && v->cam.h <= CAM_MAX_RES);
+        LDIR_ASSERT(isfinite(v->cam.fx) && v->cam.fx > 0 && isfinite(v->cam.fy) && v->cam.fy > 0);
+        LDIR_ASSERT(isfinite(v->cam.cx) && isfinite(v->cam.cy));
+        const m4 *m = &v->cam.w2c;
+        for (int a = 0; a < 3; a++) {
+            LDIR_ASSERT(isfinite(m->m[a][3]));
+            for (int b = 0; b < 3; b++) {
+                double d = 0;
+                for (int k = 0; k < 3; k++) d += m->m[a][k] * m->m[b][k];
+                LDIR_ASSERT(fabs(d - (a == b)) < 1e-9);
+            }
+        }
+        const m4 id = m4_mul(v->cam.w2c, v->cam.c2w);
+        for (int a = 0; a < 3; a++) LDIR_ASSERT(fabs(id.m[a][a] - 1) < 1e-9);
+    }
+}
+
+/* transforms.h: w and h of a frame without them (the colour image's, here always 8x4). */
+static int fuzz_probe_8x4(const import_set *s, const import_view *v, int *w, int *h, ldir_err *e)
+{
+    (void)s;
+    (void)v;
+    (void)e;
+    *w = FUZZ_EXR_W;
+    *h = FUZZ_EXR_H;
+    return 0;
+}
+
+int fuzz_transforms(const uint8_t *data, size_t len)
+{
+    char *text = fuzz_copy(data, len);
+    import_set s;
+    ldir_err e = {0};
+    int rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, &s, &e);
+    free(text);
+    if (rc) {
+        fuzz_check_refusal(rc, &e, "fuzz/transforms.json");
+        LDIR_ASSERT(s.v == NULL && s.n == 0);
+        return rc;
+    }
+    fuzz_check_import_set(&s);
+    for (int i = 0; i < s.n; i++)
+        LDIR_ASSERT(strncmp(s.v[i].color, "fuzz/", 5) == 0 || s.v[i].color[0] == '/');
+    import_set_free(&s);
+    return 0;
+}
+
+/* The input is cameras.txt, a line "=", then images.txt; without that line, the images.txt of
+ * one camera "1 PINHOLE 8 4 4 4 4 2". */
+int fuzz_colmap(const uint8_t *data, size_t len)
+{
+    static const char one_cam[] = "1 PINHOLE 8 4 4 4 4 2\n";
+    const char *cams = one_cam, *imgs = (const char *)data;
+    size_t ncams = sizeof one_cam - 1, nimgs = len;
+    for (size_t k = 0; k + 3 <= len; k++)
+        if ((k == 0 || data[k - 1] == '\n') && data[k] == '=' && data[k + 1] == '\n') {
+            cams = (const char *)data;
+            ncams = k;
+            imgs = (const char *)data + k + 2;
+            nimgs = len - k - 2;
+            break;
+        }
+    char *ct = fuzz_copy((const uint8_t *)cams, ncams), *it = fuzz_copy((const uint8_t *)imgs, nimgs);
+    import_set s;
+    ldir_err e = {0};
+    int rc = colmap_parse(ct, ncams, "fuzz/m/cameras.txt", it, nimgs, "fuzz/m/images.txt", "fuzz", &s, &e);
+    free(ct);
+    free(it);
+    if (rc) {
+        const int cam_side = strncmp(e.msg, "fuzz/m/cameras.txt", 18) == 0;
+        fuzz_check_refusal(rc, &e, cam_side ? "fuzz/m/cameras.txt" : "fuzz/m/images.txt");
+        LDIR_ASSERT(s.v == NULL && s.n == 0);
+        return rc;
+    }
+    fuzz_check_import_set(&s);
+    import_set_free(&s);
+    return 0;
+}
+
 static const fuzz_reader fuzz_table[] = {
     {"scene", fuzz_scene},       {"path", fuzz_path},         {"params", fuzz_params},
     {"lookup", fuzz_lookup},     {"views", fuzz_views},       {"rangemap", fuzz_rangemap},
     {"ppm", fuzz_ppm},           {"exr", fuzz_exr},           {"store", fuzz_store},
+    {"transforms", fuzz_transforms}, {"colmap", fuzz_colmap},
 };
 
 const fuzz_reader *fuzz_readers(int *n)
