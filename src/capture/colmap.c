@@ -3,6 +3,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/alloc.h"
@@ -248,4 +249,101 @@ int colmap_read(const char *dir, import_set *s, ldir_err *e)
         }
     }
     return 0;
+}
+
+void colmap_quat_of(const m4 *m, double q[4])
+{
+    const double(*R)[4] = m->m, tr = R[0][0] + R[1][1] + R[2][2];
+    if (tr > 0) {
+        const double s = 2 * sqrt(tr + 1);
+        q[0] = s / 4;
+        q[1] = (R[2][1] - R[1][2]) / s;
+        q[2] = (R[0][2] - R[2][0]) / s;
+        q[3] = (R[1][0] - R[0][1]) / s;
+        return;
+    }
+    int i = R[1][1] > R[0][0] ? 1 : 0;
+    if (R[2][2] > R[i][i]) i = 2;
+    const int j = (i + 1) % 3, k = (i + 2) % 3;
+    const double s = 2 * sqrt(1 + R[i][i] - R[j][j] - R[k][k]);
+    q[1 + i] = s / 4;
+    q[0] = (R[k][j] - R[j][k]) / s;
+    q[1 + j] = (R[j][i] + R[i][j]) / s;
+    q[1 + k] = (R[k][i] + R[i][k]) / s;
+    if (q[0] < 0)
+        for (int a = 0; a < 4; a++) q[a] = -q[a];
+}
+
+static int colmap_same_intrinsics(const cam *a, const cam *b)
+{
+    return a->w == b->w && a->h == b->h && a->fx == b->fx && a->fy == b->fy && a->cx == b->cx &&
+           a->cy == b->cy;
+}
+
+/* Close the memory stream f and write its text to dir/name atomically. */
+static int colmap_put(FILE *f, char **buf, size_t *len, const char *dir, const char *name, ldir_err *e)
+{
+    char path[DATASET_PATH_MAX];
+    int rc = fclose(f) ? err_set(e, LDIR_ENOMEM, dir, 0, "out of memory") : 0;
+    if (!rc && !(rc = fs_join(path, sizeof path, dir, name, e))) rc = fs_write_atomic(path, *buf, *len, e);
+    free(*buf);
+    *buf = NULL;
+    return rc;
+}
+
+int colmap_write_cams(const char *dir, const cam *cams, long n, ldir_err *e)
+{
+    if (fs_mkdirs(dir, e)) return e->code;
+    long *id = ldir_calloc((size_t)n, sizeof *id), ncam = 0; /* frame k -> its camera id */
+    long *first = ldir_calloc((size_t)n, sizeof *first);     /* camera c + 1 -> its first frame */
+    if (!id || !first) {
+        ldir_free(id);
+        ldir_free(first);
+        return err_set(e, LDIR_ENOMEM, dir, 0, "out of memory for %ld cameras", n);
+    }
+    for (long k = 0; k < n; k++) {
+        long c = 0;
+        while (c < ncam && !colmap_same_intrinsics(&cams[first[c]], &cams[k])) c++;
+        if (c == ncam) first[ncam++] = k;
+        id[k] = c + 1;
+    }
+    char *buf = NULL;
+    size_t len = 0;
+    int rc = 0;
+    FILE *f = open_memstream(&buf, &len);
+    if (!f) rc = err_set(e, LDIR_ENOMEM, dir, 0, "out of memory");
+    if (!rc) {
+        fprintf(f, "# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n"
+                   "# Number of cameras: %ld\n", ncam);
+        for (long c = 0; c < ncam; c++) {
+            const cam *q = &cams[first[c]];
+            fprintf(f, "%ld PINHOLE %d %d %.17g %.17g %.17g %.17g\n", c + 1, q->w, q->h, q->fx, q->fy,
+                    q->cx, q->cy);
+        }
+        rc = colmap_put(f, &buf, &len, dir, "cameras.txt", e);
+    }
+    if (!rc && !(f = open_memstream(&buf, &len))) rc = err_set(e, LDIR_ENOMEM, dir, 0, "out of memory");
+    if (!rc) {
+        fprintf(f, "# Image list with two lines of data per image:\n"
+                   "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+                   "# Number of images: %ld, mean observations per image: 0\n", n);
+        for (long k = 0; k < n; k++) {
+            double q[4];
+            const m4 *m = &cams[k].w2c;
+            colmap_quat_of(m, q);
+            fprintf(f, "%ld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %ld frame_%04ld.png\n\n", k + 1,
+                    q[0], q[1], q[2], q[3], m->m[0][3], m->m[1][3], m->m[2][3], id[k], k);
+        }
+        rc = colmap_put(f, &buf, &len, dir, "images.txt", e);
+    }
+    if (!rc && !(f = open_memstream(&buf, &len))) rc = err_set(e, LDIR_ENOMEM, dir, 0, "out of memory");
+    if (!rc) {
+        fprintf(f, "# 3D point list with one line of data per point:\n"
+                   "#   POINT3D_ID, X, Y, Z, R, G, B, ERROR, TRACK[] as (IMAGE_ID, POINT2D_IDX)\n"
+                   "# Number of points: 0, mean track length: 0\n");
+        rc = colmap_put(f, &buf, &len, dir, "points3D.txt", e);
+    }
+    ldir_free(id);
+    ldir_free(first);
+    return rc;
 }

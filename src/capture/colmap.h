@@ -36,4 +36,11 @@ int colmap_parse(const char *cam_text, size_t cam_len, const char *cameras, cons
 /* Find the model under dir, read it and pick each image's depth map (see above). */
 int colmap_read(const char *dir, import_set *s, ldir_err *e);
 
+/* Write n cameras (ldir camera axes = OpenCV's, any world) as a COLMAP text model in dir:
+ * cameras.txt (one PINHOLE camera per distinct intrinsics), images.txt (image k + 1 named
+ * frame_NNNN.png, an empty points line), points3D.txt (empty). Atomic per file. */
+int colmap_write_cams(const char *dir, const cam *cams, long n, ldir_err *e);
+/* The unit quaternion (w, x, y, z), w >= 0, of the rotation block of m (Shepperd's method). */
+void colmap_quat_of(const m4 *m, double q[4]);
+
 #endif

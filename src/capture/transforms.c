@@ -5,6 +5,7 @@
 #include <cjson/cJSON.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "core/alloc.h"
@@ -212,7 +213,7 @@ static void *tf_malloc(size_t n)
 }
 
 int transforms_parse(const char *text, size_t len, const char *what, const char *dir,
-                     transforms_probe_fn probe, import_set *s, ldir_err *e)
+                     transforms_probe_fn probe, int flags, import_set *s, ldir_err *e)
 {
     memset(s, 0, sizeof *s);
     snprintf(s->what, sizeof s->what, "%s", what);
@@ -256,9 +257,12 @@ int transforms_parse(const char *text, size_t len, const char *what, const char 
         }
         const tf_scope sc = {fr, root};
         v->depth_kind = IMPORT_DEPTH_EXR;
-        if ((rc = tf_path(fr, "file_path", s, v, dir, v->color, v->color_field, e)) ||
-            (rc = tf_path(fr, "depth_file_path", s, v, dir, v->depth, v->depth_field, e)) ||
-            (rc = tf_intrinsics(&sc, s, v, probe, e)) || (rc = tf_pose(fr, s, v, e)))
+        if (!(flags & TRANSFORMS_CAMERAS) &&
+            ((rc = tf_path(fr, "file_path", s, v, dir, v->color, v->color_field, e)) ||
+             (rc = tf_path(fr, "depth_file_path", s, v, dir, v->depth, v->depth_field, e))))
+            goto cleanup;
+        if ((rc = tf_intrinsics(&sc, s, v, flags & TRANSFORMS_CAMERAS ? NULL : probe, e)) ||
+            (rc = tf_pose(fr, s, v, e)))
             goto cleanup;
         i++;
     }
@@ -290,7 +294,42 @@ int transforms_read(const char *path, import_set *s, ldir_err *e)
     const char *slash = strrchr(path, '/');
     if (!slash) snprintf(dir, sizeof dir, ".");
     else snprintf(dir, sizeof dir, "%.*s", (int)(slash == path ? 1 : slash - path), path);
-    int rc = transforms_parse(L.buf, L.len, path, dir, tf_probe_image, s, e);
+    int rc = transforms_parse(L.buf, L.len, path, dir, tf_probe_image, 0, s, e);
     lex_close(&L);
+    return rc;
+}
+
+int transforms_write_cams(const char *dir, const cam *cams, long n, ldir_err *e)
+{
+    char path[DATASET_PATH_MAX];
+    if (fs_mkdirs(dir, e) || fs_join(path, sizeof path, dir, "transforms.json", e)) return e->code;
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    if (!f) return err_set(e, LDIR_ENOMEM, path, 0, "out of memory");
+    const cam *c0 = &cams[0];
+    fprintf(f, "{\n  \"camera_angle_x\": %.17g,\n  \"fl_x\": %.17g, \"fl_y\": %.17g, \"cx\": %.17g, "
+               "\"cy\": %.17g, \"w\": %d, \"h\": %d,\n  \"frames\": [\n",
+            2 * atan(0.5 * c0->w / c0->fx), c0->fx, c0->fy, c0->cx, c0->cy, c0->w, c0->h);
+    for (long k = 0; k < n; k++) {
+        const cam *c = &cams[k];
+        m4 g = c->c2w;
+        for (int r = 0; r < 3; r++) /* ldir camera axes (y down, z forward) -> OpenGL's */
+            for (int q = 1; q < 3; q++) g.m[r][q] = -g.m[r][q];
+        fprintf(f, "    {\"file_path\": \"frame_%04ld\", \"fl_x\": %.17g, \"fl_y\": %.17g, \"cx\": %.17g, "
+                   "\"cy\": %.17g, \"w\": %d, \"h\": %d,\n     \"transform_matrix\": [",
+                k, c->fx, c->fy, c->cx, c->cy, c->w, c->h);
+        for (int r = 0; r < 4; r++)
+            fprintf(f, "[%.17g, %.17g, %.17g, %.17g]%s", g.m[r][0], g.m[r][1], g.m[r][2], g.m[r][3],
+                    r < 3 ? ", " : "");
+        fprintf(f, "]}%s\n", k + 1 < n ? "," : "");
+    }
+    fprintf(f, "  ]\n}\n");
+    if (fclose(f)) {
+        free(buf);
+        return err_set(e, LDIR_ENOMEM, path, 0, "out of memory");
+    }
+    int rc = fs_write_atomic(path, buf, len, e);
+    free(buf);
     return rc;
 }

@@ -36,9 +36,16 @@ typedef int (*transforms_probe_fn)(const import_set *s, const import_view *v, in
                                    ldir_err *e);
 
 /* Parse len bytes (need not end in NUL) as the transforms.json named what, paths relative to dir.
- * probe (NULL: w and h are required) supplies a missing resolution. On failure *s is empty. */
+ * probe (NULL: w and h are required) supplies a missing resolution. flags TRANSFORMS_CAMERAS:
+ * a camera path, file_path and depth_file_path are not needed (and not read). On failure *s is
+ * empty. */
+#define TRANSFORMS_CAMERAS 1
 int transforms_parse(const char *text, size_t len, const char *what, const char *dir,
-                     transforms_probe_fn probe, import_set *s, ldir_err *e);
+                     transforms_probe_fn probe, int flags, import_set *s, ldir_err *e);
+/* Write n cameras (ldir camera axes, any world) as DIR/transforms.json: fl_x, fl_y, cx, cy, w, h
+ * and camera_angle_x per frame, transform_matrix with OpenGL camera axes, file_path
+ * "frame_NNNN" (the frame a renderer of the path would write). Atomic. */
+int transforms_write_cams(const char *dir, const cam *cams, long n, ldir_err *e);
 /* Read the file; the colour image's header is probed for a missing resolution. */
 int transforms_read(const char *path, import_set *s, ldir_err *e);
 

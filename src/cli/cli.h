@@ -17,6 +17,7 @@ int cmd_arc(int argc, char **argv);
 int cmd_prep(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
+int cmd_path(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 
 /* Print "ldir: MSG" for an error and return EXIT_FAIL (or EXIT_USAGE for LDIR_EUSAGE). */

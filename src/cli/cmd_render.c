@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "capture/dataset.h"
+#include "capture/srcpath.h"
 #include "cli/cli.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
@@ -44,7 +45,10 @@ static void render_usage(FILE *f)
             "usage: ldir render DATASET PATH (-o PATTERN | --discard) [options]\n"
             "Render every frame of the camera PATH from the captured DATASET with an LDI\n"
             "(docs/render-cli.md). PATTERN's last run of '#' becomes the frame number\n"
-            "(out/f.####.exr); .exr gets R G B A Z, .png gets R G B with holes in magenta.\n\n"
+            "(out/f.####.exr); .exr gets R G B A Z, .png gets R G B with holes in magenta.\n"
+            "PATH is a .path file, or cameras from another tool in the source's coordinates\n"
+            "(docs/import.md): a transforms.json, a COLMAP images.txt (cameras.txt beside it)\n"
+            "or an MPEG pose trace .csv (X,Y,Z,Yaw,Pitch,Roll; the dataset's intrinsics).\n\n"
             "  -o, --output PATTERN  output file pattern (.exr or .png)\n"
             "      --discard         render without writing (benchmarks); no -o\n"
             "      --mode MODE       adaptive (default: needs ldir prep), sparse, dense, splat, mesh\n"
@@ -446,7 +450,9 @@ int cmd_render(int argc, char **argv)
     FILE *sf = NULL;
     int rc = EXIT_FAIL, w = 0, h = 0;
     if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
-    if (path_load(pathfile, &path, &e)) goto fail;
+    if (srcpath_kind(pathfile) == SRCPATH_LDIR ? path_load(pathfile, &path, &e)
+                                               : srcpath_load(pathfile, &ds, &path, &e))
+        goto fail;
     if (have_frames && fb >= path.nframes) {
         fprintf(stderr, "ldir render: %s: --frames %ld-%ld outside the path's frames 0-%ld\n", pathfile,
                 fa, fb, path.nframes - 1);

@@ -16,11 +16,12 @@ typedef struct command {
 
 static const command commands[] = {
     {"capture", cmd_capture, "scan a scene with the virtual range scanner into a dataset", 0},
-    {"import", cmd_import, "build a dataset from the thesis's PPM + range-map files and poses", 0},
+    {"import", cmd_import, "build a dataset from range maps, transforms.json or a COLMAP model", 0},
     {"truth", cmd_truth, "render the scene itself along a camera path (ground truth)", 0},
     {"arc", cmd_arc, "sampling arcs of one edge (thesis 3.3.3, appendix A)", 0},
     {"prep", cmd_prep, "adaptive sampling: patches, arcs, samples, lookup table", 0},
     {"render", cmd_render, "render a camera path from a dataset with LDIs", 1},
+    {"path", cmd_path, "write a camera path as transforms.json or a COLMAP model", 0},
     {"eval", cmd_eval, "compare rendered frames with the ground truth", 0},
     {"bench", cmd_bench, "capture, prep, render every mode, evaluate, write a report", 1},
 };

@@ -308,10 +308,29 @@ static int path_directive(path_parser *P, ldir_err *e)
     return lex_err(L, e, LDIR_ESYNTAX, "unknown directive '%s'", L->tok[0]);
 }
 
+int path_from_cams(const char *name, const cam *cams, long n, campath *p, ldir_err *e)
+{
+    memset(p, 0, sizeof *p);
+    snprintf(p->path, sizeof p->path, "%s", name);
+    if (n < 1 || n > PATH_MAX_FRAMES)
+        return err_set(e, LDIR_ERANGE, name, 0, "%ld cameras is not in 1..%ld", n, PATH_MAX_FRAMES);
+    p->cams = ldir_calloc((size_t)n, sizeof *p->cams);
+    if (!p->cams) return err_set(e, LDIR_ENOMEM, name, 0, "out of memory for %ld cameras", n);
+    memcpy(p->cams, cams, (size_t)n * sizeof *cams);
+    p->nframes = n;
+    p->nsegments = 1;
+    p->w = cams[0].w;
+    p->h = cams[0].h;
+    p->fov = cam_fov_h_deg(&cams[0]);
+    return 0;
+}
+
 void path_free(campath *p)
 {
     if (!p) return;
     ldir_free(p->frames);
+    ldir_free(p->cams);
+    p->cams = NULL;
     p->frames = NULL;
     p->nframes = 0;
     p->nsegments = 0;
@@ -368,6 +387,7 @@ int path_camera(const campath *p, long k, int w, int h, cam *c, ldir_err *e)
         return err_set(e, LDIR_ERANGE, p->path, 0, "frame %ld is not in 0..%ld", k, p->nframes - 1);
     if (w < 0 || h < 0)
         return err_set(e, LDIR_ERANGE, p->path, 0, "resolution %dx%d is negative", w, h);
+    const int own = w == 0 && h == 0 && p->cams; /* a given camera keeps its resolution */
     if (w > 0 && h == 0) {
         double hh = floor((double)w * p->h / p->w + 0.5);
         h = hh < 1 ? 1 : hh > CAM_MAX_RES ? CAM_MAX_RES + 1 : (int)hh;
@@ -377,6 +397,24 @@ int path_camera(const campath *p, long k, int w, int h, cam *c, ldir_err *e)
     } else if (w == 0 && h == 0) {
         w = p->w;
         h = p->h;
+    }
+    if (p->cams) { /* a given camera, its intrinsics scaled to w x h */
+        const cam *g = &p->cams[k];
+        if (own) {
+            *c = *g;
+            return 0;
+        }
+        if (w > CAM_MAX_RES || h > CAM_MAX_RES)
+            return err_set(e, LDIR_ERANGE, p->path, 0, "resolution %dx%d is above %d", w, h, CAM_MAX_RES);
+        const double sx = (double)w / g->w, sy = (double)h / g->h;
+        *c = *g;
+        c->w = w;
+        c->h = h;
+        c->fx *= sx;
+        c->cx *= sx;
+        c->fy *= sy;
+        c->cy *= sy;
+        return 0;
     }
     const path_frame *f = &p->frames[k];
     ldir_err ce = {0};

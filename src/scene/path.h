@@ -31,6 +31,7 @@ typedef struct campath {
     int nsegments;
     long nframes;
     path_frame *frames; /* expanded at load: cheap (a few doubles per frame) */
+    cam *cams;          /* path_from_cams: frame k is cams[k] as given (frames is NULL) */
 } campath;
 
 int path_load(const char *file, campath *p, ldir_err *e);
@@ -39,5 +40,9 @@ int path_parse(const char *file, const char *text, size_t len, campath *p, ldir_
  * if only w (or only h) is > 0 the other follows the path's aspect ratio (rounded, >= 1). */
 int path_camera(const campath *p, long k, int w, int h, cam *c, ldir_err *e);
 void path_free(campath *p);
+/* A path of n given cameras (copied; any pose, intrinsics and resolution: cameras from other
+ * tools, capture/srcpath.h). w, h and fov are camera 0's; path_camera scales a camera's
+ * intrinsics to an override resolution. name names the path in messages. */
+int path_from_cams(const char *name, const cam *cams, long n, campath *p, ldir_err *e);
 
 #endif

@@ -12,6 +12,18 @@ fail() { echo "import.sh: $*" >&2; exit 1; }
 SCENE="$ROOT/scenes/test_sphere.scene"
 
 "$LDIR" --quiet capture "$SCENE" -o "$T/ds" || fail "capture failed"
+# same A B: frames B.#.exr show what A.#.exr show (PSNR >= 50 dB over the covered pixels, holes
+# at most 0.1 % of the frame)
+same() {
+  "$LDIR" --quiet eval "$T/r/$2.#.exr" "$T/r/$1.#.exr" --json "$T/r/$2.json" > /dev/null || fail "eval $2"
+  awk -F, -v m="$2" '/^\{"frame":/ { n++; p = ""; id = ""; h = ""
+      for (i = 1; i <= NF; i++) { split($i, kv, ":"); k = kv[1]; v = kv[2]
+        if (k == "\"psnr_covered\"") p = v; if (k == "\"identical_covered\"") id = v; if (k == "\"holes\"") h = v }
+      if (id != "true" && (p == "null" || p + 0 < 50)) bad = bad " frame " n - 1 ": psnr " p
+      if (h == "" || h + 0 > 0.001) bad = bad " frame " n - 1 ": holes " h }
+    END { if (n != 4) bad = bad " " n " frames"; if (bad != "") { print m ":" bad; exit 1 } }' "$T/r/$2.json" \
+    || fail "$2 differs from $1"
+}
 
 # --- the capture as a transforms.json ---------------------------------------------------------
 # p_src = S p_ldir, S = translate(0.4, 0.1, 0) * rotate_x(90 degrees): (x, y, z) -> (x + 0.4, 0.1 - z, y)
@@ -52,15 +64,34 @@ awk 'NR == FNR { if ($1 == "view") { for (k = 2; k <= 27; k++) a[$2, k] = $k }; 
   END { exit n != 16 }' "$T/ds/views.txt" "$T/imp/views.txt" || fail "imported cameras differ"
 
 # renders of the path from both datasets: the same pictures
-for m in dense; do
-  "$LDIR" --quiet render "$T/ds" "$ROOT/paths/tiny.path" --mode $m -o "$T/r/$m.a.#.exr" || fail "render $m (capture)"
-  "$LDIR" --quiet render "$T/imp" "$ROOT/paths/tiny.path" --mode $m -o "$T/r/$m.b.#.exr" || fail "render $m (import)"
-  "$LDIR" --quiet eval "$T/r/$m.b.#.exr" "$T/r/$m.a.#.exr" --json "$T/r/$m.json" > /dev/null || fail "eval $m"
-  # PSNR over the covered pixels >= 50 dB (or identical), holes within 0.1 % of the frame
-  awk -v m=$m '/"psnr_covered"/ { gsub(/[^0-9.]/, "", $2); if ($2 != "" && $2 + 0 < 50) bad = "psnr " $2 }
-    /"holes"/ { gsub(/[^0-9.e-]/, "", $2); if ($2 + 0 > 0.001) bad = "holes " $2 }
-    END { if (bad != "") { print m ": " bad; exit 1 } }' "$T/r/$m.json" || fail "import renders differ ($m)"
+"$LDIR" --quiet render "$T/ds" "$ROOT/paths/tiny.path" --mode dense -o "$T/r/dense.a.#.exr" || fail "render (capture)"
+"$LDIR" --quiet render "$T/imp" "$ROOT/paths/tiny.path" --mode dense -o "$T/r/dense.b.#.exr" || fail "render (import)"
+
+same dense.a dense.b
+
+# --- camera paths in the same formats: the same frames as the .path itself ------------------
+"$LDIR" --quiet path "$ROOT/paths/tiny.path" --to transforms -o "$T/pt" || fail "path --to transforms"
+"$LDIR" --quiet render "$T/ds" "$T/pt/transforms.json" --mode dense -o "$T/r/tfpath.#.exr" || fail "render transforms.json"
+same dense.a tfpath
+# in the imported source's world (--dataset), as COLMAP reads and writes it
+"$LDIR" --quiet path "$ROOT/paths/tiny.path" --to colmap --dataset "$T/imp" -o "$T/pc" || fail "path --to colmap"
+mkdir -p "$T/pcb" "$T/pct"
+colmap model_converter --input_path "$T/pc" --output_path "$T/pcb" --output_type BIN > "$T/colmap.log" 2>&1 \
+  && colmap model_converter --input_path "$T/pcb" --output_path "$T/pct" --output_type TXT >> "$T/colmap.log" 2>&1 \
+  || fail "colmap model_converter: $(cat "$T/colmap.log")"
+for f in cameras.txt images.txt; do
+  awk 'NR == FNR { if ($0 !~ /^#/ && NF) a[++n] = $0; next }
+    $0 !~ /^#/ && NF { m++; split(a[m], x, " "); if (NF != split(a[m], x, " ")) exit 1
+      for (k = 1; k <= NF; k++) { if ($k == x[k]) continue; d = $k - x[k]; if (d > 1e-12 || d < -1e-12) exit 1 } }
+    END { exit m != n || n == 0 }' "$T/pc/$f" "$T/pct/$f" || fail "COLMAP's $f differs from ldir's"
 done
+"$LDIR" --quiet render "$T/imp" "$T/pct/images.txt" --mode dense -o "$T/r/cmpath.#.exr" || fail "render images.txt"
+same dense.b cmpath
+# an MPEG pose trace in the source's world (Z up): camera k at azimuth 90k looks along yaw 90 + 90k
+awk 'BEGIN { print "X,Y,Z,Yaw,Pitch,Roll"; for (k = 0; k < 4; k++) { a = k * atan2(1, 0)
+  printf("%.17g,%.17g,0.5,%d,0,0\n", 3 * sin(a) + 0.4, 0.1 - 3 * cos(a), 90 + 90 * k) } }' > "$T/poses.csv"
+"$LDIR" --quiet render "$T/imp" "$T/poses.csv" --mode dense -o "$T/r/csvpath.#.exr" || fail "render poses.csv"
+same dense.b csvpath
 
 # --- the same capture as a COLMAP model with depth EXRs ---------------------------------------
 mkdir -p "$T/cm/sparse" "$T/cm/images" "$T/cm/depth"

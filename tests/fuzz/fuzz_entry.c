@@ -599,7 +599,7 @@ int fuzz_transforms(const uint8_t *data, size_t len)
     char *text = fuzz_copy(data, len);
     import_set s;
     ldir_err e = {0};
-    int rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, &s, &e);
+    int rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, 0, &s, &e);
     free(text);
     if (rc) {
         fuzz_check_refusal(rc, &e, "fuzz/transforms.json");

@@ -216,7 +216,7 @@ static void test_fit_refusals(void **st)
 static int parse(const char *json, import_set *s, ldir_err *e)
 {
     memset(e, 0, sizeof *e);
-    return transforms_parse(json, strlen(json), "in/transforms.json", "in", NULL, s, e);
+    return transforms_parse(json, strlen(json), "in/transforms.json", "in", NULL, 0, s, e);
 }
 
 #define FRAME0 "{\"file_path\": \"a\", \"depth_file_path\": \"d/a.exr\", \"transform_matrix\": "
@@ -484,30 +484,6 @@ static void write_colmap_depth(const char *path, const dataset_pixels *px)
     assert_int_equal(fclose(f), 0);
 }
 
-/* Rotation matrix -> unit quaternion (w, x, y, z), w >= 0 (Shepperd's method). */
-static void quat_of(const m4 *m, double q[4])
-{
-    const double (*R)[4] = m->m, tr = R[0][0] + R[1][1] + R[2][2];
-    if (tr > 0) {
-        const double s = 2 * sqrt(tr + 1);
-        q[0] = s / 4;
-        q[1] = (R[2][1] - R[1][2]) / s;
-        q[2] = (R[0][2] - R[2][0]) / s;
-        q[3] = (R[1][0] - R[0][1]) / s;
-        return;
-    }
-    int i = R[1][1] > R[0][0] ? 1 : 0;
-    if (R[2][2] > R[i][i]) i = 2;
-    const int j = (i + 1) % 3, k = (i + 2) % 3;
-    const double s = 2 * sqrt(1 + R[i][i] - R[j][j] - R[k][k]);
-    q[1 + i] = s / 4;
-    q[0] = (R[k][j] - R[j][k]) / s;
-    q[1 + j] = (R[j][i] + R[i][j]) / s;
-    q[1 + k] = (R[k][i] + R[i][k]) / s;
-    if (q[0] < 0)
-        for (int a = 0; a < 4; a++) q[a] = -q[a];
-}
-
 static void test_colmap_round_trip(void **st)
 {
     (void)st;
@@ -537,7 +513,7 @@ static void test_colmap_round_trip(void **st)
     for (int i = 0; i < orig.nviews; i++) {
         const m4 w2c = m4_mul(orig.views[i].cam.w2c, Si);
         double q[4];
-        quat_of(&w2c, q);
+        colmap_quat_of(&w2c, q);
         fprintf(f, "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %d img%02d.%s\n", i + 1, q[0], q[1],
                 q[2], q[3], w2c.m[0][3], w2c.m[1][3], w2c.m[2][3], 1 + i % 2, i, i % 2 ? "exr" : "png");
         fprintf(f, i % 3 ? "1.5 2.5 -1 3 4 7\n" : "\n"); /* points, or none */
