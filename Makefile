@@ -39,7 +39,7 @@ BIN     := $(BUILD)/ldir
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
-.PHONY: all deps test unit demo clean golden fuzz behaviour
+.PHONY: all deps test unit demo clean golden fuzz behaviour blender-fixture
 all: $(BIN)
 
 deps:
@@ -99,6 +99,12 @@ behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)
 	@LDIR=$(CURDIR)/$(BIN) LDIR_ASAN=$(CURDIR)/build/asan/ldir ROOT=$(CURDIR) sh tests/cli/golden.sh
+
+# Remake tests/fixtures/blender with Blender (Debian's blender 3.4, not a dependency of make test;
+# apt-get install blender first). Say why in the commit: tests/cli/blender.sh's floors follow it.
+blender-fixture:
+	rm -rf tests/fixtures/blender
+	blender -b --factory-startup --python scripts/blender_turntable.py -- tests/fixtures/blender
 
 clean:
 	rm -rf build build-fuzz
