@@ -228,8 +228,14 @@ int transforms_parse(const char *text, size_t len, const char *what, const char 
         if (!end || end < text || end > text + len) end = text + len;
         int line, col;
         tf_line_col(text, end, &line, &col);
-        return err_set(e, LDIR_ESYNTAX, NULL, 0, "%s:%d:%d: JSON does not parse here", what, line,
-                       col);
+        /* Python's json module writes NaN and Infinity, which JSON does not have */
+        const size_t left = (size_t)(text + len - end);
+        const char *p = end + (left && *end == '-');
+        const int nonfinite = (size_t)(text + len - p) >= 3 &&
+                              (!strncmp(p, "NaN", 3) || !strncmp(p, "Inf", 3) || !strncmp(p, "nan", 3) ||
+                               !strncmp(p, "inf", 3));
+        return err_set(e, LDIR_ESYNTAX, NULL, 0, "%s:%d:%d: JSON does not parse here%s", what, line,
+                       col, nonfinite ? " (a NaN or infinite number: not a finite value)" : "");
     }
     const cJSON *frames = cJSON_GetObjectItemCaseSensitive(root, "frames"), *fr;
     int n = 0;

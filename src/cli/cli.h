@@ -24,6 +24,8 @@ int cmd_bench(int argc, char **argv);
 int cli_fail(const ldir_err *e);
 /* Print "ldir CMD: MSG" and a hint, return EXIT_USAGE. */
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* "WxH" with both in 1..CAM_MAX_RES (plain decimals): 0 and *w, *h, or -1. */
+int cli_parse_res(const char *s, int *w, int *h);
 /* 1 if argv has -h or --help (checked before any parsing). */
 int cli_wants_help(int argc, char **argv);
 

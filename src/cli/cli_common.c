@@ -4,6 +4,8 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/camera.h"
+#include "core/lex.h"
 
 int cli_fail(const ldir_err *e)
 {
@@ -28,5 +30,22 @@ int cli_wants_help(int argc, char **argv)
         if (strcmp(argv[i], "--") == 0) return 0;
         if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) return 1;
     }
+    return 0;
+}
+
+int cli_parse_res(const char *s, int *w, int *h)
+{
+    char buf[64];
+    long lw, lh;
+    if (strlen(s) >= sizeof buf) return -1;
+    strcpy(buf, s);
+    char *x = strchr(buf, 'x');
+    if (!x) return -1;
+    *x = 0;
+    if (parse_long(buf, &lw) || parse_long(x + 1, &lh) || lw < 1 || lh < 1 || lw > CAM_MAX_RES ||
+        lh > CAM_MAX_RES)
+        return -1;
+    *w = (int)lw;
+    *h = (int)lh;
     return 0;
 }

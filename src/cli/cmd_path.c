@@ -58,15 +58,10 @@ int cmd_path(int argc, char **argv)
             else return cli_usage_error("path", "--to must be transforms or colmap, got '%s'", optarg);
             break;
         case OPT_DATASET: dsdir = optarg; break;
-        case OPT_RES: {
-            char *end;
-            long a = strtol(optarg, &end, 10), b = *end == 'x' ? strtol(end + 1, &end, 10) : 0;
-            if (*end || a < 1 || b < 1 || a > CAM_MAX_RES || b > CAM_MAX_RES)
-                return cli_usage_error("path", "--res needs WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
-            w = (int)a;
-            h = (int)b;
+        case OPT_RES:
+            if (cli_parse_res(optarg, &w, &h))
+                return cli_usage_error("path", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
             break;
-        }
         case ':': return cli_usage_error("path", "%s needs a value", argv[optind - 1]);
         default: return cli_usage_error("path", "unknown option '%s'", argv[optind - 1]);
         }

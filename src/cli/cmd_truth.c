@@ -48,23 +48,6 @@ static int truth_parse_frames(const char *s, long *a, long *b)
     return parse_long(dash + 1, b) || *b < *a ? -1 : 0;
 }
 
-static int truth_parse_res(const char *s, int *w, int *h)
-{
-    char buf[64];
-    long lw, lh;
-    if (strlen(s) >= sizeof buf) return -1;
-    strcpy(buf, s);
-    char *x = strchr(buf, 'x');
-    if (!x) return -1;
-    *x = 0;
-    if (parse_long(buf, &lw) || parse_long(x + 1, &lh) || lw < 1 || lh < 1 || lw > CAM_MAX_RES ||
-        lh > CAM_MAX_RES)
-        return -1;
-    *w = (int)lw;
-    *h = (int)lh;
-    return 0;
-}
-
 static int truth_ext_ok(const char *pattern)
 {
     size_t n = strlen(pattern);
@@ -100,7 +83,7 @@ int cmd_truth(int argc, char **argv)
             o.has_range = 1;
             break;
         case OPT_RES:
-            if (truth_parse_res(optarg, &o.w, &o.h))
+            if (cli_parse_res(optarg, &o.w, &o.h))
                 return cli_usage_error("truth", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
             break;
         case ':': return cli_usage_error("truth", "%s needs a value", argv[optind - 1]);

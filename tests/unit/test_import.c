@@ -262,6 +262,8 @@ static void test_transforms_refusals(void **st)
     } bad[] = {
         {"{\n  \"frames\": [\n    {\"file_path\" 1}]}", LDIR_ESYNTAX, "in/transforms.json:3:18: JSON does not parse"},
         {"[1, 2]", LDIR_EFORMAT, "expected a JSON object"},
+        {"{\"w\": 4, \"h\": 4, \"fl_x\": NaN}", LDIR_ESYNTAX, ":1:26: JSON does not parse here (a NaN"},
+        {"{\"fl_x\": -Infinity}", LDIR_ESYNTAX, ":1:10: JSON does not parse here (a NaN or infinite"},
         {"{\"w\": 4}", LDIR_EFORMAT, "frames: missing"},
         {"{\"frames\": []}", LDIR_EFORMAT, "frames: empty"},
         {"{\"w\": 4, \"h\": 4, \"fl_x\": 3, \"frames\": [{\"file_path\": \"a\", \"transform_matrix\": " IDENT "}]}",
@@ -595,6 +597,21 @@ static void test_import_file_errors(void **st)
     assert_non_null(strstr(e.msg, "says 40x36 (frames[2])"));
     assert_false(fs_exists(out));
     s.v[2].cam.w = 48;
+    char keep3[DATASET_PATH_MAX];
+    snprintf(keep3, sizeof keep3, "%s", s.v[3].depth);
+    { /* a depth map of another size than its image */
+        ldir_err we = {0};
+        img d;
+        const char *z[1] = {"Z"};
+        assert_int_equal(img_alloc(&d, 12, 9, 1, z, &we), 0);
+        snprintf(s.v[3].depth, sizeof s.v[3].depth, "%s/small.exr", src);
+        assert_int_equal(img_write(s.v[3].depth, &d, NULL, &we), 0);
+        img_free(&d);
+    }
+    expect_error(import_write(&s, out, &o, NULL, &e), &e, LDIR_EFORMAT, "small.exr: depth is 12x9");
+    assert_non_null(strstr(e.msg, "says 48x36 (frames[3])"));
+    assert_false(fs_exists(out));
+    snprintf(s.v[3].depth, sizeof s.v[3].depth, "%s", keep3);
     snprintf(s.v[4].color, sizeof s.v[4].color, "%s/none", src);
     expect_error(import_write(&s, out, &o, NULL, &e), &e, LDIR_EMISSING,
                  "frames[4].file_path: no such file");
