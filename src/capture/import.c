@@ -9,6 +9,7 @@
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "core/interrupt.h"
 #include "core/log.h"
 
 int import_set_alloc(import_set *s, int n, ldir_err *e)
@@ -313,6 +314,10 @@ int import_write(const import_set *s, const char *out_dataset, const import_opts
     progress pg;
     progress_begin(&pg, "import", s->n);
     for (int k = 0; k < s->n && !rc; k++) {
+        if (interrupt_pending()) {
+            rc = err_set(e, LDIR_EINTERRUPTED, out_dataset, 0, "import interrupted");
+            break;
+        }
         if (!(rc = fs_join(file, sizeof file, tmp, ds.views[k].file, e)))
             rc = import_view_write(s, &s->v[t.order[k]], &ds.views[k].cam, file, &o->exr, e);
         progress_step(&pg, 1);

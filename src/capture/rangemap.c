@@ -9,6 +9,7 @@
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "core/interrupt.h"
 #include "core/lex.h"
 #include "core/log.h"
 
@@ -471,6 +472,10 @@ int rangemap_import(const char *dir, const char *out_dataset, const rangemap_imp
     progress pg;
     progress_begin(&pg, "import", ds.nviews);
     for (int i = 0; i < ds.nviews && !rc; i++) {
+        if (interrupt_pending()) {
+            rc = err_set(e, LDIR_EINTERRUPTED, out_dataset, 0, "import interrupted");
+            break;
+        }
         dataset_view *v = &ds.views[i];
         char rel[32];
         snprintf(rel, sizeof rel, "dense/%04d.exr", i);

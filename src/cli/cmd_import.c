@@ -12,6 +12,7 @@
 #include "capture/transforms.h"
 #include "cli/cli.h"
 #include "core/fsutil.h"
+#include "core/interrupt.h"
 #include "core/log.h"
 #include "scene/scene.h"
 
@@ -124,6 +125,7 @@ int cmd_import(int argc, char **argv)
     if (optind != argc - 1)
         return cli_usage_error("import", optind >= argc ? "missing SRC" : "expected one SRC");
     if (!out) return cli_usage_error("import", "missing -o DATASET");
+    interrupt_install(); /* SIGINT/SIGTERM: stop between views, remove the temporary folder */
     ldir_err e = {0};
     double t0 = now_seconds();
     if (io.scene_file) {

@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include <math.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,6 +19,7 @@
 #include "capture/transforms.h"
 #include "capture/turntable.h"
 #include "core/fsutil.h"
+#include "core/interrupt.h"
 #include "render/frame.h"
 #include "synth_dataset.h"
 
@@ -597,6 +599,10 @@ static void test_import_file_errors(void **st)
     assert_non_null(strstr(e.msg, "says 40x36 (frames[2])"));
     assert_false(fs_exists(out));
     s.v[2].cam.w = 48;
+    interrupt_raise_for_test(SIGINT); /* SIGINT: stop between views, nothing left */
+    expect_error(import_write(&s, out, &o, NULL, &e), &e, LDIR_EINTERRUPTED, "import interrupted");
+    interrupt_reset();
+    assert_false(fs_exists(out));
     char keep3[DATASET_PATH_MAX];
     snprintf(keep3, sizeof keep3, "%s", s.v[3].depth);
     { /* a depth map of another size than its image */
