@@ -155,8 +155,9 @@ cleanup:
 }
 
 
-/* Read a COLMAP binary depth map ("W&H&C&" text header, then W*H*C little-endian floats, column
- * major per channel) of one channel into depth (w * h, row major). */
+/* Read a COLMAP binary depth map (its mvs::Mat: the text header "W&H&C&", then W*H*C
+ * little-endian floats, slice by slice, each row by row from the top: index
+ * (c * H + y) * W + x) of one channel into depth (w * h, row 0 at the top). */
 static int import_colmap_depth(const char *path, int w, int h, float *depth, ldir_err *e)
 {
     FILE *f = fopen(path, "rb");
@@ -178,7 +179,7 @@ static int import_colmap_depth(const char *path, int w, int h, float *depth, ldi
         rc = err_set(e, LDIR_EFORMAT, path, 0, "depth map is %ldx%ldx%ld, the camera says %dx%dx1",
                      dim[0], dim[1], dim[2], w, h);
     const size_t npx = (size_t)w * (size_t)h;
-    for (size_t k = 0; k < npx && !rc; k++) { /* column major: k = x * h + y */
+    for (size_t k = 0; k < npx && !rc; k++) { /* row major, like ldir's */
         unsigned char b[4];
         if (fread(b, 1, 4, f) != 4) {
             rc = err_set(e, LDIR_EFORMAT, path, 0, "file ends after %zu of %zu depths (truncated)", k, npx);
@@ -187,7 +188,7 @@ static int import_colmap_depth(const char *path, int w, int h, float *depth, ldi
         const uint32_t u = (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
         float d;
         memcpy(&d, &u, sizeof d);
-        depth[(k % (size_t)h) * (size_t)w + k / (size_t)h] = d;
+        depth[k] = d;
     }
     if (!rc && fgetc(f) != EOF)
         rc = err_set(e, LDIR_EFORMAT, path, 0, "unexpected bytes after the %dx%d depths", w, h);

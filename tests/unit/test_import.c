@@ -469,14 +469,15 @@ static void test_transforms_round_trip(void **st)
     check_renders(out);
 }
 
-/* Writing COLMAP's binary depth map: "W&H&1&" then column-major little-endian floats. */
+/* COLMAP's binary depth map as its mvs::Mat::Write makes it: "W&H&1&", then little-endian
+ * floats at index row * W + col (COLMAP's src/mvs/mat.h). */
 static void write_colmap_depth(const char *path, const dataset_pixels *px)
 {
     FILE *f = fopen(path, "wb");
     assert_non_null(f);
     fprintf(f, "%d&%d&1&", px->w, px->h);
-    for (int x = 0; x < px->w; x++)
-        for (int y = 0; y < px->h; y++) {
+    for (int y = 0; y < px->h; y++)
+        for (int x = 0; x < px->w; x++) {
             const int k = y * px->w + x;
             const float d = px->valid[k] ? px->depth[k] : 0.0f;
             unsigned char b[4];
