@@ -85,6 +85,14 @@ for f in cameras.txt images.txt; do
       for (k = 1; k <= NF; k++) { if ($k == x[k]) continue; d = $k - x[k]; if (d > 1e-12 || d < -1e-12) exit 1 } }
     END { exit m != n || n == 0 }' "$T/pc/$f" "$T/pct/$f" || fail "COLMAP's $f differs from ldir's"
 done
+# COLMAP's own reading of the poses: the camera centres it computes (NVM export) are the path's
+# eyes in the source's world, S(3 sin a, 0.5, 3 cos a) = (3 sin a + 0.4, 0.1 - 3 cos a, 0.5)
+colmap model_converter --input_path "$T/pc" --output_path "$T/pc.nvm" --output_type NVM >> "$T/colmap.log" 2>&1 \
+  || fail "colmap model_converter NVM: $(cat "$T/colmap.log")"
+awk '/^frame_/ { k = substr($1, 7, 4) + 0; a = k * atan2(1, 0)
+    d = ($7 - 3 * sin(a) - 0.4) ^ 2 + ($8 - 0.1 + 3 * cos(a)) ^ 2 + ($9 - 0.5) ^ 2
+    if (d > 1e-18) { print "frame " k ": COLMAP puts the camera at " $7 " " $8 " " $9; exit 1 }; n++ }
+  END { exit n != 4 }' "$T/pc.nvm" || fail "COLMAP reads other camera centres"
 "$LDIR" --quiet render "$T/imp" "$T/pct/images.txt" --mode dense -o "$T/r/cmpath.#.exr" || fail "render images.txt"
 same dense.b cmpath
 # an MPEG pose trace in the source's world (Z up): camera k at azimuth 90k looks along yaw 90 + 90k
