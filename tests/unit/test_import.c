@@ -172,6 +172,30 @@ static void test_two_circles(void **st)
     turntable_free(&t);
 }
 
+/* Cameras above the object looking down at it (a tilt of 20 degrees): their up vectors lean
+ * inward, the mean over the turn is still the axis. */
+static void test_fit_cameras_looking_down(void **st)
+{
+    (void)st;
+    cam c[NV];
+    ldir_err e = {0};
+    const m4 Si = m4_rigid_inverse(source_of_ldir());
+    const double R = 2.5, H = 0.4 + R * tan(DEG2RAD(20));
+    for (int i = 0; i < NV; i++) {
+        const double a = DEG2RAD(i * 360.0 / NV);
+        assert_int_equal(cam_look_at(&c[i], v3_make(R * sin(a), H, R * cos(a)), v3_make(0, 0.4, 0), 40,
+                                     48, 36, &e), 0);
+        cam_set_pose(&c[i], m4_mul(c[i].w2c, Si));
+    }
+    turntable t;
+    assert_int_equal(turntable_fit(c, NAMES, NV, "src", NULL, &t, &e), 0);
+    assert_int_equal(t.ncircles, 1);
+    assert_true(fabs(t.circles[0].radius - R) < 1e-9 && fabs(t.circles[0].height - H) < 1e-9);
+    assert_m4_near(t.source, Si, 1e-9);
+    assert_true(t.worst_look_deg < 1e-6 && t.worst_roll_deg < 1e-6);
+    turntable_free(&t);
+}
+
 typedef enum { BAD_RADIUS, BAD_HEIGHT, BAD_LOOK, BAD_ROLL, BAD_SPACING, BAD_DOUBLE } bad_kind;
 
 /* View 6 of the capture, spoilt. */
@@ -631,6 +655,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fit_recovers_frame),   cmocka_unit_test(test_fit_orders_views),
         cmocka_unit_test(test_two_circles),          cmocka_unit_test(test_fit_refusals),
+        cmocka_unit_test(test_fit_cameras_looking_down),
         cmocka_unit_test(test_transforms_fields),    cmocka_unit_test(test_transforms_refusals),
         cmocka_unit_test(test_transforms_round_trip), cmocka_unit_test(test_colmap_round_trip),
         cmocka_unit_test(test_colmap_refusals),      cmocka_unit_test(test_import_file_errors),
