@@ -13,6 +13,19 @@
 #include "core/fsutil.h"
 #include "core/lex.h"
 
+/* transforms_probe_fn of a camera path: frames without w and h get the dataset's view 0's. */
+static int srcpath_probe(void *ctx, const import_set *s, const import_view *v, int *w, int *h,
+                         ldir_err *e)
+{
+    (void)s;
+    (void)v;
+    (void)e;
+    const dataset *ds = ctx;
+    *w = ds->views[0].cam.w;
+    *h = ds->views[0].cam.h;
+    return 0;
+}
+
 static int srcpath_ends(const char *s, const char *ext)
 {
     const size_t n = strlen(s), m = strlen(ext);
@@ -120,7 +133,8 @@ int srcpath_load(const char *file, const dataset *ds, campath *p, ldir_err *e)
         lex L, C;
         if (lex_open(&L, file, LEX_MAX_FILE, e)) return e->code;
         if (kind == SRCPATH_TRANSFORMS) {
-            rc = transforms_parse(L.buf, L.len, file, dir, NULL, TRANSFORMS_CAMERAS, &s, e);
+            rc = transforms_parse(L.buf, L.len, file, dir, srcpath_probe, (void *)ds,
+                                  TRANSFORMS_CAMERAS, &s, e);
         } else if (!(rc = fs_join(other, sizeof other, dir, "cameras.txt", e)) &&
                    !(rc = lex_open(&C, other, LEX_MAX_FILE, e))) {
             rc = colmap_parse(C.buf, C.len, other, L.buf, L.len, file, dir, &s, e);

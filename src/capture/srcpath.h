@@ -1,6 +1,7 @@
 /* srcpath.h: camera paths in other tools' formats, rendered in the source's own coordinates
  * (docs/import.md):
- *   NAME.json    a transforms.json (transforms.h): frame k's camera; file paths are not needed
+ *   NAME.json    a transforms.json (transforms.h): frame k's camera; file paths are not needed,
+ *                frames without w and h get the dataset's view 0's resolution
  *   images.txt   a COLMAP text model (colmap.h; cameras.txt beside it): image line k
  *   NAME.csv     an MPEG pose trace: rows X,Y,Z,Yaw,Pitch,Roll (a header row is skipped) with
  *                OMAF axes (x forward, y left, z up, degrees, R = Rz(yaw) Ry(pitch) Rx(roll));

@@ -91,7 +91,7 @@ static int tf_focal_from_angle(double angle, int n, const char *key, const char 
 }
 
 static int tf_intrinsics(const tf_scope *sc, const import_set *s, import_view *v,
-                         transforms_probe_fn probe, ldir_err *e)
+                         transforms_probe_fn probe, void *ctx, ldir_err *e)
 {
     const char *what = s->what, *view = v->name;
     int w = 0, h = 0, r;
@@ -103,7 +103,7 @@ static int tf_intrinsics(const tf_scope *sc, const import_set *s, import_view *v
     if (!w) {
         if (!probe)
             return err_set(e, LDIR_EFORMAT, what, 0, "%s: no w and h (the image size)", view);
-        if (probe(s, v, &w, &h, e)) return e->code;
+        if (probe(ctx, s, v, &w, &h, e)) return e->code;
     }
     v->cam.w = w;
     v->cam.h = h;
@@ -213,7 +213,7 @@ static void *tf_malloc(size_t n)
 }
 
 int transforms_parse(const char *text, size_t len, const char *what, const char *dir,
-                     transforms_probe_fn probe, int flags, import_set *s, ldir_err *e)
+                     transforms_probe_fn probe, void *ctx, int flags, import_set *s, ldir_err *e)
 {
     memset(s, 0, sizeof *s);
     snprintf(s->what, sizeof s->what, "%s", what);
@@ -267,7 +267,7 @@ int transforms_parse(const char *text, size_t len, const char *what, const char 
             ((rc = tf_path(fr, "file_path", s, v, dir, v->color, v->color_field, e)) ||
              (rc = tf_path(fr, "depth_file_path", s, v, dir, v->depth, v->depth_field, e))))
             goto cleanup;
-        if ((rc = tf_intrinsics(&sc, s, v, flags & TRANSFORMS_CAMERAS ? NULL : probe, e)) ||
+        if ((rc = tf_intrinsics(&sc, s, v, probe, ctx, e)) ||
             (rc = tf_pose(fr, s, v, e)))
             goto cleanup;
         i++;
@@ -278,8 +278,10 @@ cleanup:
     return rc;
 }
 
-static int tf_probe_image(const import_set *s, const import_view *v, int *w, int *h, ldir_err *e)
+static int tf_probe_image(void *ctx, const import_set *s, const import_view *v, int *w, int *h,
+                          ldir_err *e)
 {
+    (void)ctx;
     char path[DATASET_PATH_MAX];
     img im = {0};
     if (import_resolve_color(s, v, path, sizeof path, e) || img_probe(path, &im, e)) return e->code;
@@ -300,7 +302,7 @@ int transforms_read(const char *path, import_set *s, ldir_err *e)
     const char *slash = strrchr(path, '/');
     if (!slash) snprintf(dir, sizeof dir, ".");
     else snprintf(dir, sizeof dir, "%.*s", (int)(slash == path ? 1 : slash - path), path);
-    int rc = transforms_parse(L.buf, L.len, path, dir, tf_probe_image, 0, s, e);
+    int rc = transforms_parse(L.buf, L.len, path, dir, tf_probe_image, NULL, 0, s, e);
     lex_close(&L);
     return rc;
 }

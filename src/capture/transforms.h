@@ -31,17 +31,18 @@
 
 #define TRANSFORMS_MAX_FILE ((size_t)64 << 20)
 
-/* Resolution of a view's colour image (w, h missing from the JSON); 0 or an ldir_err code. */
-typedef int (*transforms_probe_fn)(const import_set *s, const import_view *v, int *w, int *h,
-                                   ldir_err *e);
+/* The resolution of a view whose w and h the JSON lacks (the colour image's, or a camera path's
+ * default); ctx is transforms_parse's. 0 or an ldir_err code. */
+typedef int (*transforms_probe_fn)(void *ctx, const import_set *s, const import_view *v, int *w,
+                                   int *h, ldir_err *e);
 
 /* Parse len bytes (need not end in NUL) as the transforms.json named what, paths relative to dir.
- * probe (NULL: w and h are required) supplies a missing resolution. flags TRANSFORMS_CAMERAS:
- * a camera path, file_path and depth_file_path are not needed (and not read). On failure *s is
- * empty. */
+ * probe(ctx, ...) (NULL: w and h are required) supplies a missing resolution. flags
+ * TRANSFORMS_CAMERAS: a camera path, file_path and depth_file_path are not needed (and not read).
+ * On failure *s is empty. */
 #define TRANSFORMS_CAMERAS 1
 int transforms_parse(const char *text, size_t len, const char *what, const char *dir,
-                     transforms_probe_fn probe, int flags, import_set *s, ldir_err *e);
+                     transforms_probe_fn probe, void *ctx, int flags, import_set *s, ldir_err *e);
 /* Write n cameras (ldir camera axes, any world) as DIR/transforms.json: fl_x, fl_y, cx, cy, w, h
  * and camera_angle_x per frame, transform_matrix with OpenGL camera axes, file_path
  * "frame_NNNN" (the frame a renderer of the path would write). Atomic. */

@@ -563,12 +563,12 @@ int fuzz_store(const uint8_t *data, size_t len)
 
 /* An accepted import set keeps import.h's promises: named views, sizes and intrinsics in range,
  * rigid poses, paths. */
-static void fuzz_check_import_set(const import_set *s)
+static void fuzz_check_import_set_cams(const import_set *s)
 {
     LDIR_ASSERT(s->n >= 1 && s->n <= DATASET_MAX_VIEWS && s->v);
     for (int i = 0; i < s->n; i++) {
         const import_view *v = &s->v[i];
-        LDIR_ASSERT(v->name[0] && v->color[0] && v->depth[0]);
+        LDIR_ASSERT(v->name[0]);
         LDIR_ASSERT(v->cam.w >= 1 && v->cam.w <= CAM_MAX_RES && v->cam.h >= 1 && v->cam.h <= CAM_MAX_RES);
         LDIR_ASSERT(isfinite(v->cam.fx) && v->cam.fx > 0 && isfinite(v->cam.fy) && v->cam.fy > 0);
         LDIR_ASSERT(isfinite(v->cam.cx) && isfinite(v->cam.cy));
@@ -586,9 +586,18 @@ static void fuzz_check_import_set(const import_set *s)
     }
 }
 
-/* transforms.h: w and h of a frame without them (the colour image's, here always 8x4). */
-static int fuzz_probe_8x4(const import_set *s, const import_view *v, int *w, int *h, ldir_err *e)
+/* An import set also says where each view's colour and depth are. */
+static void fuzz_check_import_set(const import_set *s)
 {
+    fuzz_check_import_set_cams(s);
+    for (int i = 0; i < s->n; i++) LDIR_ASSERT(s->v[i].color[0] && s->v[i].depth[0]);
+}
+
+/* transforms.h: w and h of a frame without them (the colour image's, here always 8x4). */
+static int fuzz_probe_8x4(void *ctx, const import_set *s, const import_view *v, int *w, int *h,
+                          ldir_err *e)
+{
+    (void)ctx;
     (void)s;
     (void)v;
     (void)e;
@@ -602,7 +611,16 @@ int fuzz_transforms(const uint8_t *data, size_t len)
     char *text = fuzz_copy(data, len);
     import_set s;
     ldir_err e = {0};
-    int rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, 0, &s, &e);
+    /* as a camera path first (no file fields needed), then as an import */
+    int rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, NULL,
+                              TRANSFORMS_CAMERAS, &s, &e);
+    if (rc) fuzz_check_refusal(rc, &e, "fuzz/transforms.json");
+    else {
+        fuzz_check_import_set_cams(&s);
+        import_set_free(&s);
+    }
+    e = (ldir_err){0};
+    rc = transforms_parse(text, len, "fuzz/transforms.json", "fuzz", fuzz_probe_8x4, NULL, 0, &s, &e);
     free(text);
     if (rc) {
         fuzz_check_refusal(rc, &e, "fuzz/transforms.json");

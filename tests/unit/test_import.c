@@ -16,6 +16,7 @@
 
 #include "capture/colmap.h"
 #include "capture/import.h"
+#include "capture/srcpath.h"
 #include "capture/transforms.h"
 #include "capture/turntable.h"
 #include "core/fsutil.h"
@@ -242,7 +243,7 @@ static void test_fit_refusals(void **st)
 static int parse(const char *json, import_set *s, ldir_err *e)
 {
     memset(e, 0, sizeof *e);
-    return transforms_parse(json, strlen(json), "in/transforms.json", "in", NULL, 0, s, e);
+    return transforms_parse(json, strlen(json), "in/transforms.json", "in", NULL, NULL, 0, s, e);
 }
 
 #define FRAME0 "{\"file_path\": \"a\", \"depth_file_path\": \"d/a.exr\", \"transform_matrix\": "
@@ -650,6 +651,36 @@ static void test_import_file_errors(void **st)
     import_set_free(&s);
 }
 
+/* A camera path as a NeRF synthetic transforms_test.json: no w, h (the dataset's view 0's),
+ * no files; a capture has no source transform, so the cameras are taken in ldir's world. */
+static void test_srcpath_transforms(void **st)
+{
+    (void)st;
+    char file[600];
+    snprintf(file, sizeof file, "%s/cams.json", tmpdir);
+    FILE *f = fopen(file, "w");
+    assert_non_null(f);
+    fprintf(f, "{\"camera_angle_x\": 0.5, \"frames\": [{\"file_path\": \"./test/r_0\", "
+               "\"transform_matrix\": [[1, 0, 0, 0.5], [0, 1, 0, 0.4], [0, 0, 1, 3], [0, 0, 0, 1]]}]}\n");
+    assert_int_equal(fclose(f), 0);
+    campath p;
+    ldir_err e = {0};
+    assert_int_equal(srcpath_kind(file), SRCPATH_TRANSFORMS);
+    assert_int_equal(srcpath_load(file, &orig, &p, &e), 0);
+    assert_int_equal(p.nframes, 1);
+    cam c;
+    assert_int_equal(path_camera(&p, 0, 0, 0, &c, &e), 0);
+    assert_int_equal(c.w, 48);
+    assert_int_equal(c.h, 36);
+    assert_true(fabs(c.fx - 24 / tan(0.25)) < 1e-9);
+    const v3 o = cam_center(&c), fwd = m4_mul_dir(c.c2w, v3_make(0, 0, 1));
+    assert_true(fabs(o.x - 0.5) < 1e-12 && fabs(o.y - 0.4) < 1e-12 && fabs(o.z - 3) < 1e-12);
+    assert_true(fwd.z < -0.999999); /* OpenGL: looking down -Z */
+    assert_int_equal(path_camera(&p, 0, 24, 18, &c, &e), 0); /* an override scales the intrinsics */
+    assert_true(fabs(c.fx - 12 / tan(0.25)) < 1e-9 && c.cx == 12 && c.cy == 9);
+    path_free(&p);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -659,6 +690,7 @@ int main(void)
         cmocka_unit_test(test_transforms_fields),    cmocka_unit_test(test_transforms_refusals),
         cmocka_unit_test(test_transforms_round_trip), cmocka_unit_test(test_colmap_round_trip),
         cmocka_unit_test(test_colmap_refusals),      cmocka_unit_test(test_import_file_errors),
+        cmocka_unit_test(test_srcpath_transforms),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
