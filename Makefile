@@ -102,9 +102,17 @@ behaviour: deps
 
 # Remake tests/fixtures/blender with Blender (Debian's blender 3.4, not a dependency of make test;
 # apt-get install blender first). Say why in the commit: tests/cli/blender.sh's floors follow it.
-blender-fixture:
+# The walk (scripts/blender_walk.path, ldir's coordinates) reaches Blender through ldir itself:
+# the turntable imported, the walk written in its source's world (ldir path --dataset).
+blender-fixture: $(BIN)
 	rm -rf tests/fixtures/blender
 	blender -b --factory-startup --python scripts/blender_turntable.py -- tests/fixtures/blender
+	mkdir -p tests/fixtures/blender/walk
+	cp scripts/blender_walk.path tests/fixtures/blender/walk/walk.path
+	t=$$(mktemp -d) && $(BIN) --quiet import tests/fixtures/blender/turntable -o $$t/ds && \
+	  $(BIN) --quiet path tests/fixtures/blender/walk/walk.path --to transforms --dataset $$t/ds -o $$t/p && \
+	  blender -b --factory-startup --python scripts/blender_turntable.py -- $$t/out --path $$t/p/transforms.json && \
+	  mv $$t/out/path/truth tests/fixtures/blender/walk/truth && rm -rf $$t
 
 clean:
 	rm -rf build build-fuzz

@@ -2,6 +2,11 @@
 # turntable and an off-circle camera path with its truth frames, rendered by Blender itself.
 #
 #   blender -b --factory-startup --python scripts/blender_turntable.py -- OUT
+#   blender -b --factory-startup --python scripts/blender_turntable.py -- OUT --path CAMS.json
+#
+# The second form renders only the truth frames of the cameras in CAMS.json (a transforms.json,
+# e.g. from `ldir path P.path --to transforms --dataset DS` with DS imported from OUT/turntable:
+# the same walk in Blender) into OUT/path/truth/NNNN.exr.
 #
 # writes (OUT is made; Blender world, Z up):
 #   OUT/turntable/transforms.json  24 views on a circle (radius 3, height 0.6, looking level at
@@ -162,11 +167,44 @@ def check_planar_depth(tmp):
         sys.exit("blender_turntable: Cycles' Z pass is not planar here; the fixture would be wrong")
 
 
+def truth_frame(sc, tmp, frame, dst):
+    """Render the scene's camera as frame number frame; R, G, B, A and Z merged into dst."""
+    render(sc, frame, os.path.join(tmp, "p.png"))
+    d, c = (os.path.join(tmp, "%s_%04d.exr" % (s, frame)) for s in ("depth", "color"))
+    subprocess.run(["oiiotool", c, "--ch", "R,G,B,A", d, "--ch", "R", "--chappend",
+                    "--chnames", "R,G,B,A,Z", "-o", dst], check=True)
+
+
+def render_given_path(sc, out, tmp, cams_json):
+    from mathutils import Matrix
+    with open(cams_json) as f:
+        cams = json.load(f)
+    os.makedirs(os.path.join(out, "path", "truth"), exist_ok=True)
+    compositor(sc, tmp)
+    for k, fr in enumerate(cams["frames"]):
+        w, h = fr.get("w", cams.get("w", W)), fr.get("h", cams.get("h", H))
+        if (w, h) != (W, H):
+            sys.exit("blender_turntable: %s frame %d is %dx%d, the fixture renders %dx%d" % (cams_json, k, w, h, W, H))
+        cam = camera(sc, (0, 0, 0), (0, 0, -1))
+        fx = fr.get("fl_x", cams.get("fl_x"))
+        cam.data.angle = 2 * math.atan(0.5 * W / fx) if fx else cams["camera_angle_x"]
+        cam.matrix_world = Matrix(fr["transform_matrix"])
+        bpy.context.view_layer.update()
+        truth_frame(sc, tmp, 200 + k, os.path.join(out, "path", "truth", "%04d.exr" % k))
+
+
 def main():
-    out = os.path.abspath(sys.argv[sys.argv.index("--") + 1])
+    args = sys.argv[sys.argv.index("--") + 1:]
+    out = os.path.abspath(args[0])
     tmp = os.path.join(out, "tmp")
     os.makedirs(tmp, exist_ok=True)
     check_planar_depth(tmp)
+    if len(args) == 3 and args[1] == "--path":
+        sc = reset()
+        build_scene(sc)
+        render_given_path(sc, out, tmp, os.path.abspath(args[2]))
+        shutil.rmtree(tmp)
+        return
 
     sc = reset()
     build_scene(sc)
@@ -192,11 +230,7 @@ def main():
         a = math.radians(7 + 11 * k)
         z = 0.45 + 0.05 * k
         cam = camera(sc, (3.6 * math.cos(a), 3.6 * math.sin(a), z), (0, 0, 0.55))
-        render(sc, 100 + k, os.path.join(tmp, "p.png"))
-        d, c = (os.path.join(tmp, "%s_%04d.exr" % (s, 100 + k)) for s in ("depth", "color"))
-        subprocess.run(["oiiotool", c, "--ch", "R,G,B,A", d, "--ch", "R", "--chappend",
-                        "--chnames", "R,G,B,A,Z", "-o", os.path.join(path, "truth", "%04d.exr" % k)],
-                       check=True)
+        truth_frame(sc, tmp, 100 + k, os.path.join(path, "truth", "%04d.exr" % k))
         cams.append({"file_path": "truth/%04d" % k, "transform_matrix": rows(cam)})
     with open(os.path.join(path, "cams.json"), "w") as f:
         json.dump({"camera_angle_x": math.radians(FOV_DEG), "w": W, "h": H, "frames": cams}, f, indent=1)

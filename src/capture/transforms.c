@@ -132,6 +132,15 @@ static int tf_intrinsics(const tf_scope *sc, const import_set *s, import_view *v
     return 0;
 }
 
+/* A camera-to-world matrix between OpenGL camera axes (y up, looking down -z) and ldir's (y down,
+ * z forward): the y and z columns negated (its own inverse). */
+static m4 tf_flip_axes(m4 c2w)
+{
+    for (int r = 0; r < 3; r++)
+        for (int c = 1; c < 3; c++) c2w.m[r][c] = -c2w.m[r][c];
+    return c2w;
+}
+
 /* transform_matrix (c2w, OpenGL camera axes) -> v->cam's pose with ldir's camera axes. */
 static int tf_pose(const cJSON *fr, const import_set *s, import_view *v, ldir_err *e)
 {
@@ -167,9 +176,7 @@ static int tf_pose(const cJSON *fr, const import_set *s, import_view *v, ldir_er
     if (rows != 4) return err_set(e, LDIR_EFORMAT, s->what, 0, "%s: expected 4 rows of 4 numbers", field);
     m4 c2w;
     if (import_rigid(a, s->what, field, &c2w, e)) return e->code;
-    for (int r = 0; r < 3; r++) /* OpenGL camera (y up, -z forward) -> ldir's (y down, z forward) */
-        for (int c = 1; c < 3; c++) c2w.m[r][c] = -c2w.m[r][c];
-    cam_set_pose(&v->cam, m4_rigid_inverse(c2w));
+    cam_set_pose(&v->cam, m4_rigid_inverse(tf_flip_axes(c2w)));
     return 0;
 }
 
@@ -321,9 +328,7 @@ int transforms_write_cams(const char *dir, const cam *cams, long n, ldir_err *e)
             2 * atan(0.5 * c0->w / c0->fx), c0->fx, c0->fy, c0->cx, c0->cy, c0->w, c0->h);
     for (long k = 0; k < n; k++) {
         const cam *c = &cams[k];
-        m4 g = c->c2w;
-        for (int r = 0; r < 3; r++) /* ldir camera axes (y down, z forward) -> OpenGL's */
-            for (int q = 1; q < 3; q++) g.m[r][q] = -g.m[r][q];
+        const m4 g = tf_flip_axes(c->c2w);
         fprintf(f, "    {\"file_path\": \"frame_%04ld\", \"fl_x\": %.17g, \"fl_y\": %.17g, \"cx\": %.17g, "
                    "\"cy\": %.17g, \"w\": %d, \"h\": %d,\n     \"transform_matrix\": [",
                 k, c->fx, c->fy, c->cx, c->cy, c->w, c->h);
