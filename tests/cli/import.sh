@@ -146,7 +146,13 @@ sed -i 's/PINHOLE/OPENCV_FISHEYE/' "$T/cm/sparse/cameras.txt"
 [ "$rc" -eq 1 ] && grep -q "cameras.txt:1: camera 1: unknown camera model 'OPENCV_FISHEYE'" "$T/err" \
   || fail "COLMAP model: exit $rc, $(cat "$T/err")"
 
+mkdir -p "$T/empty"
+"$LDIR" --quiet import "$T/empty" -o "$T/bout" 2> "$T/err"; rc=$?
+[ "$rc" -eq 1 ] && grep -q "empty: not an import source" "$T/err" || fail "empty folder: exit $rc, $(cat "$T/err")"
+
 # --- usage errors: exit 2 ---------------------------------------------------------------------
+"$LDIR" path "$ROOT/paths/tiny.path" -o "$T/bout" 2> /dev/null; rc=$?
+[ "$rc" -eq 2 ] || fail "path without --to: exit $rc, want 2"
 "$LDIR" import "$T/tf" -o "$T/bout" --format nerf 2> /dev/null; rc=$?
 [ "$rc" -eq 2 ] || fail "--format nerf: exit $rc, want 2"
 "$LDIR" import "$T/tf" -o "$T/bout" --sparse-every 0 2> /dev/null; rc=$?
