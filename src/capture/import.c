@@ -284,7 +284,7 @@ int import_write(const import_set *s, const char *out_dataset, const import_opts
         cams[i] = s->v[i].cam;
         names[i] = s->v[i].name;
     }
-    const turntable_opts to = {.sparse_every = o->sparse_every};
+    const turntable_opts to = {.sparse_every = o->sparse_every, .tolerance = o->tolerance};
     int rc = turntable_fit(cams, names, s->n, s->what, &to, &t, e);
     ldir_free(cams);
     ldir_free(names);

@@ -53,6 +53,7 @@ typedef struct import_opts {
     const char *scene_file;        /* copied to DATASET/scene.scene if set (validate it first) */
     int force;                     /* replace an existing DATASET */
     int sparse_every;              /* 0 = TURNTABLE_SPARSE_DEFAULT */
+    double tolerance;              /* turntable_opts.tolerance (0 = 1) */
     img_write_opts exr;
 } import_opts;
 

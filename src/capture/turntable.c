@@ -95,6 +95,7 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         return err_set(e, LDIR_EDEGENERATE, what, 0, "%d views: a turntable needs %d to %ld", n,
                        TURNTABLE_MIN_VIEWS, DATASET_MAX_VIEWS);
     const int every = o && o->sparse_every > 0 ? o->sparse_every : TURNTABLE_SPARSE_DEFAULT;
+    const double ts = o && o->tolerance > 0 ? o->tolerance : 1.0; /* scales every tolerance */
     tt_view *v = ldir_calloc((size_t)n, sizeof *v);
     int *group_of = ldir_calloc((size_t)n, sizeof *group_of);
     t->order = ldir_calloc((size_t)n, sizeof *t->order);
@@ -186,11 +187,11 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         R[g] /= first[g + 1] - first[g];
         H[g] /= first[g + 1] - first[g];
         const double off = hypot(gcx[g] - qx, gcz[g] - qz) / R[g];
-        if (!(off <= TURNTABLE_TOL_AXIS)) {
+        if (!(off <= (ts * TURNTABLE_TOL_AXIS))) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                          "the circle at height %.6g (from %s) is centred %.3g %% of its radius off "
                          "the others' axis (tolerance %.3g %%)",
-                         H[g], names[v[first[g]].src], 100 * off, 100 * TURNTABLE_TOL_AXIS);
+                         H[g], names[v[first[g]].src], 100 * off, 100 * (ts * TURNTABLE_TOL_AXIS));
             goto cleanup;
         }
     }
@@ -226,28 +227,28 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
     }
     {
         const int g0 = group_of[wk[0]], g1 = group_of[wk[1]];
-        if (!(wv[0] <= TURNTABLE_TOL_RADIAL)) {
+        if (!(wv[0] <= (ts * TURNTABLE_TOL_RADIAL))) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                          "%s is off its circle by %.3g %% of the radius %.6g (tolerance %.3g %%)",
-                         names[v[wk[0]].src], 100 * wv[0], R[g0], 100 * TURNTABLE_TOL_RADIAL);
+                         names[v[wk[0]].src], 100 * wv[0], R[g0], 100 * (ts * TURNTABLE_TOL_RADIAL));
             goto cleanup;
         }
-        if (!(wv[1] <= TURNTABLE_TOL_HEIGHT)) {
+        if (!(wv[1] <= (ts * TURNTABLE_TOL_HEIGHT))) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                          "%s is off its circle's height %.6g by %.3g %% of the radius (tolerance %.3g %%)",
-                         names[v[wk[1]].src], H[g1], 100 * wv[1], 100 * TURNTABLE_TOL_HEIGHT);
+                         names[v[wk[1]].src], H[g1], 100 * wv[1], 100 * (ts * TURNTABLE_TOL_HEIGHT));
             goto cleanup;
         }
-        if (!(wv[2] <= TURNTABLE_TOL_LOOK_DEG)) {
+        if (!(wv[2] <= (ts * TURNTABLE_TOL_LOOK_DEG))) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                          "%s does not look at the axis: %.3g degrees off (tolerance %.3g)",
-                         names[v[wk[2]].src], wv[2], TURNTABLE_TOL_LOOK_DEG);
+                         names[v[wk[2]].src], wv[2], (ts * TURNTABLE_TOL_LOOK_DEG));
             goto cleanup;
         }
-        if (!(wv[3] <= TURNTABLE_TOL_ROLL_DEG)) {
+        if (!(wv[3] <= (ts * TURNTABLE_TOL_ROLL_DEG))) {
             rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                          "%s is rolled %.3g degrees about its optical axis (tolerance %.3g)",
-                         names[v[wk[3]].src], wv[3], TURNTABLE_TOL_ROLL_DEG);
+                         names[v[wk[3]].src], wv[3], (ts * TURNTABLE_TOL_ROLL_DEG));
             goto cleanup;
         }
         t->worst_radial = wv[0];
@@ -289,11 +290,11 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         for (int k = first[g]; k < first[g + 1]; k++) {
             const double rel = (v[k].theta - phi0 - ph) / step;
             const double raw = floor(rel + 0.5), err = fabs(rel - raw);
-            if (!(err <= TURNTABLE_TOL_SPACING)) {
+            if (!(err <= (ts * TURNTABLE_TOL_SPACING))) {
                 rc = err_set(e, LDIR_EDEGENERATE, what, 0,
                              "%s is %.3g degrees off its azimuth slot (%.3g of the spacing %.6g; "
                              "tolerance %.3g): views unevenly spaced",
-                             names[v[k].src], err * step, err, step, TURNTABLE_TOL_SPACING);
+                             names[v[k].src], err * step, err, step, (ts * TURNTABLE_TOL_SPACING));
                 goto cleanup;
             }
             t->worst_spacing = fmax(t->worst_spacing, err);

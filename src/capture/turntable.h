@@ -41,12 +41,16 @@
 #define TURNTABLE_TOL_SPACING 0.1    /* azimuth off its slot, as a fraction of 360 / n */
 #define TURNTABLE_RING_GAP 0.05      /* height gap that separates two circles, / the rig's size */
 #define TURNTABLE_MIN_VIEWS 3
+/* turntable_opts.tolerance above this would let two views share an azimuth slot's half-width */
+#define TURNTABLE_MAX_TOLERANCE 4.0
 #define TURNTABLE_SPARSE_DEFAULT 4
 /* A forward direction within this angle of the axis has no azimuth to look along. */
 #define TURNTABLE_MIN_TILT_DEG 1.0
 
 typedef struct turntable_opts {
     int sparse_every; /* the sparse set: every K-th view of each circle; 0 = TURNTABLE_SPARSE_DEFAULT */
+    double tolerance; /* every TURNTABLE_TOL_* times this (0 = 1), at most
+                       * TURNTABLE_MAX_TOLERANCE: for noisy poses (SfM) */
 } turntable_opts;
 
 typedef struct turntable {

@@ -13,6 +13,7 @@
 #include "cli/cli.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
+#include "core/lex.h"
 #include "core/log.h"
 #include "scene/scene.h"
 
@@ -31,6 +32,8 @@ static void import_usage(FILE *f)
             "      --format F          thesis, transforms or colmap (default: detected)\n"
             "      --sparse-every K    the sparse set: every K-th view of each circle (transforms,\n"
             "                          colmap; default %d)\n"
+            "      --tolerance X       every turntable tolerance (docs/import.md) times X, in\n"
+            "                          (0, 4]: for noisy poses (default 1)\n"
             "      --scene FILE        scene file to copy in as DATASET/scene.scene (validated)\n"
             "      --half              store R, G, B, A as 16-bit half floats\n"
             "      --force             replace an existing DATASET\n"
@@ -79,7 +82,7 @@ int cmd_import(int argc, char **argv)
         import_usage(stdout);
         return EXIT_OK;
     }
-    enum { OPT_SCENE = 256, OPT_HALF, OPT_FORCE, OPT_FORMAT, OPT_SPARSE };
+    enum { OPT_SCENE = 256, OPT_HALF, OPT_FORCE, OPT_FORMAT, OPT_SPARSE, OPT_TOL };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
         {"scene", required_argument, NULL, OPT_SCENE},
@@ -87,6 +90,7 @@ int cmd_import(int argc, char **argv)
         {"force", no_argument, NULL, OPT_FORCE},
         {"format", required_argument, NULL, OPT_FORMAT},
         {"sparse-every", required_argument, NULL, OPT_SPARSE},
+        {"tolerance", required_argument, NULL, OPT_TOL},
         {NULL, 0, NULL, 0},
     };
     rangemap_import_opts ro = {0};
@@ -118,6 +122,14 @@ int cmd_import(int argc, char **argv)
             io.sparse_every = (int)k;
             break;
         }
+        case OPT_TOL: {
+            double x;
+            if (parse_double(optarg, &x) || !(x > 0 && x <= TURNTABLE_MAX_TOLERANCE))
+                return cli_usage_error("import", "--tolerance needs a number in (0, %g], got '%s'",
+                                       TURNTABLE_MAX_TOLERANCE, optarg);
+            io.tolerance = x;
+            break;
+        }
         case ':': return cli_usage_error("import", "%s needs a value", argv[optind - 1]);
         default: return cli_usage_error("import", "unknown option '%s'", argv[optind - 1]);
         }
@@ -137,9 +149,9 @@ int cmd_import(int argc, char **argv)
     const int kind = import_detect(argv[optind], fmt, file, sizeof file, &e);
     if (kind < 0) return cli_fail(&e);
     if (kind == FMT_THESIS) {
-        if (io.sparse_every)
-            return cli_usage_error("import", "--sparse-every is for transforms and colmap (the "
-                                             "thesis format's poses.txt has its own)");
+        if (io.sparse_every || io.tolerance)
+            return cli_usage_error("import", "--sparse-every and --tolerance are for transforms and "
+                                             "colmap (the thesis format's poses.txt has its circles)");
         int n = 0;
         if (rangemap_import(argv[optind], out, &ro, &n, &e)) return cli_fail(&e);
         if (log_level >= LOG_NORMAL)

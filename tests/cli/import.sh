@@ -157,4 +157,6 @@ mkdir -p "$T/empty"
 [ "$rc" -eq 2 ] || fail "--format nerf: exit $rc, want 2"
 "$LDIR" import "$T/tf" -o "$T/bout" --sparse-every 0 2> /dev/null; rc=$?
 [ "$rc" -eq 2 ] || fail "--sparse-every 0: exit $rc, want 2"
+"$LDIR" import "$T/tf" -o "$T/bout" --tolerance 5 2> /dev/null; rc=$?
+[ "$rc" -eq 2 ] || fail "--tolerance 5: exit $rc, want 2"
 exit 0

@@ -232,6 +232,21 @@ static void test_fit_refusals(void **st)
         assert_non_null(strstr(e.msg, "tolerance") ? e.msg : strstr(e.msg, "unevenly"));
         assert_null(t.order);
     }
+    { /* --tolerance 3.5: the view 1.6 % off its circle passes (1.75 %), 2 degrees off the axis not */
+        cam c[NV];
+        for (int i = 0; i < NV; i++) c[i] = orig.views[i].cam;
+        spoil(&c[6], BAD_RADIUS);
+        turntable t;
+        ldir_err e = {0};
+        const turntable_opts o = {.tolerance = 3.5};
+        assert_int_equal(turntable_fit(c, NAMES, NV, "src", &o, &t, &e), 0);
+        assert_true(t.worst_radial > 0.015 && t.worst_radial < 0.0175);
+        turntable_free(&t);
+        c[6] = orig.views[6].cam;
+        spoil(&c[6], BAD_LOOK);
+        expect_error(turntable_fit(c, NAMES, NV, "src", &o, &t, &e), &e, LDIR_EDEGENERATE,
+                     "v6 does not look at the axis: 2 degrees off (tolerance 1.75)");
+    }
     cam c[2] = {orig.views[0].cam, orig.views[1].cam};
     turntable t;
     ldir_err e = {0};
