@@ -185,6 +185,11 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
         ds->has_source = 1;
         have = lex_next(&L);
     }
+    if (have && lex_is(&L, 0, "views-only")) {
+        if ((rc = lex_want(&L, 1, "views-only", e))) goto cleanup;
+        ds->views_only = 1;
+        have = lex_next(&L);
+    }
     if (!have || !lex_is(&L, 0, "circles")) {
         rc = lex_err(&L, e, LDIR_ESYNTAX, "expected 'circles N'");
         goto cleanup;
@@ -288,6 +293,8 @@ int dataset_write_index(const char *file, const char *magic, const dataset *ds, 
         for (int k = 0; k < 16; k++) DS_PUT(" %.17g", ds->source.m[k / 4][k % 4]);
         DS_PUT("\n");
     }
+    if (ds->views_only)
+        DS_PUT("# views off their sampling circles: for the view-based render modes only\nviews-only\n");
     DS_PUT("# circle INDEX RADIUS HEIGHT DENSE SPARSE_EVERY\n");
     DS_PUT("circles %d\n", ds->ncircles);
     for (int c = 0; c < ds->ncircles; c++)

@@ -67,6 +67,9 @@ typedef struct dataset {
      * views.txt line `source M00..M33` before `circles`. has_source = 0: captures (identity). */
     int has_source;
     m4 source;
+    /* Imports with --views-only: views off their circles (line `views-only`); prep refuses, the
+     * view-based render modes take the nominal azimuths as measured. */
+    int views_only;
     int ncircles;
     dataset_circle circles[SCENE_MAX_RIGS];
     int nviews, nsparse;

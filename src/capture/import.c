@@ -284,7 +284,8 @@ int import_write(const import_set *s, const char *out_dataset, const import_opts
         cams[i] = s->v[i].cam;
         names[i] = s->v[i].name;
     }
-    const turntable_opts to = {.sparse_every = o->sparse_every, .tolerance = o->tolerance};
+    const turntable_opts to = {.sparse_every = o->sparse_every, .tolerance = o->tolerance,
+                               .views_only = o->views_only};
     int rc = turntable_fit(cams, names, s->n, s->what, &to, &t, e);
     ldir_free(cams);
     ldir_free(names);
@@ -296,6 +297,7 @@ int import_write(const import_set *s, const char *out_dataset, const import_opts
     }
     ds.has_source = 1;
     ds.source = t.source;
+    ds.views_only = t.views_only;
     ds.ncircles = t.ncircles;
     memcpy(ds.circles, t.circles, sizeof t.circles);
     const m4 to_src = m4_rigid_inverse(t.source);

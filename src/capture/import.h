@@ -54,6 +54,7 @@ typedef struct import_opts {
     int force;                     /* replace an existing DATASET */
     int sparse_every;              /* 0 = TURNTABLE_SPARSE_DEFAULT */
     double tolerance;              /* turntable_opts.tolerance (0 = 1) */
+    int views_only;                /* turntable_opts.views_only; the dataset says views-only */
     img_write_opts exr;
 } import_opts;
 

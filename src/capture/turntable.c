@@ -2,6 +2,8 @@
 #include "capture/turntable.h"
 
 #include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -29,6 +31,29 @@ static int tt_cmp_slot(const void *a, const void *b)
 {
     const tt_view *x = a, *y = b;
     return x->slot - y->slot;
+}
+
+/* A refusal: an error (returns its code), or with views_only the first one kept in t->note and
+ * the fit goes on (returns 0). */
+static int tt_refuse(turntable *t, int views_only, ldir_err *e, const char *what, const char *fmt, ...)
+    __attribute__((format(printf, 5, 6)));
+static int tt_refuse(turntable *t, int views_only, ldir_err *e, const char *what, const char *fmt, ...)
+{
+    char msg[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (!views_only) return err_set(e, LDIR_EDEGENERATE, what, 0, "%s", msg);
+    if (!t->note[0]) snprintf(t->note, sizeof t->note, "%s", msg);
+    return 0;
+}
+
+static int tt_cmp_theta(const void *a, const void *b)
+{
+    const tt_view *x = a, *y = b;
+    if (x->theta != y->theta) return x->theta < y->theta ? -1 : 1;
+    return x->src - y->src;
 }
 
 static double tt_wrap360(double a)
@@ -96,6 +121,7 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
                        TURNTABLE_MIN_VIEWS, DATASET_MAX_VIEWS);
     const int every = o && o->sparse_every > 0 ? o->sparse_every : TURNTABLE_SPARSE_DEFAULT;
     const double ts = o && o->tolerance > 0 ? o->tolerance : 1.0; /* scales every tolerance */
+    const int lenient = o && o->views_only;
     tt_view *v = ldir_calloc((size_t)n, sizeof *v);
     int *group_of = ldir_calloc((size_t)n, sizeof *group_of);
     t->order = ldir_calloc((size_t)n, sizeof *t->order);
@@ -227,30 +253,26 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
     }
     {
         const int g0 = group_of[wk[0]], g1 = group_of[wk[1]];
-        if (!(wv[0] <= (ts * TURNTABLE_TOL_RADIAL))) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is off its circle by %.3g %% of the radius %.6g (tolerance %.3g %%)",
-                         names[v[wk[0]].src], 100 * wv[0], R[g0], 100 * (ts * TURNTABLE_TOL_RADIAL));
+        if (!(wv[0] <= (ts * TURNTABLE_TOL_RADIAL)) &&
+            (rc = tt_refuse(t, lenient, e, what,
+                            "%s is off its circle by %.3g %% of the radius %.6g (tolerance %.3g %%)",
+                            names[v[wk[0]].src], 100 * wv[0], R[g0], 100 * (ts * TURNTABLE_TOL_RADIAL))))
             goto cleanup;
-        }
-        if (!(wv[1] <= (ts * TURNTABLE_TOL_HEIGHT))) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is off its circle's height %.6g by %.3g %% of the radius (tolerance %.3g %%)",
-                         names[v[wk[1]].src], H[g1], 100 * wv[1], 100 * (ts * TURNTABLE_TOL_HEIGHT));
+        if (!(wv[1] <= (ts * TURNTABLE_TOL_HEIGHT)) &&
+            (rc = tt_refuse(t, lenient, e, what,
+                            "%s is off its circle's height %.6g by %.3g %% of the radius (tolerance %.3g %%)",
+                            names[v[wk[1]].src], H[g1], 100 * wv[1], 100 * (ts * TURNTABLE_TOL_HEIGHT))))
             goto cleanup;
-        }
-        if (!(wv[2] <= (ts * TURNTABLE_TOL_LOOK_DEG))) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s does not look at the axis: %.3g degrees off (tolerance %.3g)",
-                         names[v[wk[2]].src], wv[2], (ts * TURNTABLE_TOL_LOOK_DEG));
+        if (!(wv[2] <= (ts * TURNTABLE_TOL_LOOK_DEG)) &&
+            (rc = tt_refuse(t, lenient, e, what,
+                            "%s does not look at the axis: %.3g degrees off (tolerance %.3g)",
+                            names[v[wk[2]].src], wv[2], (ts * TURNTABLE_TOL_LOOK_DEG))))
             goto cleanup;
-        }
-        if (!(wv[3] <= (ts * TURNTABLE_TOL_ROLL_DEG))) {
-            rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                         "%s is rolled %.3g degrees about its optical axis (tolerance %.3g)",
-                         names[v[wk[3]].src], wv[3], (ts * TURNTABLE_TOL_ROLL_DEG));
+        if (!(wv[3] <= (ts * TURNTABLE_TOL_ROLL_DEG)) &&
+            (rc = tt_refuse(t, lenient, e, what,
+                            "%s is rolled %.3g degrees about its optical axis (tolerance %.3g)",
+                            names[v[wk[3]].src], wv[3], (ts * TURNTABLE_TOL_ROLL_DEG))))
             goto cleanup;
-        }
         t->worst_radial = wv[0];
         t->worst_height = wv[1];
         t->worst_look_deg = wv[2];
@@ -278,8 +300,6 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         const double step0 = 360.0 / (first[1] - first[0]);
         phi0 += step0 * floor((v[k0].theta - phase[0]) / step0 + 0.5);
     }
-    const v3 zl = v3_add(v3_scale(zp, cos(DEG2RAD(phi0))), v3_scale(xp, sin(DEG2RAD(phi0))));
-    const v3 xl = v3_cross(a, zl);
 
     /* 5. slots */
     for (int g = 0; g < ng; g++) {
@@ -290,32 +310,47 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
         for (int k = first[g]; k < first[g + 1]; k++) {
             const double rel = (v[k].theta - phi0 - ph) / step;
             const double raw = floor(rel + 0.5), err = fabs(rel - raw);
-            if (!(err <= (ts * TURNTABLE_TOL_SPACING))) {
-                rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                             "%s is %.3g degrees off its azimuth slot (%.3g of the spacing %.6g; "
-                             "tolerance %.3g): views unevenly spaced",
-                             names[v[k].src], err * step, err, step, (ts * TURNTABLE_TOL_SPACING));
+            if (!(err <= (ts * TURNTABLE_TOL_SPACING)) &&
+                (rc = tt_refuse(t, lenient, e, what,
+                                "%s is %.3g degrees off its azimuth slot (%.3g of the spacing %.6g; "
+                                "tolerance %.3g): views unevenly spaced",
+                                names[v[k].src], err * step, err, step, (ts * TURNTABLE_TOL_SPACING))))
                 goto cleanup;
-            }
             t->worst_spacing = fmax(t->worst_spacing, err);
             v[k].slot = (int)((((long)raw % m) + m) % m);
         }
         qsort(v + first[g], (size_t)m, sizeof *v, tt_cmp_slot);
-        for (int k = first[g]; k < first[g + 1]; k++) {
-            if (k > first[g] && v[k].slot == v[k - 1].slot) {
-                rc = err_set(e, LDIR_EDEGENERATE, what, 0,
-                             "%s and %s sit at the same azimuth (%.6g degrees): a view is doubled "
-                             "or missing, the views are unevenly spaced",
-                             names[v[k - 1].src], names[v[k].src], tt_wrap360(v[k].theta - phi0));
+        for (int k = first[g] + 1; k < first[g + 1]; k++)
+            if (v[k].slot == v[k - 1].slot &&
+                (rc = tt_refuse(t, lenient, e, what,
+                                "%s and %s sit at the same azimuth (%.6g degrees): a view is doubled "
+                                "or missing, the views are unevenly spaced",
+                                names[v[k - 1].src], names[v[k].src], tt_wrap360(v[k].theta - phi0))))
                 goto cleanup;
-            }
-            t->azimuth[k] = tt_wrap360(ph + v[k].slot * step);
-        }
+        for (int k = first[g]; k < first[g + 1]; k++) t->azimuth[k] = tt_wrap360(ph + v[k].slot * step);
         t->circles[g] = (dataset_circle){.radius = R[g], .height = H[g], .dense = m,
                                          .sparse_every = every};
     }
+    if (t->note[0]) { /* views only: measured azimuths from the first source view, each circle
+                       * in azimuth order */
+        t->views_only = 1;
+        int k0 = first[0];
+        for (int k = first[0]; k < first[1]; k++)
+            if (v[k].src < v[k0].src) k0 = k;
+        phi0 = v[k0].theta;
+        for (int g = 0; g < ng; g++) {
+            for (int k = first[g]; k < first[g + 1]; k++) v[k].theta = tt_wrap360(v[k].theta - phi0);
+            qsort(v + first[g], (size_t)(first[g + 1] - first[g]), sizeof *v, tt_cmp_theta);
+            for (int k = first[g]; k < first[g + 1]; k++) {
+                v[k].slot = k - first[g];
+                t->azimuth[k] = v[k].theta;
+            }
+        }
+    }
     t->ncircles = ng;
     tt_emit(t, v, n, group_of, every);
+    const v3 zl = v3_add(v3_scale(zp, cos(DEG2RAD(phi0))), v3_scale(xp, sin(DEG2RAD(phi0))));
+    const v3 xl = v3_cross(a, zl);
 
     /* source -> ldir: rows xl, a, zl; the origin goes to the axis point nearest it */
     const v3 q = v3_add(v3_scale(xp, qx), v3_scale(zp, qz));

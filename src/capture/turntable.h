@@ -51,6 +51,9 @@ typedef struct turntable_opts {
     int sparse_every; /* the sparse set: every K-th view of each circle; 0 = TURNTABLE_SPARSE_DEFAULT */
     double tolerance; /* every TURNTABLE_TOL_* times this (0 = 1), at most
                        * TURNTABLE_MAX_TOLERANCE: for noisy poses (SfM) */
+    int views_only;   /* the per-view refusals (circle, height, axis, roll, azimuth slot) are not
+                       * errors: the first is kept in turntable.note, the views get their measured
+                       * azimuths, and the set is for the view-based modes only */
 } turntable_opts;
 
 typedef struct turntable {
@@ -62,7 +65,9 @@ typedef struct turntable {
     int *circle;       /* n: circle of dataset view k */
     int *sparse;       /* n: 1 = in the sparse set */
     double *azimuth;   /* n: nominal azimuth of dataset view k, degrees in [0, 360) */
-    /* The largest measured errors (all within the tolerances when the fit succeeded). */
+    int views_only;    /* 1: a refusal was waived (opts.views_only); note says which */
+    char note[512];
+    /* The largest measured errors (within the tolerances unless views_only). */
     double worst_radial, worst_height, worst_look_deg, worst_roll_deg, worst_spacing;
 } turntable;
 

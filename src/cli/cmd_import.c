@@ -34,6 +34,8 @@ static void import_usage(FILE *f)
             "                          colmap; default %d)\n"
             "      --tolerance X       every turntable tolerance (docs/import.md) times X, in\n"
             "                          (0, 4]: for noisy poses (default 1)\n"
+            "      --views-only        import views off their circles too, for the view-based\n"
+            "                          render modes only (sparse, dense, splat, mesh; no prep)\n"
             "      --scene FILE        scene file to copy in as DATASET/scene.scene (validated)\n"
             "      --half              store R, G, B, A as 16-bit half floats\n"
             "      --force             replace an existing DATASET\n"
@@ -82,7 +84,7 @@ int cmd_import(int argc, char **argv)
         import_usage(stdout);
         return EXIT_OK;
     }
-    enum { OPT_SCENE = 256, OPT_HALF, OPT_FORCE, OPT_FORMAT, OPT_SPARSE, OPT_TOL };
+    enum { OPT_SCENE = 256, OPT_HALF, OPT_FORCE, OPT_FORMAT, OPT_SPARSE, OPT_TOL, OPT_VIEWS };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
         {"scene", required_argument, NULL, OPT_SCENE},
@@ -91,6 +93,7 @@ int cmd_import(int argc, char **argv)
         {"format", required_argument, NULL, OPT_FORMAT},
         {"sparse-every", required_argument, NULL, OPT_SPARSE},
         {"tolerance", required_argument, NULL, OPT_TOL},
+        {"views-only", no_argument, NULL, OPT_VIEWS},
         {NULL, 0, NULL, 0},
     };
     rangemap_import_opts ro = {0};
@@ -130,6 +133,7 @@ int cmd_import(int argc, char **argv)
             io.tolerance = x;
             break;
         }
+        case OPT_VIEWS: io.views_only = 1; break;
         case ':': return cli_usage_error("import", "%s needs a value", argv[optind - 1]);
         default: return cli_usage_error("import", "unknown option '%s'", argv[optind - 1]);
         }
@@ -149,9 +153,10 @@ int cmd_import(int argc, char **argv)
     const int kind = import_detect(argv[optind], fmt, file, sizeof file, &e);
     if (kind < 0) return cli_fail(&e);
     if (kind == FMT_THESIS) {
-        if (io.sparse_every || io.tolerance)
-            return cli_usage_error("import", "--sparse-every and --tolerance are for transforms and "
-                                             "colmap (the thesis format's poses.txt has its circles)");
+        if (io.sparse_every || io.tolerance || io.views_only)
+            return cli_usage_error("import", "--sparse-every, --tolerance and --views-only are for "
+                                             "transforms and colmap (the thesis format's poses.txt "
+                                             "has its circles)");
         int n = 0;
         if (rangemap_import(argv[optind], out, &ro, &n, &e)) return cli_fail(&e);
         if (log_level >= LOG_NORMAL)
@@ -165,6 +170,9 @@ int cmd_import(int argc, char **argv)
     const int rc = import_write(&s, out, &io, &t, &e);
     import_set_free(&s);
     if (rc) return cli_fail(&e);
+    if (t.views_only) /* said even with --quiet: the dataset is not what a turntable gives */
+        fprintf(stderr, "ldir import: %s is for the view-based modes only (sparse, dense, splat, "
+                        "mesh; not prep or adaptive): %s\n", out, t.note);
     if (log_level >= LOG_NORMAL) {
         printf("imported %d views on %d circle%s in %.2f s -> %s\n", t.n, t.ncircles,
                t.ncircles == 1 ? "" : "s", now_seconds() - t0, out);

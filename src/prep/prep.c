@@ -1103,6 +1103,12 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     int rc = params_validate(p, "prep", e);
     if (rc) return rc;
     if ((rc = dataset_open(dataset_dir, &c.ds, e))) return rc;
+    if (c.ds.views_only) {
+        rc = err_set(e, LDIR_EFORMAT, dataset_dir, 0,
+                     "imported for the view-based modes only (its views are off their sampling "
+                     "circles, views.txt 'views-only'): adaptive sampling needs a turntable");
+        goto done;
+    }
     r->views = c.ds.nviews;
     r->circles = c.ds.ncircles;
     if (debug_dir && (rc = fs_mkdirs(debug_dir, e))) goto done;

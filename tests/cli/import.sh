@@ -141,6 +141,15 @@ bad 'unknown camera_model .FISHEYE' 's/"fl_x"/"camera_model": "FISHEYE", "fl_x"/
 bad 'frames\[2\].depth_file_path: no such file' 's|depth/0002.exr|depth/none.exr|'
 bad 'image is 64x48, .* says 32x48 (frames\[0\])' 's/"w": 64/"w": 32/'
 bad 'frames\[5\] is off its circle by' '14s/\(\[\[[^]]*, \)[-0-9.e]*\]/\10.2]/'
+# the same off-circle view ($T/b still holds the last bad case) with --views-only: imported,
+# said so, rendered by a view-based mode, refused by prep
+"$LDIR" --quiet import "$T/b" -o "$T/vo" --views-only 2> "$T/err" || fail "--views-only: $(cat "$T/err")"
+grep -q "is for the view-based modes only .*frames\[5\] is off its circle" "$T/err" \
+  || fail "--views-only not said: $(cat "$T/err")"
+grep -q "^views-only$" "$T/vo/views.txt" || fail "views.txt has no views-only line"
+"$LDIR" --quiet render "$T/vo" "$ROOT/paths/tiny.path" --mode sparse -o "$T/r/vo.#.exr" || fail "render views-only"
+"$LDIR" --quiet prep "$T/vo" 2> "$T/err"; rc=$?
+[ "$rc" -eq 1 ] && grep -q "for the view-based modes only" "$T/err" || fail "prep of views-only: exit $rc, $(cat "$T/err")"
 sed -i 's/PINHOLE/OPENCV_FISHEYE/' "$T/cm/sparse/cameras.txt"
 "$LDIR" --quiet import "$T/cm" -o "$T/bout" 2> "$T/err"; rc=$?
 [ "$rc" -eq 1 ] && grep -q "cameras.txt:1: camera 1: unknown camera model 'OPENCV_FISHEYE'" "$T/err" \

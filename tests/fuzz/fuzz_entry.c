@@ -270,7 +270,7 @@ int fuzz_lookup(const uint8_t *data, size_t len)
 static void fuzz_same_index(const dataset *a, const dataset *b)
 {
     LDIR_ASSERT(a->ncircles == b->ncircles && a->nviews == b->nviews && a->nsparse == b->nsparse);
-    LDIR_ASSERT(a->has_source == b->has_source);
+    LDIR_ASSERT(a->has_source == b->has_source && a->views_only == b->views_only);
     for (int k = 0; a->has_source && k < 16; k++)
         LDIR_ASSERT(a->source.m[k / 4][k % 4] == b->source.m[k / 4][k % 4]);
     for (int c = 0; c < a->ncircles; c++)

@@ -247,6 +247,22 @@ static void test_fit_refusals(void **st)
         expect_error(turntable_fit(c, NAMES, NV, "src", &o, &t, &e), &e, LDIR_EDEGENERATE,
                      "v6 does not look at the axis: 2 degrees off (tolerance 1.75)");
     }
+    { /* views only: the refusal is kept as a note, the views get their measured azimuths */
+        cam c[NV];
+        for (int i = 0; i < NV; i++) c[i] = orig.views[i].cam;
+        spoil(&c[6], BAD_SPACING); /* 7 degrees on: 142 instead of 135 */
+        turntable t;
+        ldir_err e = {0};
+        const turntable_opts o = {.views_only = 1};
+        assert_int_equal(turntable_fit(c, NAMES, NV, "src", &o, &t, &e), 0);
+        assert_true(t.views_only);
+        assert_non_null(strstr(t.note, "v6 is 6.77 degrees off its azimuth slot"));
+        for (int k = 1; k < NV; k++) assert_true(t.azimuth[k] > t.azimuth[k - 1]);
+        assert_int_equal(t.order[6], 6);
+        assert_true(fabs(t.azimuth[6] - t.azimuth[5] - 29.5) < 1e-9);
+        assert_true(fabs(t.azimuth[7] - t.azimuth[6] - 15.5) < 1e-9);
+        turntable_free(&t);
+    }
     cam c[2] = {orig.views[0].cam, orig.views[1].cam};
     turntable t;
     ldir_err e = {0};
@@ -659,6 +675,36 @@ static void test_import_file_errors(void **st)
     assert_non_null(strstr(e.msg, "says 48x36 (frames[3])"));
     assert_false(fs_exists(out));
     snprintf(s.v[3].depth, sizeof s.v[3].depth, "%s", keep3);
+    { /* view 6 moved 3 % off the circle: refused, or with views_only imported and marked so,
+       * which prep refuses */
+        import_set moved = s;
+        moved.v = malloc((size_t)s.n * sizeof *s.v);
+        assert_non_null(moved.v);
+        memcpy(moved.v, s.v, (size_t)s.n * sizeof *s.v);
+        const v3 c6 = cam_center(&s.v[6].cam);
+        m4 c2w = s.v[6].cam.c2w;
+        c2w.m[0][3] = 0.3 + (c6.x - 0.3) * 1.03; /* the axis is at source (0.3, -0.2) */
+        c2w.m[1][3] = -0.2 + (c6.y + 0.2) * 1.03;
+        cam_set_pose(&moved.v[6].cam, m4_rigid_inverse(c2w));
+        expect_error(import_write(&moved, out, &o, NULL, &e), &e, LDIR_EDEGENERATE,
+                     "frames[6] is off its circle by");
+        assert_false(fs_exists(out));
+        const import_opts vo = {.views_only = 1};
+        turntable t;
+        assert_int_equal(import_write(&moved, out, &vo, &t, &e), 0);
+        assert_true(t.views_only && strstr(t.note, "frames[6] is off its circle by"));
+        turntable_free(&t);
+        dataset ds;
+        assert_int_equal(dataset_open(out, &ds, &e), 0);
+        assert_true(ds.views_only);
+        dataset_close(&ds);
+        prep_params pp;
+        params_defaults(&pp);
+        prep_report r;
+        expect_error(prep_run(out, &pp, NULL, &r, &e), &e, LDIR_EFORMAT, "for the view-based modes only");
+        fs_remove_tree(out);
+        free(moved.v);
+    }
     snprintf(s.v[4].color, sizeof s.v[4].color, "%s/none", src);
     expect_error(import_write(&s, out, &o, NULL, &e), &e, LDIR_EMISSING,
                  "frames[4].file_path: no such file");
