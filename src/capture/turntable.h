@@ -17,13 +17,16 @@
  *   3. each circle's centre is a least-squares circle fit of its camera centres in the plane
  *      normal to the axis; the circles must share one axis;
  *   4. ldir's frame: Y along the axis, origin the axis point nearest the source's origin, +Z
- *      chosen so that circle 0's views sit at azimuths k * 360 / n (their mean offset is 0);
+ *      chosen so that circle 0's views sit at azimuths k * 360 / n on average, with the first
+ *      source view of circle 0 in slot 0;
  *   5. each circle's views are ordered by azimuth (growing from +Z toward +X), slot k at nominal
  *      azimuth phase_c + k * 360 / n.
- * Refusals (LDIR_EDEGENERATE, message "WHAT: NAME: ..." with the measured error and the
- * tolerance): a view off its circle or off its height, not looking at the axis, rolled about its
- * optical axis, off its azimuth slot, or two views in one slot; fewer than TURNTABLE_MIN_VIEWS
- * on a circle; more than SCENE_MAX_RIGS circles; circles with different axes.
+ * Refusals (LDIR_EDEGENERATE, message "WHAT: NAME ..." with the measured error and the
+ * tolerance; the worst view of each kind is named): a view off its circle or off its height, not
+ * looking at the axis, rolled about its optical axis, off its azimuth slot, or two views in one
+ * slot (these per-view ones are waived with opts.views_only); fewer than TURNTABLE_MIN_VIEWS on
+ * a circle; more than SCENE_MAX_RIGS circles; circles with different axes; a camera looking
+ * along the axis.
  */
 #ifndef LDIR_TURNTABLE_H
 #define LDIR_TURNTABLE_H
