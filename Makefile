@@ -13,7 +13,7 @@ ifeq ($(origin CXX),default)
 CXX := g++
 endif
 
-PKGS := osmesa OpenImageIO OpenEXR assimp
+PKGS := osmesa OpenImageIO OpenEXR assimp libcjson
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wformat=2
 # No -ffast-math anywhere: pixels are compared against goldens and NaN must stay NaN.
@@ -39,7 +39,7 @@ BIN     := $(BUILD)/ldir
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 
-.PHONY: all deps test unit demo clean golden fuzz behaviour corpus
+.PHONY: all deps test unit demo clean golden fuzz behaviour corpus blender-fixture
 all: $(BIN)
 
 deps:
@@ -103,6 +103,20 @@ behaviour: deps
 	@$(MAKE) --no-print-directory BUILD=build/asan SAN=1 unit build/asan/ldir
 	@$(MAKE) --no-print-directory $(BIN)
 	@LDIR=$(CURDIR)/$(BIN) LDIR_ASAN=$(CURDIR)/build/asan/ldir ROOT=$(CURDIR) sh tests/cli/golden.sh
+
+# Remake tests/fixtures/blender with Blender (Debian's blender 3.4, not a dependency of make test;
+# apt-get install blender first). Say why in the commit: tests/cli/blender.sh's floors follow it.
+# The walk (scripts/blender_walk.path, ldir's coordinates) reaches Blender through ldir itself:
+# the turntable imported, the walk written in its source's world (ldir path --dataset).
+blender-fixture: $(BIN)
+	rm -rf tests/fixtures/blender
+	blender -b --factory-startup --python scripts/blender_turntable.py -- tests/fixtures/blender
+	mkdir -p tests/fixtures/blender/walk
+	cp scripts/blender_walk.path tests/fixtures/blender/walk/walk.path
+	t=$$(mktemp -d) && $(BIN) --quiet import tests/fixtures/blender/turntable -o $$t/ds && \
+	  $(BIN) --quiet path tests/fixtures/blender/walk/walk.path --to transforms --dataset $$t/ds -o $$t/p && \
+	  blender -b --factory-startup --python scripts/blender_turntable.py -- $$t/out --path $$t/p/transforms.json && \
+	  mv $$t/out/path/truth tests/fixtures/blender/walk/truth && rm -rf $$t
 
 clean:
 	rm -rf build build-fuzz
