@@ -25,5 +25,9 @@ int cli_fail(const ldir_err *e);
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* 1 if argv has -h or --help (checked before any parsing). */
 int cli_wants_help(int argc, char **argv);
+/* "R,G,B", each a decimal in [0, 1]; 0 or -1. */
+int cli_parse_rgb(const char *s, float rgb[3]);
+/* "WxH", each 1..CAM_MAX_RES; 0 or -1. */
+int cli_parse_res(const char *s, int *w, int *h);
 
 #endif

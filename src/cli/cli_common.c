@@ -1,9 +1,12 @@
 /* cli_common.c: shared helpers of the subcommands (see cli.h). */
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/camera.h"
 
 int cli_fail(const ldir_err *e)
 {
@@ -28,5 +31,34 @@ int cli_wants_help(int argc, char **argv)
         if (strcmp(argv[i], "--") == 0) return 0;
         if (strcmp(argv[i], "-h") == 0 || strcmp(argv[i], "--help") == 0) return 1;
     }
+    return 0;
+}
+
+int cli_parse_rgb(const char *s, float rgb[3])
+{
+    const char *p = s;
+    for (int c = 0; c < 3; c++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno || !(v >= 0.0 && v <= 1.0)) return -1;
+        if (*end != (c < 2 ? ',' : '\0')) return -1;
+        rgb[c] = (float)v;
+        p = end + 1;
+    }
+    return 0;
+}
+
+int cli_parse_res(const char *s, int *w, int *h)
+{
+    char *end;
+    errno = 0;
+    long lw = strtol(s, &end, 10);
+    if (end == s || errno || *end != 'x' || lw < 1 || lw > CAM_MAX_RES) return -1;
+    const char *q = end + 1;
+    long lh = strtol(q, &end, 10);
+    if (end == q || errno || *end || lh < 1 || lh > CAM_MAX_RES) return -1;
+    *w = (int)lw;
+    *h = (int)lh;
     return 0;
 }

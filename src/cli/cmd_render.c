@@ -11,6 +11,7 @@
 
 #include "capture/dataset.h"
 #include "cli/cli.h"
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
 #include "core/log.h"
@@ -22,11 +23,6 @@
 #include "render/recon.h"
 #include "render/warp.h"
 #include "scene/path.h"
-
-/* PNG has no coverage channel: holes get this marker colour (magenta). */
-#define RENDER_HOLE_R 1.0f
-#define RENDER_HOLE_G 0.0f
-#define RENDER_HOLE_B 1.0f
 
 /* Indexed by FRAME_* (frame.h). */
 static const char *const render_mode_names[FRAME_NMODES] = {"sparse", "dense", "splat", "adaptive",
@@ -43,13 +39,17 @@ static void render_usage(FILE *f)
     fprintf(f,
             "usage: ldir render DATASET PATH (-o PATTERN | --discard) [options]\n"
             "Render every frame of the camera PATH from the captured DATASET with an LDI\n"
-            "(docs/render-cli.md). PATTERN's last run of '#' becomes the frame number\n"
-            "(out/f.####.exr); .exr gets R G B A Z, .png gets R G B with holes in magenta.\n\n"
+            "(docs/render-cli.md). PATTERN's frame placeholder (####, @@@@, %%04d; docs/conventions.md)\n"
+            "becomes the frame number (out/f.####.exr); .exr gets R G B A Z (linear), .png gets\n"
+            "R G B A (sRGB, alpha = coverage: holes are transparent).\n\n"
             "  -o, --output PATTERN  output file pattern (.exr or .png)\n"
             "      --discard         render without writing (benchmarks); no -o\n"
             "      --mode MODE       adaptive (default: needs ldir prep), sparse, dense, splat, mesh\n"
             "      --stats FILE      one JSON object per rendered frame (JSON lines)\n"
-            "      --frames A-B      only frames A..B (inclusive, the path's frame numbers)\n"
+            "      --hole-color R,G,B  PNG: paint uncovered pixels opaque in this linear colour\n"
+            "                        (0..1 each; default: transparent)\n"
+            "      --png-bits 8|16   PNG bits a channel (default 8)\n"
+            "      --frames SPEC     only these frames of the path: K, A-B, A-BxS, comma lists\n"
             "      --chunk I/N       the I-th of N contiguous parts (I = 0..N-1) of the frames\n"
             "      --resume          skip frames whose output file exists and reads\n"
             "      --res WxH         output resolution (default: the path's)\n"
@@ -108,33 +108,35 @@ static int render_done(const char *file, int w, int h)
     return ok;
 }
 
-static int render_write(const char *file, int png, const warp_out *f, ldir_err *e)
+/* EXR: R G B A Z as rendered. PNG: R G B A, holes transparent (A = 0, colour 0); with a hole
+ * colour (hole[0] >= 0) the frame is composited over it instead and comes out opaque. */
+static int render_write(const char *file, int png, const float *hole, int png_bits, const warp_out *f,
+                        ldir_err *e)
 {
-    static const char *const exr_ch[] = {"R", "G", "B", "A", "Z"};
-    static const char *const png_ch[] = {"R", "G", "B"};
-    int nch = png ? 3 : 5;
+    static const char *const ch[] = {"R", "G", "B", "A", "Z"};
+    int nch = png ? 4 : 5;
     img im = {0};
-    if (img_alloc(&im, f->w, f->h, nch, png ? png_ch : exr_ch, e)) return e->code;
+    if (img_alloc(&im, f->w, f->h, nch, ch, e)) return e->code;
     size_t np = (size_t)f->w * (size_t)f->h;
     for (size_t p = 0; p < np; p++) {
         float *o = im.px + p * (size_t)nch;
-        int hole = !(f->a[p] > 0.0f);
-        if (png && hole) {
-            o[0] = RENDER_HOLE_R;
-            o[1] = RENDER_HOLE_G;
-            o[2] = RENDER_HOLE_B;
+        for (int c = 0; c < 3; c++) o[c] = f->rgb[3 * p + (size_t)c];
+        o[3] = f->a[p];
+        if (!png) {
+            o[4] = f->z[p];
             continue;
         }
-        o[0] = f->rgb[3 * p];
-        o[1] = f->rgb[3 * p + 1];
-        o[2] = f->rgb[3 * p + 2];
-        if (!png) {
-            o[3] = f->a[p];
-            o[4] = f->z[p];
+        float a = f->a[p] > 0.0f ? (f->a[p] < 1.0f ? f->a[p] : 1.0f) : 0.0f;
+        if (!(a > 0.0f)) o[0] = o[1] = o[2] = 0.0f;
+        o[3] = a;
+        if (hole[0] >= 0.0f) {
+            for (int c = 0; c < 3; c++) o[c] += (1.0f - a) * hole[c];
+            o[3] = 1.0f;
         }
     }
+    img_write_opts wo = {.png_bits = png_bits};
     int rc = fs_mkdirs_for(file, e);
-    if (!rc) rc = img_write(file, &im, NULL, e);
+    if (!rc) rc = img_write(file, &im, &wo, e);
     img_free(&im);
     return rc;
 }
@@ -153,8 +155,11 @@ typedef struct render_cfg {
     const char *out;         /* NULL = --discard */
     const char *dump;        /* --dump-ldi pattern or NULL */
     int dump_all;            /* dump has '#': every LDI built, named by its key frame */
-    long first;              /* first frame of the whole range (dump without '#') */
+    const long *frames;      /* the frames to render, ascending: job indices point here */
+    long first;              /* first frame of the whole range (dump without a placeholder) */
     int png, resume;
+    float hole[3];           /* --hole-color (PNG), hole[0] < 0: none (transparent holes) */
+    int png_bits;            /* --png-bits: 8 or 16 */
     atomic_long done;        /* frames finished or skipped (progress) */
     atomic_int stop;         /* a worker failed: the others stop after their frame */
     atomic_int finished;     /* workers that have returned */
@@ -168,11 +173,11 @@ typedef struct render_rec {
     int thread;
 } render_rec;
 
-/* A worker: its own renderer over frames a..b (frame.h's schedule is per frame, so any split
- * gives the same pixels). rec[k - a] for its frames. */
+/* A worker: its own renderer over frames[a..b] (frame.h's schedule is per frame, so any split
+ * gives the same pixels). rec[i - a] for its frames. */
 typedef struct render_job {
     render_cfg *cfg;
-    long a, b;
+    long a, b;               /* indices into cfg->frames, inclusive */
     int thread;
     render_rec *rec;
     progress *pb;            /* single-threaded: draw the bar directly; else NULL */
@@ -189,17 +194,18 @@ static int render_job_run(render_job *j)
     int rc = frame_init(&r, g->ds, g->path, &g->fo, e);
     if (rc) return rc;
     if ((rc = warp_out_init(&f, r.w, r.h, e))) goto done;
-    for (long k = j->a; k <= j->b; k++) {
+    for (long i = j->a; i <= j->b; i++) {
+        long k = g->frames[i];
         if (interrupt_pending()) {
             rc = err_set(e, LDIR_EINTERRUPTED, NULL, 0,
                          "interrupted before frame %ld: --resume finishes the job", k);
             break;
         }
         if (atomic_load(&g->stop)) break;
-        render_rec *q = &j->rec[k - j->a];
+        render_rec *q = &j->rec[i - j->a];
         char file[DATASET_PATH_MAX];
         if (g->out) {
-            if ((rc = fs_frame_name(g->out, k, file, sizeof file, e))) break;
+            if ((rc = frames_name(g->out, k, file, sizeof file, e))) break;
             if (g->resume && render_done(file, r.w, r.h)) {
                 q->state = 2;
                 atomic_fetch_add(&g->done, 1);
@@ -210,13 +216,13 @@ static int render_job_run(render_job *j)
         if ((rc = frame_render(&r, k, &f, &q->st, e))) break;
         if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
             char df[DATASET_PATH_MAX];
-            if (g->dump_all ? (rc = fs_frame_name(g->dump, q->st.key, df, sizeof df, e))
+            if (g->dump_all ? (rc = frames_name(g->dump, q->st.key, df, sizeof df, e))
                             : (snprintf(df, sizeof df, "%s", g->dump), 0))
                 break;
             if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &r.L, e))) break;
         }
         double tw = now_seconds();
-        if (g->out && (rc = render_write(file, g->png, &f, e))) break;
+        if (g->out && (rc = render_write(file, g->png, g->hole, g->png_bits, &f, e))) break;
         q->ms_write = g->out ? (now_seconds() - tw) * 1e3 : 0.0;
         q->state = 1;
         q->thread = j->thread;
@@ -296,7 +302,8 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE,
+        OPT_HOLE, OPT_PNG_BITS
     };
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
@@ -317,11 +324,16 @@ int cmd_render(int argc, char **argv)
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
         {"select", required_argument, NULL, OPT_SELECT},
+        {"hole-color", required_argument, NULL, OPT_HOLE},
+        {"png-bits", required_argument, NULL, OPT_PNG_BITS},
         {NULL, 0, NULL, 0},
     };
     const char *out = NULL, *stats_file = NULL, *recon = NULL, *dump = NULL;
-    int discard = 0, resume = 0, have_frames = 0;
-    long fa = 0, fb = 0, ci = 0, cn = 1, cache_mb = CACHE_DEFAULT_MB, nthreads = 1;
+    const char *frames_spec = NULL;
+    int discard = 0, resume = 0, png_bits = 8;
+    float hole[3] = {-1.0f, -1.0f, -1.0f};
+    long ci = 0, cn = 1, cache_mb = CACHE_DEFAULT_MB, nthreads = 1;
+    frame_list fl = {0};
     frame_opts fo = {.mode = FRAME_ADAPTIVE};
     optind = 0; /* glibc: full re-initialisation */
     opterr = 0;
@@ -343,11 +355,22 @@ int cmd_render(int argc, char **argv)
             break;
         }
         case OPT_STATS: stats_file = optarg; break;
-        case OPT_FRAMES:
-            if (render_parse_long(optarg, '-', &fa, &q) || render_parse_long(q + 1, '\0', &fb, NULL) ||
-                fa < 0 || fb < fa)
-                return cli_usage_error("render", "--frames wants A-B with 0 <= A <= B, got '%s'", optarg);
-            have_frames = 1;
+        case OPT_FRAMES: {
+            ldir_err fe = {0};
+            frame_list chk;
+            if (frames_parse(optarg, &chk, &fe)) return cli_usage_error("render", "--%s", fe.msg);
+            frames_free(&chk);
+            frames_spec = optarg;
+            break;
+        }
+        case OPT_HOLE:
+            if (cli_parse_rgb(optarg, hole))
+                return cli_usage_error("render", "--hole-color wants R,G,B in [0, 1], got '%s'", optarg);
+            break;
+        case OPT_PNG_BITS:
+            if (strcmp(optarg, "8") != 0 && strcmp(optarg, "16") != 0)
+                return cli_usage_error("render", "--png-bits wants 8 or 16, got '%s'", optarg);
+            png_bits = atoi(optarg);
             break;
         case OPT_CHUNK:
             if (render_parse_long(optarg, '/', &ci, &q) || render_parse_long(q + 1, '\0', &cn, NULL) ||
@@ -355,15 +378,10 @@ int cmd_render(int argc, char **argv)
                 return cli_usage_error("render", "--chunk wants I/N with 0 <= I < N, got '%s'", optarg);
             break;
         case OPT_RESUME: resume = 1; break;
-        case OPT_RES: {
-            long w, h;
-            if (render_parse_long(optarg, 'x', &w, &q) || render_parse_long(q + 1, '\0', &h, NULL) ||
-                w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES)
+        case OPT_RES:
+            if (cli_parse_res(optarg, &fo.w, &fo.h))
                 return cli_usage_error("render", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
-            fo.w = (int)w;
-            fo.h = (int)h;
             break;
-        }
         case OPT_WINDOW: {
             char *endp;
             errno = 0;
@@ -416,6 +434,8 @@ int cmd_render(int argc, char **argv)
     int png = 0;
     if (out && (png = render_ext(out)) < 0)
         return cli_usage_error("render", "output '%s' must end in .exr or .png", out);
+    if (hole[0] >= 0.0f && !png)
+        return cli_usage_error("render", "--hole-color is for PNG frames (EXR keeps coverage in A)");
     if (dump && render_ext(dump) != 0)
         return cli_usage_error("render", "--dump-ldi '%s' must end in .exr", dump);
     if (recon) {
@@ -447,20 +467,17 @@ int cmd_render(int argc, char **argv)
     int rc = EXIT_FAIL, w = 0, h = 0;
     if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
     if (path_load(pathfile, &path, &e)) goto fail;
-    if (have_frames && fb >= path.nframes) {
-        fprintf(stderr, "ldir render: %s: --frames %ld-%ld outside the path's frames 0-%ld\n", pathfile,
-                fa, fb, path.nframes - 1);
+    if (frames_spec ? frames_parse(frames_spec, &fl, &e) : frames_all(path.nframes, &fl, &e)) goto fail;
+    if (fl.n && fl.k[fl.n - 1] >= path.nframes) {
+        fprintf(stderr, "ldir render: %s: --frames %s: frame %ld is outside the path's frames 0-%ld\n",
+                pathfile, frames_spec, fl.k[fl.n - 1], path.nframes - 1);
         rc = EXIT_USAGE;
         goto done;
     }
-    if (!have_frames) {
-        fa = 0;
-        fb = path.nframes - 1;
-    }
-    /* chunk I of N: contiguous, together exactly A..B */
-    long len = fb - fa + 1;
-    long ka = fa + len * ci / cn, kb = fa + len * (ci + 1) / cn - 1;
-    long nk = kb >= ka ? kb - ka + 1 : 0;
+    /* chunk I of N: contiguous parts of the frame list, together exactly the list */
+    long ia = fl.n * ci / cn, ib = fl.n * (ci + 1) / cn - 1;
+    long nk = ib >= ia ? ib - ia + 1 : 0;
+    long ka = nk ? fl.k[ia] : 0, kb = nk ? fl.k[ib] : -1;
     if (nthreads > nk) nthreads = nk > 0 ? nk : 1;
     if (fo.mode == FRAME_ADAPTIVE) {
         if (adaptive_open(&ad, &ds, &e)) goto fail;
@@ -482,13 +499,14 @@ int cmd_render(int argc, char **argv)
         goto fail;
     }
     *g = (render_cfg){.ds = &ds, .path = &path, .fo = fo, .out = out, .png = png, .resume = resume,
-                      .dump = dump, .dump_all = dump && strchr(dump, '#') != NULL, .first = ka};
+                      .dump = dump, .dump_all = dump && frames_has_placeholder(dump), .first = ka,
+                      .frames = fl.k, .hole = {hole[0], hole[1], hole[2]}, .png_bits = png_bits};
     atomic_init(&g->done, 0);
     atomic_init(&g->stop, 0);
     atomic_init(&g->finished, 0);
     for (int t = 0; t < nthreads; t++) {
-        long a = ka + nk * t / nthreads, b = ka + nk * (t + 1) / nthreads - 1;
-        jobs[t] = (render_job){.cfg = g, .a = a, .b = b, .thread = t, .rec = rec + (a - ka)};
+        long a = ia + nk * t / nthreads, b = ia + nk * (t + 1) / nthreads - 1;
+        jobs[t] = (render_job){.cfg = g, .a = a, .b = b, .thread = t, .rec = rec + (a - ia)};
     }
     progress pb;
     progress_begin(&pb, "render", nk);
@@ -508,7 +526,7 @@ int cmd_render(int argc, char **argv)
         if (rec[i].state == 2) skipped++;
         if (rec[i].state != 1) continue;
         ms[nms++] = rec[i].st.ms_total;
-        if (sf) render_stats_line(sf, ka + i, fo.mode, &rec[i], w, h);
+        if (sf) render_stats_line(sf, fl.k[ia + i], fo.mode, &rec[i], w, h);
     }
     if (sf) {
         int bad = ferror(sf) != 0;
@@ -530,6 +548,7 @@ int cmd_render(int argc, char **argv)
 fail:
     rc = cli_fail(&e);
 done:
+    frames_free(&fl);
     free(ms);
     free(rec);
     free(g);

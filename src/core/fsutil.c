@@ -10,6 +10,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+int fs_is_stdout(const char *path)
+{
+    return path[0] == '-' && path[1] == 0;
+}
+
 int fs_exists(const char *path)
 {
     struct stat st;
@@ -80,6 +85,11 @@ int fs_commit(const char *tmp, const char *path, ldir_err *e)
 
 int fs_write_atomic(const char *path, const void *data, size_t len, ldir_err *e)
 {
+    if (fs_is_stdout(path)) {
+        if (fwrite(data, 1, len, stdout) != len || fflush(stdout) != 0)
+            return err_set(e, LDIR_EIO, "standard output", 0, "write failed: %s", strerror(errno ? errno : EIO));
+        return 0;
+    }
     char tmp[4096];
     if (fs_mkdirs_for(path, e) || fs_tmp_name(path, tmp, sizeof tmp, e)) return e ? e->code : -1;
     FILE *f = fopen(tmp, "wb");
@@ -143,30 +153,4 @@ int fs_remove_tree(const char *path)
 {
     if (!fs_exists(path)) return 0;
     return nftw(path, rm_cb, 16, FTW_DEPTH | FTW_PHYS);
-}
-
-int fs_frame_name(const char *pattern, long frame, char *out, size_t n, ldir_err *e)
-{
-    const char *run = NULL;
-    size_t runlen = 0;
-    for (const char *p = pattern; *p; p++)
-        if (*p == '#') {
-            const char *q = p;
-            while (*q == '#') q++;
-            run = p;
-            runlen = (size_t)(q - p);
-            p = q - 1;
-        }
-    int r;
-    if (run) {
-        r = snprintf(out, n, "%.*s%0*ld%s", (int)(run - pattern), pattern, (int)runlen, frame,
-                     run + runlen);
-    } else {
-        const char *slash = strrchr(pattern, '/');
-        const char *dot = strrchr(slash ? slash : pattern, '.');
-        size_t stem = dot ? (size_t)(dot - pattern) : strlen(pattern);
-        r = snprintf(out, n, "%.*s.%04ld%s", (int)stem, pattern, frame, dot ? dot : "");
-    }
-    if (r < 0 || (size_t)r >= n) return err_set(e, LDIR_ERANGE, pattern, 0, "path too long");
-    return 0;
 }

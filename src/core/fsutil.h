@@ -18,7 +18,9 @@ int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e);
 int fs_commit(const char *tmp, const char *path, ldir_err *e);
 int fs_exists(const char *path);
 int fs_is_dir(const char *path);
-/* Write a whole buffer atomically. */
+/* 1 for "-": the standard output, wherever a file name is asked for (GNU convention). */
+int fs_is_stdout(const char *path);
+/* Write a whole buffer atomically; "-" writes it to stdout (flushed, errors checked). */
 int fs_write_atomic(const char *path, const void *data, size_t len, ldir_err *e);
 /* "a/b" + "c" -> "a/b/c" into out[n]; error if it does not fit. */
 int fs_join(char *out, size_t n, const char *a, const char *b, ldir_err *e);
@@ -29,9 +31,5 @@ int fs_join(char *out, size_t n, const char *a, const char *b, ldir_err *e);
 int fs_swap_dir(const char *tmp, const char *dst, ldir_err *e);
 /* rm -rf (for replacing a whole output folder). */
 int fs_remove_tree(const char *path);
-
-/* Replace every run of '#' in pattern by frame, zero-padded to the run's length (the last run if
- * several). A pattern without '#' gets ".####" inserted before its extension. */
-int fs_frame_name(const char *pattern, long frame, char *out, size_t n, ldir_err *e);
 
 #endif

@@ -17,6 +17,7 @@
 #include "capture/capture.h"
 #include "capture/dataset.h"
 #include "core/alloc.h"
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "eval/metrics.h"
@@ -247,7 +248,7 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
         char tp[BENCH_PATH_MAX];
         img ri = {0}, ti = {0};
         metrics m;
-        if (!(rc = bench_frame_img(&f, &ri, e)) && !(rc = fs_frame_name(c->truth, frames[i], tp, sizeof tp, e)) &&
+        if (!(rc = bench_frame_img(&f, &ri, e)) && !(rc = frames_name(c->truth, frames[i], tp, sizeof tp, e)) &&
             !(rc = img_read(tp, &ti, 0, e)))
             rc = metrics_frame(&ri, &ti, &m, e);
         if (!rc) {
@@ -457,7 +458,7 @@ static int bench_contact_sheet(bench_ctx *c, ldir_err *e)
     const img *cols[BENCH_NMODES + 1];
     char tp[BENCH_PATH_MAX], name[64], labels[BENCH_NMODES + 1][96];
     const char *lab[BENCH_NMODES + 1];
-    int n = 0, rc = fs_frame_name(c->truth, r->sheet_frame, tp, sizeof tp, e);
+    int n = 0, rc = frames_name(c->truth, r->sheet_frame, tp, sizeof tp, e);
     if (!rc) rc = img_read(tp, &truth, 0, e);
     if (rc) return rc;
     cols[n] = &truth;
@@ -1157,7 +1158,8 @@ int bench_run(const bench_opts *o, bench_results **out, ldir_err *e)
     r->frames = c.nframes;
     r->sheet_frame = c.frames[c.nframes / 2];
     log_info("bench: truth, %ld frames", c.nframes);
-    truth_opts to = {.has_range = 1, .first = 0, .last = c.nframes - 1};
+    const frame_list measured = {.n = c.nframes, .k = c.frames};
+    truth_opts to = {.frames = &measured};
     long nt;
     double tt = now_seconds();
     if ((rc = truth_run(o->scene, o->path, c.truth, &to, &nt, e))) goto done;

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "eval/metrics.h"
 #include "prep/prep.h"
@@ -171,7 +172,7 @@ int compl_run(const dataset *ds, const char *truth_pattern, const long *frames, 
     for (long i = 0; i < n && !rc; i++) {
         char name[DATASET_PATH_MAX];
         img im = {0};
-        if ((rc = fs_frame_name(truth_pattern, frames[i], name, sizeof name, e))) break;
+        if ((rc = frames_name(truth_pattern, frames[i], name, sizeof name, e))) break;
         if (!(rc = img_read(name, &im, 0, e))) rc = compl_add_truth(&t, &im, name, e);
         img_free(&im);
     }

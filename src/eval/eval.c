@@ -10,6 +10,7 @@
 #include <strings.h>
 
 #include "core/alloc.h"
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "capture/dataset.h"
@@ -21,7 +22,7 @@
 /* ---- which frames ---- */
 
 /* The folder, the text before and after the frame number, and the number's minimum width, by
- * the rule of fs_frame_name (its last '#' run; no '#': NAME.####.EXT). */
+ * the rule of frames_name (frames.h). */
 typedef struct eval_pattern {
     char dir[EVAL_PATH_MAX];   /* "" = current folder */
     char pre[EVAL_PATH_MAX];   /* file-name part before the number */
@@ -31,40 +32,18 @@ typedef struct eval_pattern {
 
 static int eval_pattern_split(const char *pattern, eval_pattern *ep, ldir_err *e)
 {
-    char eff[EVAL_PATH_MAX];
-    const char *run = NULL;
-    size_t runlen = 0;
-    for (const char *p = pattern; *p; p++)
-        if (*p == '#') {
-            const char *q = p;
-            while (*q == '#') q++;
-            run = p;
-            runlen = (size_t)(q - p);
-            p = q - 1;
-        }
-    int r;
-    if (run) {
-        r = snprintf(eff, sizeof eff, "%s", pattern);
-        run = eff + (run - pattern);
-    } else {
-        const char *slash = strrchr(pattern, '/');
-        const char *dot = strrchr(slash ? slash : pattern, '.');
-        size_t stem = dot ? (size_t)(dot - pattern) : strlen(pattern);
-        r = snprintf(eff, sizeof eff, "%.*s.####%s", (int)stem, pattern, dot ? dot : "");
-        run = eff + stem + 1;
-        runlen = 4;
-    }
-    if (r < 0 || (size_t)r >= sizeof eff) return err_set(e, LDIR_ERANGE, pattern, 0, "path too long");
-    const char *slash = strrchr(eff, '/');
-    if (slash && slash > run)
+    frames_pat fp;
+    if (frames_split(pattern, &fp, e)) return e ? e->code : LDIR_ERANGE;
+    if (strchr(fp.suf, '/'))
         return err_set(e, LDIR_EUSAGE, pattern, 0,
-                       "the frame number ('#') must be in the file name to find frames; give --frames");
-    const char *base = slash ? slash + 1 : eff;
-    snprintf(ep->dir, sizeof ep->dir, "%.*s", slash ? (int)(slash - eff) : 0, eff);
-    if (slash && slash == eff) snprintf(ep->dir, sizeof ep->dir, "/");
-    snprintf(ep->pre, sizeof ep->pre, "%.*s", (int)(run - base), base);
-    snprintf(ep->suf, sizeof ep->suf, "%s", run + runlen);
-    ep->width = runlen;
+                       "the frame number must be in the file name to find frames; give --frames");
+    const char *slash = strrchr(fp.pre, '/');
+    const char *base = slash ? slash + 1 : fp.pre;
+    snprintf(ep->dir, sizeof ep->dir, "%.*s", slash ? (int)(slash - fp.pre) : 0, fp.pre);
+    if (slash && slash == fp.pre) snprintf(ep->dir, sizeof ep->dir, "/");
+    snprintf(ep->pre, sizeof ep->pre, "%s", base);
+    snprintf(ep->suf, sizeof ep->suf, "%s", fp.suf);
+    ep->width = (size_t)fp.width;
     return 0;
 }
 
@@ -107,9 +86,9 @@ int eval_find_frames(const char *pattern, long **frames, long *n, ldir_err *e)
     while ((de = readdir(d)) != NULL) {
         long k = eval_match(&ep, de->d_name);
         if (k < 0) continue;
-        /* Only the names fs_frame_name would make (no "7" for "####", no "00012" for "####"). */
+        /* Only the names frames_name would make (no "7" for "####", no "00012" for "####"). */
         char want[EVAL_PATH_MAX], got[EVAL_PATH_MAX];
-        if (fs_frame_name(pattern, k, want, sizeof want, NULL)) continue;
+        if (frames_name(pattern, k, want, sizeof want, NULL)) continue;
         int r = ep.dir[0] ? snprintf(got, sizeof got, "%s%s%s", ep.dir,
                                      strcmp(ep.dir, "/") ? "/" : "", de->d_name)
                           : snprintf(got, sizeof got, "%s", de->d_name);
@@ -150,11 +129,15 @@ static int eval_is_exr(const char *path)
     return n >= 4 && strcasecmp(path + n - 4, ".exr") == 0;
 }
 
-/* Our EXRs carry R, G, B, A, Z (docs/conventions.md); other formats only colour. */
+/* Our EXRs carry R, G, B, A, Z (docs/conventions.md); other formats colour and coverage. */
 static int eval_check_channels(const char *path, const img *im, ldir_err *e)
 {
     static const char *const need[] = {"R", "G", "B", "A", "Z"};
-    int nneed = eval_is_exr(path) ? 5 : 3;
+    int nneed = eval_is_exr(path) ? 5 : 4;
+    if (nneed == 4 && img_channel(im, "A") < 0 && img_channel(im, "R") >= 0)
+        return err_set(e, LDIR_EFORMAT, path, 0,
+                       "no alpha: its coverage is unknown, holes cannot be told from colour "
+                       "(write PNG frames with alpha, or EXR)");
     for (int i = 0; i < nneed; i++)
         if (img_channel(im, need[i]) < 0) {
             char have[IMG_MAX_CH * (IMG_CHNAME + 2)] = "";
@@ -170,8 +153,8 @@ static int eval_check_channels(const char *path, const img *im, ldir_err *e)
 static int eval_frame_one(const char *rpath, const char *tpath, metrics *m, ldir_err *e)
 {
     img ri = {0}, ti = {0};
-    int rc = img_read(rpath, &ri, 0, e);
-    if (!rc) rc = img_read(tpath, &ti, 0, e);
+    int rc = img_read_linear(rpath, &ri, 0, e);
+    if (!rc) rc = img_read_linear(tpath, &ti, 0, e);
     if (!rc) rc = eval_check_channels(rpath, &ri, e);
     if (!rc) rc = eval_check_channels(tpath, &ti, e);
     if (!rc && (ri.w != ti.w || ri.h != ti.h))
@@ -311,10 +294,9 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
     r->completeness = NAN;
 
     long *list = NULL, n = 0;
-    if (o->range) {
-        if (o->first < 0 || o->last < o->first || o->last - o->first >= EVAL_MAX_FRAMES)
-            return err_set(e, LDIR_EUSAGE, NULL, 0, "bad frame range %ld-%ld", o->first, o->last);
-        n = o->last - o->first + 1;
+    if (o->frames) {
+        n = o->frames->n;
+        if (n < 1) return err_set(e, LDIR_EUSAGE, NULL, 0, "no frames to compare");
     } else {
         if (eval_find_frames(o->render, &list, &n, e)) return e ? e->code : LDIR_EMISSING;
         if (n == 0) return err_set(e, LDIR_EMISSING, o->render, 0, "no frames found");
@@ -329,10 +311,10 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
     progress bar;
     progress_begin(&bar, "eval", n);
     for (long i = 0; i < n && !rc; i++) {
-        long k = list ? list[i] : o->first + i;
+        long k = list ? list[i] : o->frames->k[i];
         char rpath[EVAL_PATH_MAX], tpath[EVAL_PATH_MAX];
-        rc = fs_frame_name(o->render, k, rpath, sizeof rpath, e);
-        if (!rc) rc = fs_frame_name(o->truth, k, tpath, sizeof tpath, e);
+        rc = frames_name(o->render, k, rpath, sizeof rpath, e);
+        if (!rc) rc = frames_name(o->truth, k, tpath, sizeof tpath, e);
         if (!rc) rc = eval_frame_one(rpath, tpath, &r->frames[i].m, e);
         r->frames[i].frame = k;
         if (!rc && r->frames[i].m.nonfinite > 0)

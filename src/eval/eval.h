@@ -8,15 +8,16 @@
  *     eval_write_json("report.json", &r, &e); // atomic (fsutil)
  *     eval_report_free(&r);
  *
- * Frames: patterns as fs_frame_name (the last run of '#' is the zero-padded frame number; a
- * pattern without '#' means NAME.####.EXT). With o.range, exactly frames first..last, each of
- * which must exist in both sequences. Without, the frames are those present in the render
- * pattern's folder (file names fs_frame_name would make, any number), ascending; each must have
- * its truth frame (a missing truth frame is an error; extra truth frames are ignored).
+ * Frames: patterns as frames_name (frames.h: ####, @@@@, %04d; a pattern without a placeholder
+ * means NAME.####.EXT). With o.frames, exactly those frames, each of which must exist in both
+ * sequences. Without, the frames are those present in the render pattern's folder (file names
+ * frames_name would make, any number), ascending; each must have its truth frame (a missing truth
+ * frame is an error; extra truth frames are ignored).
  * Completeness (o.dataset set): the truth frames compared must be .exr with P.X, P.Y, P.Z (what
  * `ldir truth` writes); complete.h says what is measured. Its errors fail eval_run.
- * Files: .exr must have R, G, B, A and Z; other formats (PNG) need R, G, B (A optional, no Z:
- * wrong_surface and wrong_surface_tight are then NaN, null in JSON).
+ * Files: .exr must have R, G, B, A and Z; other formats (PNG) need R, G, B and A (coverage: without
+ * it holes cannot be told from colour, LDIR_EFORMAT), read as linear light (img_read_linear); no Z:
+ * wrong_surface and wrong_surface_tight are then NaN, null in JSON.
  * Ownership: eval_run allocates r->frames (eval_report_free frees it), also on failure nothing
  * is left allocated and *r is zeroed.
  */
@@ -26,6 +27,7 @@
 #include <stdio.h>
 
 #include "core/err.h"
+#include "core/frames.h"
 #include "eval/complete.h"
 #include "eval/metrics.h"
 
@@ -38,8 +40,7 @@
 typedef struct eval_opts {
     const char *render;   /* frame pattern of the rendered frames */
     const char *truth;    /* frame pattern of the ground truth */
-    int range;            /* 1 = only frames first..last (inclusive) */
-    long first, last;
+    const frame_list *frames; /* NULL = the render pattern's frames on disk; else exactly these */
     const char *dataset;  /* NULL = none; else data completeness (eval_report.comp) */
 } eval_opts;
 

@@ -5,6 +5,7 @@
 #include <string.h>
 #include <strings.h>
 
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "scene/path.h"
@@ -62,21 +63,23 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
     }
     raster *r = NULL;
     gbuf g = {0};
-    long first = 0, last = p.nframes - 1;
-    if (o->has_range) {
-        if (o->first < 0 || o->last < o->first || o->last >= p.nframes) {
-            rc = err_set(e, LDIR_ERANGE, path_file, 0, "frames %ld-%ld are not within 0-%ld",
-                         o->first, o->last, p.nframes - 1);
-            goto cleanup;
-        }
-        first = o->first;
-        last = o->last;
+    frame_list all = {0};
+    const frame_list *fl = o->frames;
+    if (!fl) {
+        if ((rc = frames_all(p.nframes, &all, e))) goto cleanup;
+        fl = &all;
+    }
+    if (fl->n && fl->k[fl->n - 1] >= p.nframes) {
+        rc = err_set(e, LDIR_ERANGE, path_file, 0, "frame %ld is not within the path's frames 0-%ld",
+                     fl->k[fl->n - 1], p.nframes - 1);
+        goto cleanup;
     }
     if ((rc = raster_create(&r, &s, e))) goto cleanup;
     const int exr = truth_is_exr(pattern); /* PNG holds colour only */
     progress pg;
-    progress_begin(&pg, "truth", last - first + 1);
-    for (long k = first; k <= last; k++) {
+    progress_begin(&pg, "truth", fl->n);
+    for (long i = 0; i < fl->n; i++) {
+        long k = fl->k[i];
         if (o->cancel && *o->cancel) {
             rc = err_set(e, LDIR_EINTERRUPTED, NULL, 0, "truth interrupted");
             break;
@@ -92,7 +95,7 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
         if ((rc = raster_render(r, &c, &g, e)) ||
             (rc = (exr ? truth_image_world : truth_image)(&g, &im, e)))
             break;
-        if (!(rc = fs_frame_name(pattern, k, name, sizeof name, e)))
+        if (!(rc = frames_name(pattern, k, name, sizeof name, e)))
             rc = img_write(name, &im, &o->exr, e);
         img_free(&im);
         if (rc) break;
@@ -101,6 +104,7 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
     }
     progress_end(&pg);
 cleanup:
+    frames_free(&all);
     gbuf_free(&g);
     if (r) raster_destroy(r);
     path_free(&p);

@@ -5,8 +5,9 @@
  *     long n; if (truth_run("scenes/bear.scene", "paths/orbit.path", "out/t/f.####.exr", &o, &n, &e)) ...
  * Output frames: channels R, G, B, A (coverage), Z (camera depth, 0 where A = 0), and in .exr also
  * P.X, P.Y, P.Z (world position of the surface, 0 where A = 0; completeness, eval/complete.h);
- * .exr (float) or .png (8-bit RGBA) by the pattern's extension; each '#' run becomes the zero-padded frame number
- * (fs_frame_name); writes are atomic and missing folders are created.
+ * .exr (float, linear) or .png (sRGB R G B, alpha = coverage; o.exr.png_bits) by the pattern's
+ * extension; the pattern's placeholder becomes the frame number (frames_name); writes are atomic
+ * and missing folders are created.
  * For tests and other modules: truth_image fills an image from a rendered G-buffer.
  */
 #ifndef LDIR_TRUTH_H
@@ -16,11 +17,11 @@
 
 #include "capture/raster.h"
 #include "core/err.h"
+#include "core/frames.h"
 #include "image/image.h"
 
 typedef struct truth_opts {
-    int has_range;                 /* 1: only frames first..last (inclusive) */
-    long first, last;
+    const frame_list *frames;      /* NULL: every frame of the path; else these (ascending) */
     int w, h;                      /* > 0: override the path's resolution (path_camera rules) */
     img_write_opts exr;
     volatile sig_atomic_t *cancel; /* if set and non-zero: stop with LDIR_EINTERRUPTED */

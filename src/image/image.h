@@ -6,8 +6,13 @@
  *     if (img_alloc(&im, w, h, 5, names, &e)) ...
  *     img_write("out/f.0001.exr", &im, NULL, &e);   // atomic: temp name, then rename
  *     img_free(&im);
- * Formats go by extension: .exr (32-bit float channels, ZIP) and .png (8-bit R, G, B[, A]; values
- * clamped to [0, 1] and rounded); anything else OpenImageIO reads is accepted by img_read.
+ * Formats go by extension: .exr (32-bit float channels, ZIP; linear, colour associated with A) and
+ * .png (R, G, B[, A], 8 or 16 bits: colour sRGB-encoded and tagged so (an sRGB chunk), alpha the
+ * coverage A as it is, straight: colour is divided by A where 0 < A < 1). A PNG is encoded in memory
+ * and written with fs_write_atomic, so every write error (a full disk) comes back as LDIR_EIO and
+ * no file appears under the final name. Anything OpenImageIO reads is accepted by img_read, which
+ * returns the stored values (PNG codes / 255: what textures want); img_read_linear undoes the PNG
+ * encoding, so frames written by img_write read back as they were (to quantisation).
  */
 #ifndef LDIR_IMAGE_H
 #define LDIR_IMAGE_H
@@ -32,6 +37,7 @@ typedef struct img {
 typedef struct img_write_opts {
     int half_color;   /* EXR: store R, G, B, A as 16-bit half (default 0: float) */
     int compression;  /* EXR: 0 = zip (default), 1 = none, 2 = piz */
+    int png_bits;     /* PNG: 8 (default, also 0) or 16 bits a channel; else LDIR_EUSAGE */
 } img_write_opts;
 
 int img_alloc(img *im, int w, int h, int nch, const char *const *names, ldir_err *e);
@@ -42,8 +48,20 @@ int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_
 /* Read every channel as float. Refuses images with more than max_pixels pixels or IMG_MAX_CH
  * channels before allocating (0 = default limit of CAM_MAX_RES^2 / 4). */
 int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e);
+/* img_read, then colour as linear light associated with A: a PNG's (or any integer-coded image's)
+ * R, G, B are decoded from sRGB unless its header declares a linear colour space, and multiplied by
+ * its straight alpha. Float images (EXR) come back as img_read gives them. */
+int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e);
 /* Resolution and channel names only (no pixel allocation). */
 int img_probe(const char *path, img *out, ldir_err *e);
+
+/* The sRGB transfer function (IEC 61966-2-1), clamped to [0, 1] (NaN -> 0). */
+float img_srgb_encode(float linear);
+float img_srgb_decode(float code);
+/* One pixel R, G, B[, A] (has_alpha) in place: linear associated -> sRGB straight (what PNG stores),
+ * and back. A is clamped to [0, 1]; colour where A = 0 is encoded as it is. */
+void img_to_display(float *rgba, int has_alpha);
+void img_from_display(float *rgba, int has_alpha);
 
 #ifdef __cplusplus
 }

@@ -2,7 +2,9 @@
 // Every exception or OIIO error becomes an ldir_err; nothing throws across the C boundary.
 #include "image/image.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <OpenImageIO/strutil.h>
 
 #include <cerrno>
 #include <cmath>
@@ -57,30 +59,50 @@ extern "C" int img_channel(const img *im, const char *name)
     return -1;
 }
 
-static int write_png(const char *tmp, const char *path, const img *im, ldir_err *e)
+// PNG: R, G, B[, A] sRGB-encoded straight colour (img_to_display) at 8 or 16 bits, tagged sRGB;
+// OpenImageIO is told the alpha is already straight so it does not divide again. The file is
+// encoded into memory first: OpenImageIO's PNG writer does not report a failed write(2), so on a
+// full disk it "succeeded" with an empty file. fs_write_atomic checks every byte.
+static int write_png(const char *path, const img *im, const img_write_opts *o, ldir_err *e)
 {
     int src[4] = {img_channel(im, "R"), img_channel(im, "G"), img_channel(im, "B"),
                   img_channel(im, "A")};
     if (src[0] < 0 || src[1] < 0 || src[2] < 0)
         return err_set(e, LDIR_EFORMAT, path, 0, "PNG needs channels R, G and B");
+    int bits = o && o->png_bits ? o->png_bits : 8;
+    if (bits != 8 && bits != 16)
+        return err_set(e, LDIR_EUSAGE, path, 0, "PNG holds 8 or 16 bits a channel, not %d", bits);
     int nout = src[3] >= 0 ? 4 : 3;
-    size_t npx = (size_t)im->w * (size_t)im->h;
-    unsigned char *buf = (unsigned char *)ldir_malloc(npx * (size_t)nout);
+    size_t npx = (size_t)im->w * (size_t)im->h, nb;
+    if (alloc_size3(npx, (size_t)nout, (size_t)(bits / 8), &nb))
+        return err_set(e, LDIR_ERANGE, path, 0, "image too large");
+    void *buf = ldir_malloc(nb);
     if (!buf) return err_set(e, LDIR_ENOMEM, path, 0, "out of memory");
-    for (size_t i = 0; i < npx; i++)
+    const float scale = bits == 8 ? 255.0f : 65535.0f;
+    for (size_t i = 0; i < npx; i++) {
+        float v[4];
+        for (int c = 0; c < nout; c++) v[c] = im->px[i * (size_t)im->nch + (size_t)src[c]];
+        img_to_display(v, nout == 4);
         for (int c = 0; c < nout; c++) {
-            float v = im->px[i * (size_t)im->nch + (size_t)src[c]];
-            if (!(v > 0)) v = 0; // NaN too
-            if (v > 1) v = 1;
-            buf[i * (size_t)nout + (size_t)c] = (unsigned char)std::lround(v * 255.0f);
+            long q = std::lround(v[c] * scale);
+            if (bits == 8) ((unsigned char *)buf)[i * (size_t)nout + (size_t)c] = (unsigned char)q;
+            else ((unsigned short *)buf)[i * (size_t)nout + (size_t)c] = (unsigned short)q;
         }
-    ImageSpec spec(im->w, im->h, nout, TypeDesc::UINT8);
+    }
+    TypeDesc fmt = bits == 8 ? TypeDesc::UINT8 : TypeDesc::UINT16;
+    ImageSpec spec(im->w, im->h, nout, fmt);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+    spec.attribute("oiio:UnassociatedAlpha", 1);
+    Filesystem::IOVecOutput mem;
+    Filesystem::IOProxy *proxy = &mem;
+    spec.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
     auto out = ImageOutput::create("png");
     int rc = 0;
-    if (!out || !out->open(tmp, spec) || !out->write_image(TypeDesc::UINT8, buf) || !out->close())
-        rc = err_set(e, LDIR_EIO, path, 0, "cannot write PNG: %s",
+    if (!out || !out->open(path, spec) || !out->write_image(fmt, buf) || !out->close())
+        rc = err_set(e, LDIR_EIO, path, 0, "cannot encode PNG: %s",
                      out ? out->geterror().c_str() : OIIO::geterror().c_str());
     ldir_free(buf);
+    if (!rc) rc = fs_write_atomic(path, mem.buffer().data(), mem.buffer().size(), e);
     return rc;
 }
 
@@ -126,8 +148,8 @@ extern "C" int img_write(const char *path, const img *im, const img_write_opts *
     errno = 0;
     try {
         if (ends_with_ci(path, ".png"))
-            rc = write_png(tmp, path, im, e);
-        else if (ends_with_ci(path, ".exr"))
+            return write_png(path, im, opts, e);
+        if (ends_with_ci(path, ".exr"))
             rc = write_exr(tmp, path, im, opts, e);
         else
             rc = err_set(e, LDIR_EUSAGE, path, 0, "unknown image format (use .exr or .png)");
@@ -242,11 +264,15 @@ done:
     return rc;
 }
 
-static int open_input(const char *path, std::unique_ptr<ImageInput> &in, size_t max_pixels, ldir_err *e)
+// straight: ask for alpha as stored (OpenImageIO otherwise associates it itself, in code space).
+static int open_input(const char *path, std::unique_ptr<ImageInput> &in, size_t max_pixels, bool straight,
+                      ldir_err *e)
 {
     if (!fs_exists(path)) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
     if (int rc = exr_header_sane(path, max_pixels, e)) return rc;
-    in = ImageInput::open(path);
+    ImageSpec config;
+    if (straight) config.attribute("oiio:UnassociatedAlpha", 1);
+    in = ImageInput::open(path, straight ? &config : nullptr);
     if (!in) {
         std::string m = OIIO::geterror();
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s",
@@ -276,7 +302,7 @@ extern "C" int img_probe(const char *path, img *out, ldir_err *e)
 {
     try {
         std::unique_ptr<ImageInput> in;
-        int rc = open_input(path, in, 0, e);
+        int rc = open_input(path, in, 0, false, e);
         if (rc) return rc;
         rc = fill_header(path, in->spec(), out, e);
         in->close();
@@ -286,13 +312,40 @@ extern "C" int img_probe(const char *path, img *out, ldir_err *e)
     }
 }
 
-extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
+// An integer-coded image is display-referred unless its header says otherwise.
+static bool codes_are_srgb(const ImageSpec &spec)
+{
+    if (spec.format.basetype == TypeDesc::FLOAT || spec.format.basetype == TypeDesc::HALF ||
+        spec.format.basetype == TypeDesc::DOUBLE)
+        return false;
+    std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+    return !(Strutil::iequals(cs, "linear") || Strutil::iequals(cs, "scene_linear") ||
+             Strutil::iequals(cs, "lin_srgb"));
+}
+
+static void decode_display(img *im)
+{
+    int r = img_channel(im, "R"), g = img_channel(im, "G"), b = img_channel(im, "B"),
+        a = img_channel(im, "A");
+    if (r < 0 || g < 0 || b < 0) return; // not a colour image: nothing to decode
+    size_t npx = (size_t)im->w * (size_t)im->h;
+    for (size_t i = 0; i < npx; i++) {
+        float *p = im->px + i * (size_t)im->nch;
+        float v[4] = {p[r], p[g], p[b], a >= 0 ? p[a] : 1.0f};
+        img_from_display(v, a >= 0);
+        p[r] = v[0];
+        p[g] = v[1];
+        p[b] = v[2];
+    }
+}
+
+static int read_image(const char *path, img *out, size_t max_pixels, bool linear, ldir_err *e)
 {
     std::memset(out, 0, sizeof *out);
     if (max_pixels == 0) max_pixels = (size_t)16384 * 16384 / 4;
     try {
         std::unique_ptr<ImageInput> in;
-        int rc = open_input(path, in, max_pixels, e);
+        int rc = open_input(path, in, max_pixels, linear, e);
         if (rc) return rc;
         const ImageSpec &spec = in->spec();
         rc = fill_header(path, spec, out, e);
@@ -316,10 +369,21 @@ extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err 
             img_free(out);
             return err_set(e, LDIR_EFORMAT, path, 0, "cannot read pixels: %s", m.c_str());
         }
+        if (linear && codes_are_srgb(spec)) decode_display(out);
         in->close();
         return 0;
     } catch (const std::exception &ex) {
         img_free(out);
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());
     }
+}
+
+extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
+{
+    return read_image(path, out, max_pixels, false, e);
+}
+
+extern "C" int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
+{
+    return read_image(path, out, max_pixels, true, e);
 }

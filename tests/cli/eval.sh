@@ -51,11 +51,16 @@ grep -q '"flagged":true' nan.json || fail "NaN frame not flagged"
 pn=$(sed -n 's/.*"psnr_covered":\([-0-9.e]*\),.*/\1/p' nan.json | head -n 1)
 awk -v p="$pn" 'BEGIN { exit !(p > 19.999 && p < 20.001) }' || fail "NaN pixels leak into PSNR ('$pn')"
 
-# 3. PNG frames: no Z, wrong_surface null
-oiiotool --pattern constant:color=0.5,0.5,0.5 8x4 3 -o a.0000.png || fail "oiiotool png"
+# 3. PNG frames: no Z, wrong_surface null; without alpha their coverage is unknown: refused
+oiiotool --pattern constant:color=0.5,0.5,0.5,1 8x4 4 -o a.0000.png || fail "oiiotool png"
 cp a.0000.png b.0000.png
 "$LDIR" --quiet eval 'a.####.png' 'b.####.png' --json png.json > /dev/null || fail "PNG eval failed"
 grep -q '"wrong_surface":null' png.json || fail "PNG wrong_surface is not null"
+oiiotool --pattern constant:color=0.5,0.5,0.5 8x4 3 -o c.0000.png || fail "oiiotool png"
+"$LDIR" --quiet eval 'c.####.png' 'b.####.png' > /dev/null 2> err.txt
+rc=$?
+[ "$rc" -eq 1 ] || fail "PNG without alpha: exit $rc, want 1"
+grep -q 'c.0000.png: no alpha' err.txt || fail "PNG without alpha: unclear message: $(cat err.txt)"
 
 # 4. errors: exit 1 with the file named; usage exit 2
 expect() { # STATUS PATTERN-IN-STDERR CMD...

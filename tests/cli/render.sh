@@ -31,11 +31,17 @@ for m in adaptive sparse dense splat mesh; do
   oiiotool "$T/$m/f.0001.exr" --ch A --printstats | grep -q "Stats Max: 1.0" || fail "$m: no coverage"
   oiiotool "$T/$m/f.0001.exr" --ch A --printstats | grep -q "Stats Min: 0.0" || fail "$m: no holes"
 
-  # PNG: R G B, holes in magenta (the sphere does not reach the corner)
+  # PNG: R G B A, sRGB-tagged, holes transparent (the sphere does not reach the corner);
+  # --hole-color paints them opaque
   "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/png$m/f.##.png" || fail "$m png"
   [ -f "$T/png$m/f.03.png" ] || fail "$m: missing f.03.png"
-  oiiotool --info -v "$T/png$m/f.03.png" | grep -q "channel list: R, G, B$" || fail "$m: png channels"
-  oiiotool --info --dumpdata "$T/png$m/f.03.png" | grep -q "Pixel (0, 0): 255 0 255" ||
+  oiiotool --info -v "$T/png$m/f.03.png" > "$T/info.txt"
+  grep -q "channel list: R, G, B, A$" "$T/info.txt" || fail "$m: png channels"
+  grep -q 'oiio:ColorSpace: "sRGB"' "$T/info.txt" || fail "$m: png not tagged sRGB"
+  oiiotool --info --dumpdata "$T/png$m/f.03.png" | grep -q "Pixel (0, 0): 0 0 0 0" ||
+    fail "$m: png hole not transparent"
+  "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/hc$m/f.##.png" --hole-color=1,0,1 || fail "$m --hole-color"
+  oiiotool --info --dumpdata "$T/hc$m/f.03.png" | grep -q "Pixel (0, 0): 255 0 255 255" ||
     fail "$m: png hole colour"
 
   # chunks 0/2 and 1/2 together equal the whole, pixel for pixel

@@ -111,17 +111,11 @@ static void test_alloc_sizes_and_faults(void **st)
     }
 }
 
-static void test_frame_names(void **st)
+static void test_tmp_names(void **st)
 {
     (void)st;
     char out[256];
     ldir_err e = {0};
-    assert_int_equal(fs_frame_name("out/t/f.####.exr", 7, out, sizeof out, &e), 0);
-    assert_string_equal(out, "out/t/f.0007.exr");
-    assert_int_equal(fs_frame_name("a/##.png", 123, out, sizeof out, &e), 0);
-    assert_string_equal(out, "a/123.png");
-    assert_int_equal(fs_frame_name("a.b/frame.exr", 3, out, sizeof out, &e), 0);
-    assert_string_equal(out, "a.b/frame.0003.exr");
     assert_int_equal(fs_tmp_name("dir/x.exr", out, sizeof out, &e), 0);
     assert_true(strncmp(out, "dir/.x.tmp", 10) == 0);
     assert_true(strcmp(out + strlen(out) - 4, ".exr") == 0);
@@ -182,7 +176,7 @@ int main(void)
         cmocka_unit_test(test_lex_rejects_binary_and_missing),
         cmocka_unit_test(test_lex_too_many_tokens),
         cmocka_unit_test(test_alloc_sizes_and_faults),
-        cmocka_unit_test(test_frame_names),
+        cmocka_unit_test(test_tmp_names),
         cmocka_unit_test(test_atomic_write),
         cmocka_unit_test(test_swap_dir),
     };

@@ -8,7 +8,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <signal.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "core/fsutil.h"
@@ -95,28 +97,125 @@ static void test_exr_keeps_nan(void **st)
     img_free(&back);
 }
 
+/* PNG holds sRGB codes (IEC 61966-2-1) with straight alpha; img_read_linear undoes both. */
 static void test_png_rows_and_values(void **st)
 {
     (void)st;
-    img im, back;
+    img im, back, codes;
     ldir_err e = {0};
     make_f(&im);
+    /* coverage: the last column is a hole, (1, 1) half covered (associated colour) */
+    for (int j = 0; j < 5; j++) {
+        float *p = im.px + (j * 6 + 5) * 5;
+        p[0] = p[1] = p[2] = p[3] = 0.0f;
+    }
+    float *half = im.px + (1 * 6 + 1) * 5;
+    half[0] = 0.25f, half[1] = 0.0803f * 0.5f, half[2] = 0.0f, half[3] = 0.5f;
     char path[512];
     snprintf(path, sizeof path, "%s/f.png", tmpdir);
     assert_int_equal(img_write(path, &im, NULL, &e), 0);
-    assert_int_equal(img_read(path, &back, 0, &e), 0);
+    assert_int_equal(img_read(path, &codes, 0, &e), 0);
+    assert_int_equal(img_read_linear(path, &back, 0, &e), 0);
     assert_int_equal(back.w, 6);
     assert_int_equal(back.h, 5);
-    assert_true(back.nch == 4);
+    assert_int_equal(back.nch, 4);
+    assert_string_equal(back.ch[3], "A");
+    /* stored codes (IEC 61966-2-1): straight colour 0.25 / 0.5 = 0.5 -> 188, 0.0803 -> 80 (not
+     * 20, linear times 255), alpha 0.5 -> 128 as it is; a covered pixel's G = 1/8 -> 99 */
+    const float *h = codes.px + (1 * 6 + 1) * 4; /* img_read associates: divide the alpha out */
+    assert_int_equal((int)lroundf(h[3] * 255.0f), 128);
+    assert_true(fabsf(h[0] / h[3] * 255.0f - 188.0f) <= 1.0f); /* 94 / 128: one code of rounding */
+    assert_true(fabsf(h[1] / h[3] * 255.0f - 80.0f) <= 1.0f);
+    assert_int_equal((int)lroundf(codes.px[(0 * 6 + 1) * 4 + 1] * 255.0f), 99);
+    assert_int_equal((int)lroundf(codes.px[(0 * 6 + 5) * 4 + 3] * 255.0f), 0); /* hole: transparent */
+    img_free(&codes);
     for (int j = 0; j < 5; j++)
-        for (int i = 0; i < 6; i++) {
+        for (int i = 0; i < 5; i++) {
+            if (i == 1 && j == 1) continue;
             const float *p = back.px + (j * 6 + i) * back.nch;
-            assert_true(fabsf(p[0] - (F_ROWS[j][i] == '#' ? 1.0f : 0.0f)) < 0.5f / 255.0f);
-            assert_true(fabsf(p[1] - (float)i / 8.0f) <= 0.5f / 255.0f + 1e-6f);
-            assert_true(fabsf(p[2] - (float)j / 8.0f) <= 0.5f / 255.0f + 1e-6f);
+            const float *q = im.px + (j * 6 + i) * 5;
+            /* half a code step of sRGB is at most 0.5 / 255 * 2.28 = 0.0045 in linear (at 1) */
+            for (int c = 0; c < 3; c++) assert_true(fabsf(p[c] - q[c]) <= 4.5e-3f);
+            assert_true(p[3] == 1.0f);
         }
+    for (int j = 0; j < 5; j++) assert_true(back.px[(j * 6 + 5) * 4 + 3] == 0.0f);
+    const float *b = back.px + (1 * 6 + 1) * 4;
+    assert_true(fabsf(b[3] - 0.5f) <= 0.5f / 255.0f + 1e-6f);
+    assert_true(fabsf(b[0] - 0.25f) <= 3.5e-3f); /* associated again: colour and alpha rounding */
+    assert_true(fabsf(b[1] - 0.0803f * 0.5f) <= 1e-3f);
     img_free(&im);
     img_free(&back);
+}
+
+static int count_entries(const char *dir);
+
+/* 16 bits a channel: the same encoding, 257 times finer. */
+static void test_png16(void **st)
+{
+    (void)st;
+    img im, codes, back;
+    ldir_err e = {0};
+    make_f(&im);
+    char path[512];
+    snprintf(path, sizeof path, "%s/f16.png", tmpdir);
+    img_write_opts o = {.png_bits = 16};
+    assert_int_equal(img_write(path, &im, &o, &e), 0);
+    assert_int_equal(img_read(path, &codes, 0, &e), 0);
+    /* G of pixel (1, 0) is 1/8: sRGB 0.388573 -> 25465 of 65535 */
+    assert_int_equal((int)lroundf(codes.px[(0 * 6 + 1) * 4 + 1] * 65535.0f), 25465);
+    assert_int_equal(img_read_linear(path, &back, 0, &e), 0);
+    for (int p = 0; p < 30; p++)
+        for (int c = 0; c < 3; c++) assert_true(fabsf(back.px[p * 4 + c] - im.px[p * 5 + c]) <= 4e-5f);
+    img_free(&codes);
+    img_free(&back);
+    o.png_bits = 12;
+    snprintf(path, sizeof path, "%s/f12.png", tmpdir);
+    assert_int_equal(img_write(path, &im, &o, &e), LDIR_EUSAGE);
+    img_free(&im);
+}
+
+/* A failed write (here: the file-size limit, as a full disk would) reaches the caller and
+ * leaves no file, neither under the final name nor a temporary one. */
+static void test_png_write_failure(void **st)
+{
+    (void)st;
+    const char *names[] = {"R", "G", "B", "A"};
+    img im;
+    ldir_err e = {0};
+    assert_int_equal(img_alloc(&im, 64, 64, 4, names, &e), 0);
+    unsigned s = 12345;
+    for (int i = 0; i < 64 * 64 * 4; i++) {
+        s = s * 1103515245u + 12345u;
+        im.px[i] = (float)(s >> 8) / 16777216.0f; /* noise: does not compress below the limit */
+    }
+    char dir[512], path[600];
+    snprintf(dir, sizeof dir, "%s/full", tmpdir);
+    snprintf(path, sizeof path, "%s/f.png", dir);
+    assert_int_equal(fs_mkdirs(dir, &e), 0);
+    struct rlimit old, lim;
+    assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+    void (*oldsig)(int) = signal(SIGXFSZ, SIG_IGN);
+    lim = old;
+    lim.rlim_cur = 4096;
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &lim), 0);
+    for (int bits = 8; bits <= 16; bits += 8) {
+        img_write_opts o = {.png_bits = bits};
+        memset(&e, 0, sizeof e);
+        int rc = img_write(path, &im, &o, &e);
+        assert_int_equal(rc, LDIR_EIO);
+        assert_non_null(strstr(e.msg, "f.png"));
+        assert_int_equal(count_entries(dir), 0);
+    }
+    memset(&e, 0, sizeof e);
+    snprintf(path, sizeof path, "%s/f.exr", dir);
+    assert_int_equal(img_write(path, &im, NULL, &e), LDIR_EIO);
+    assert_int_equal(count_entries(dir), 0);
+    assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
+    signal(SIGXFSZ, oldsig);
+    snprintf(path, sizeof path, "%s/f.png", dir);
+    assert_int_equal(img_write(path, &im, NULL, &e), 0); /* the limit was the only obstacle */
+    assert_int_equal(count_entries(dir), 1);
+    img_free(&im);
 }
 
 static int count_entries(const char *dir)
@@ -240,6 +339,8 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_exr_window_refused_early),
         cmocka_unit_test(test_half_color),
+        cmocka_unit_test(test_png16),
+        cmocka_unit_test(test_png_write_failure),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
