@@ -1,10 +1,14 @@
 /* cli.h: the subcommands of `ldir`. Each gets argv with argv[0] = its own name and returns the
  * process exit status: 0 success, 1 bad input or runtime failure (message on stderr naming
- * FILE[:LINE]), 2 usage error. Global flags (--quiet, --verbose) are removed before the call. */
+ * FILE[:LINE]), 2 usage error. Global flags (-q/--quiet, -v/--verbose) are removed before the
+ * call; `ldir --version` and `ldir COMMAND --version` never reach a command. */
 #ifndef LDIR_CLI_H
 #define LDIR_CLI_H
 
 #include "core/err.h"
+
+/* ldir's own version (ldir --version also names its libraries'). */
+#define LDIR_VERSION "0.18.0"
 
 #define EXIT_OK 0
 #define EXIT_FAIL 1
@@ -25,6 +29,10 @@ int cli_fail(const ldir_err *e);
 int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 /* 1 if argv has -h or --help (checked before any parsing). */
 int cli_wants_help(int argc, char **argv);
+/* The usage error for what getopt_long returned as c (':' a missing value, else an unknown
+ * option), naming argv[optind - 1]. Commands parse with optind = 0, opterr = 0 and a leading ':'
+ * in the short options. */
+int cli_bad_option(const char *cmd, int c, char **argv);
 /* "R,G,B", each a decimal in [0, 1]; 0 or -1. */
 int cli_parse_rgb(const char *s, float rgb[3]);
 /* "WxH", each 1..CAM_MAX_RES; 0 or -1. */

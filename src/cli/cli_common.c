@@ -1,5 +1,6 @@
 /* cli_common.c: shared helpers of the subcommands (see cli.h). */
 #include <errno.h>
+#include <getopt.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -61,4 +62,11 @@ int cli_parse_res(const char *s, int *w, int *h)
     *w = (int)lw;
     *h = (int)lh;
     return 0;
+}
+
+int cli_bad_option(const char *cmd, int c, char **argv)
+{
+    const char *opt = optind > 0 ? argv[optind - 1] : "?";
+    if (c == ':') return cli_usage_error(cmd, "%s needs a value", opt);
+    return cli_usage_error(cmd, "unknown option '%s'", opt);
 }

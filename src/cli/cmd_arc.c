@@ -1,6 +1,7 @@
 /* cmd_arc.c: `ldir arc`: the sampling arcs of one edge (thesis 3.3.3, appendix A; src/prep/arc.h).
  * Exit 0 with the arcs (a degenerate edge: empty arcs, diagnostic on stderr, still 0, because "this
  * edge has no arc" is an answer prep also accepts), 2 for usage errors. */
+#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,32 +55,46 @@ int cmd_arc(int argc, char **argv)
     }
     double R = 0, f = 0, edge[4] = {0};
     int have_r = 0, have_f = 0, have_edge = 0, json = 0, method = ARC_ROBUST;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "--json") == 0) { json = 1; continue; }
-        if (strcmp(a, "--radius") && strcmp(a, "--focal") && strcmp(a, "--edge") && strcmp(a, "--method"))
-            return cli_usage_error("arc", "unknown argument '%s'", a);
-        if (i + 1 >= argc) return cli_usage_error("arc", "%s needs a value", a);
-        const char *v = argv[++i];
-        if (strcmp(a, "--radius") == 0) {
+    enum { OPT_JSON = 256, OPT_RADIUS, OPT_FOCAL, OPT_EDGE, OPT_METHOD };
+    static const struct option longopts[] = {
+        {"json", no_argument, NULL, OPT_JSON},
+        {"radius", required_argument, NULL, OPT_RADIUS},
+        {"focal", required_argument, NULL, OPT_FOCAL},
+        {"edge", required_argument, NULL, OPT_EDGE},
+        {"method", required_argument, NULL, OPT_METHOD},
+        {NULL, 0, NULL, 0},
+    };
+    optind = 0; /* glibc: full re-initialisation */
+    opterr = 0;
+    for (int c; (c = getopt_long(argc, argv, ":", longopts, NULL)) != -1;) {
+        const char *v = optarg;
+        switch (c) {
+        case OPT_JSON: json = 1; break;
+        case OPT_RADIUS:
             if (parse_double(v, &R) || !(R > 0))
                 return cli_usage_error("arc", "--radius must be a finite number > 0, got '%s'", v);
             have_r = 1;
-        } else if (strcmp(a, "--focal") == 0) {
+            break;
+        case OPT_FOCAL:
             if (parse_double(v, &f) || !(f > 0))
                 return cli_usage_error("arc", "--focal must be a finite number > 0, got '%s'", v);
             have_f = 1;
-        } else if (strcmp(a, "--edge") == 0) {
+            break;
+        case OPT_EDGE:
             if (arc_cli_parse_edge(v, edge))
                 return cli_usage_error("arc", "--edge wants four finite numbers s1,t1,s2,t2, got '%s'", v);
             have_edge = 1;
-        } else {
+            break;
+        case OPT_METHOD:
             if (strcmp(v, "robust") == 0) method = ARC_ROBUST;
             else if (strcmp(v, "closed") == 0) method = ARC_CLOSED;
             else if (strcmp(v, "brute") == 0) method = ARC_BRUTE;
             else return cli_usage_error("arc", "--method must be robust, closed or brute, got '%s'", v);
+            break;
+        default: return cli_bad_option("arc", c, argv);
         }
     }
+    if (optind < argc) return cli_usage_error("arc", "unknown argument '%s'", argv[optind]);
     if (!have_r) return cli_usage_error("arc", "missing --radius");
     if (!have_f) return cli_usage_error("arc", "missing --focal");
     if (!have_edge) return cli_usage_error("arc", "missing --edge");

@@ -1,7 +1,7 @@
 /* cmd_bench.c: `ldir bench SCENE PATH -o DIR [--quick]`: what accuracy costs in time
  * (src/eval/bench.h, docs/bench.md). */
+#include <getopt.h>
 #include <stdio.h>
-#include <string.h>
 
 #include "cli/cli.h"
 #include "core/log.h"
@@ -31,25 +31,23 @@ int cmd_bench(int argc, char **argv)
         fputs(bench_usage_text, stdout);
         return EXIT_OK;
     }
+    static const struct option longopts[] = {
+        {"output", required_argument, NULL, 'o'},
+        {"quick", no_argument, NULL, 'Q'},
+        {NULL, 0, NULL, 0},
+    };
     bench_opts o = {0};
-    const char *pos[2] = {NULL, NULL};
-    int npos = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (i + 1 >= argc) return cli_usage_error("bench", "%s needs a value", a);
-            o.out = argv[++i];
-        } else if (strcmp(a, "--quick") == 0) {
-            o.quick = 1;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            return cli_usage_error("bench", "unknown option '%s'", a);
-        } else {
-            if (npos == 2) return cli_usage_error("bench", "too many arguments ('%s')", a);
-            pos[npos++] = a;
-        }
+    optind = 0; /* glibc: full re-initialisation */
+    opterr = 0;
+    for (int c; (c = getopt_long(argc, argv, ":o:", longopts, NULL)) != -1;) {
+        if (c == 'o') o.out = optarg;
+        else if (c == 'Q') o.quick = 1;
+        else return cli_bad_option("bench", c, argv);
     }
-    if (npos != 2) return cli_usage_error("bench", "needs SCENE and PATH");
+    if (argc - optind < 2) return cli_usage_error("bench", "needs SCENE and PATH");
+    if (argc - optind > 2) return cli_usage_error("bench", "too many arguments ('%s')", argv[optind + 2]);
     if (!o.out) return cli_usage_error("bench", "missing -o DIR");
+    const char *pos[2] = {argv[optind], argv[optind + 1]};
     o.scene = pos[0];
     o.path = pos[1];
     ldir_err e = {0};

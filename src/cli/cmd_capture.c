@@ -58,8 +58,7 @@ int cmd_capture(int argc, char **argv)
             else return cli_usage_error("capture", "unknown compression '%s' (zip, none, piz)", optarg);
             break;
         case OPT_FORCE: o.force = 1; break;
-        case ':': return cli_usage_error("capture", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("capture", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("capture", c, argv);
         }
     }
     if (optind != argc - 1)

@@ -55,8 +55,7 @@ int cmd_eval(int argc, char **argv)
         case OPT_FRAMES: spec = optarg; break;
         case OPT_JSON: json = optarg; break;
         case OPT_DATASET: o.dataset = optarg; break;
-        case ':': return cli_usage_error("eval", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("eval", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("eval", c, argv);
         }
     }
     if (argc - optind < 2) return cli_usage_error("eval", "needs RENDER_PATTERN and TRUTH_PATTERN");

@@ -48,8 +48,7 @@ int cmd_import(int argc, char **argv)
         case OPT_SCENE: o.scene_file = optarg; break;
         case OPT_HALF: o.exr.half_color = 1; break;
         case OPT_FORCE: o.force = 1; break;
-        case ':': return cli_usage_error("import", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("import", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("import", c, argv);
         }
     }
     if (optind != argc - 1)

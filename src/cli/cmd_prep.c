@@ -1,6 +1,7 @@
 /* cmd_prep.c: `ldir prep DATASET [--params FILE] [--debug DIR] [--threads N] [--cache-mb N]`
  * (prep.h). */
 #include <errno.h>
+#include <getopt.h>
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -37,34 +38,40 @@ int cmd_prep(int argc, char **argv)
         cmd_prep_help();
         return EXIT_OK;
     }
+    enum { OPT_THREADS = 256, OPT_CACHE, OPT_PARAMS, OPT_DEBUG };
+    static const struct option longopts[] = {
+        {"threads", required_argument, NULL, OPT_THREADS},
+        {"cache-mb", required_argument, NULL, OPT_CACHE},
+        {"params", required_argument, NULL, OPT_PARAMS},
+        {"debug", required_argument, NULL, OPT_DEBUG},
+        {NULL, 0, NULL, 0},
+    };
     const char *dir = NULL, *params_file = NULL, *debug = NULL;
     prep_opts o = {0};
-    for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--threads") || !strcmp(argv[i], "--cache-mb")) {
-            const int threads = !strcmp(argv[i], "--threads");
-            if (i + 1 >= argc) return cli_usage_error("prep", "%s needs a value", argv[i]);
+    optind = 0; /* glibc: full re-initialisation */
+    opterr = 0;
+    for (int c; (c = getopt_long(argc, argv, ":", longopts, NULL)) != -1;) {
+        if (c == OPT_THREADS || c == OPT_CACHE) {
+            const int threads = c == OPT_THREADS;
             char *end;
             errno = 0;
-            const long v = strtol(argv[i + 1], &end, 10);
+            const long v = strtol(optarg, &end, 10);
             const long lo = threads ? 1 : 0, hi = threads ? PREP_MAX_THREADS : PREP_MAX_CACHE_MB;
-            if (errno || end == argv[i + 1] || *end || v < lo || v > hi)
-                return cli_usage_error("prep", "%s wants an integer in %ld..%ld, got '%s'", argv[i],
-                                       lo, hi, argv[i + 1]);
+            if (errno || end == optarg || *end || v < lo || v > hi)
+                return cli_usage_error("prep", "--%s wants an integer in %ld..%ld, got '%s'",
+                                       threads ? "threads" : "cache-mb", lo, hi, optarg);
             if (threads) o.threads = (int)v;
             else o.cache_mb = v ? (int)v : -1;
-            i++;
-        } else if (!strcmp(argv[i], "--params") || !strcmp(argv[i], "--debug")) {
-            if (i + 1 >= argc) return cli_usage_error("prep", "%s needs a value", argv[i]);
-            if (!strcmp(argv[i], "--params")) params_file = argv[++i];
-            else debug = argv[++i];
-        } else if (argv[i][0] == '-') {
-            return cli_usage_error("prep", "unknown option %s", argv[i]);
-        } else if (!dir) {
-            dir = argv[i];
+        } else if (c == OPT_PARAMS) {
+            params_file = optarg;
+        } else if (c == OPT_DEBUG) {
+            debug = optarg;
         } else {
-            return cli_usage_error("prep", "unexpected argument %s", argv[i]);
+            return cli_bad_option("prep", c, argv);
         }
     }
+    if (argc - optind > 1) return cli_usage_error("prep", "unexpected argument %s", argv[optind + 1]);
+    if (optind < argc) dir = argv[optind];
     if (!dir) return cli_usage_error("prep", "missing DATASET");
     ldir_err e = {0};
     prep_params p;

@@ -45,7 +45,7 @@ static void render_usage(FILE *f)
             "  -o, --output PATTERN  output file pattern (.exr or .png)\n"
             "      --discard         render without writing (benchmarks); no -o\n"
             "      --mode MODE       adaptive (default: needs ldir prep), sparse, dense, splat, mesh\n"
-            "      --stats FILE      one JSON object per rendered frame (JSON lines)\n"
+            "      --stats FILE      one JSON object per rendered frame (JSON lines; '-': stdout)\n"
             "      --hole-color R,G,B  PNG: paint uncovered pixels opaque in this linear colour\n"
             "                        (0..1 each; default: transparent)\n"
             "      --png-bits 8|16   PNG bits a channel (default 8)\n"
@@ -422,8 +422,7 @@ int cmd_render(int argc, char **argv)
                 return cli_usage_error("render", "--threads wants 1..%d, got '%s'", RENDER_MAX_THREADS,
                                        optarg);
             break;
-        case ':': return cli_usage_error("render", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("render", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("render", c, argv);
         }
     }
     if (argc - optind != 2)
@@ -518,8 +517,9 @@ int cmd_render(int argc, char **argv)
         if (jobs[t].rc > 0) e = jobs[t].e;
     /* stats in frame order, for every frame rendered, also after a failure */
     long nms = 0, skipped = 0;
+    int stats_stdout = stats_file && fs_is_stdout(stats_file);
     if (stats_file) {
-        sf = fopen(stats_file, resume ? "a" : "w");
+        sf = stats_stdout ? stdout : fopen(stats_file, resume ? "a" : "w");
         if (!sf && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "cannot open for writing: %s", strerror(errno));
     }
     for (long i = 0; i < nk; i++) {
@@ -530,7 +530,7 @@ int cmd_render(int argc, char **argv)
     }
     if (sf) {
         int bad = ferror(sf) != 0;
-        bad |= fclose(sf) != 0;
+        bad |= (stats_stdout ? fflush(sf) : fclose(sf)) != 0;
         sf = NULL;
         if (bad && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "write failed");
     }
@@ -538,7 +538,8 @@ int cmd_render(int argc, char **argv)
     if (log_level >= LOG_NORMAL) {
         qsort(ms, (size_t)nms, sizeof *ms, render_dbl_cmp);
         double med = nms ? (nms % 2 ? ms[nms / 2] : 0.5 * (ms[nms / 2 - 1] + ms[nms / 2])) : 0.0;
-        printf("rendered %ld frames (%ld skipped) %ld-%ld, %s, %dx%d on %ld thread%s in %.2f s: median"
+        /* the standard output may be the stats: the summary then goes to stderr */
+        fprintf(stats_stdout ? stderr : stdout, "rendered %ld frames (%ld skipped) %ld-%ld, %s, %dx%d on %ld thread%s in %.2f s: median"
                " %.2f ms/frame (%.1f fps)%s%s\n",
                nms, skipped, ka, kb, render_mode_names[fo.mode], w, h, nthreads, nthreads > 1 ? "s" : "",
                t_all, med, med > 0 ? 1e3 / med : 0.0, out ? " -> " : "", out ? out : "");

@@ -76,8 +76,7 @@ int cmd_truth(int argc, char **argv)
                 return cli_usage_error("truth", "--png-bits wants 8 or 16, got '%s'", optarg);
             o.exr.png_bits = atoi(optarg);
             break;
-        case ':': return cli_usage_error("truth", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("truth", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("truth", c, argv);
         }
     }
     if (argc - optind != 2)

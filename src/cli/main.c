@@ -3,9 +3,13 @@
 #include <stdio.h>
 #include <string.h>
 
+#include <GL/osmesa.h>
+#include <assimp/version.h>
+
 #include "cli/cli.h"
 #include "core/hugeheap.h"
 #include "core/log.h"
+#include "image/image.h"
 
 typedef struct command {
     const char *name;
@@ -28,18 +32,37 @@ static const command commands[] = {
 
 static void usage(FILE *f)
 {
-    fprintf(f, "usage: ldir [--quiet|--verbose] COMMAND [ARGS]\n\ncommands:\n");
+    fprintf(f, "usage: ldir [-q|--quiet] [-v|--verbose] COMMAND [ARGS]\n"
+               "       ldir --version\n\ncommands:\n");
     for (int i = 0; i < NCOMMANDS; i++) fprintf(f, "  %-8s %s\n", commands[i].name, commands[i].summary);
-    fprintf(f, "\n'ldir COMMAND --help' describes one command.\n");
+    fprintf(f, "\n'ldir COMMAND --help' describes one command. -q and -v may stand anywhere before a\n"
+               "'--' (quiet: errors only; verbose: what each stage does).\n");
+}
+
+static void version(void)
+{
+    char libs[256];
+    img_library_versions(libs, sizeof libs);
+    printf("ldir %s\n%s, assimp %u.%u.%u, OSMesa API %d.%d.%d\n", LDIR_VERSION, libs, aiGetVersionMajor(),
+           aiGetVersionMinor(), aiGetVersionPatch(), OSMESA_MAJOR_VERSION, OSMESA_MINOR_VERSION,
+           OSMESA_PATCH_VERSION);
 }
 
 int main(int argc, char **argv)
 {
-    /* Global flags may stand anywhere; strip them so subcommands never see them. */
-    int n = 0;
+    /* Global flags may stand anywhere before "--"; strip them so subcommands never see them. */
+    int n = 0, dashdash = 0;
     for (int i = 0; i < argc; i++) {
-        if (i > 0 && strcmp(argv[i], "--quiet") == 0) { log_level = LOG_QUIET; continue; }
-        if (i > 0 && strcmp(argv[i], "--verbose") == 0) { log_level = LOG_VERBOSE; continue; }
+        const char *a = argv[i];
+        if (strcmp(a, "--") == 0) dashdash = 1;
+        if (i > 0 && !dashdash && (strcmp(a, "--quiet") == 0 || strcmp(a, "-q") == 0)) {
+            log_level = LOG_QUIET;
+            continue;
+        }
+        if (i > 0 && !dashdash && (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0)) {
+            log_level = LOG_VERBOSE;
+            continue;
+        }
         argv[n++] = argv[i];
     }
     argc = n;
@@ -51,6 +74,10 @@ int main(int argc, char **argv)
     if (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
         usage(stdout);
         return EXIT_OK;
+    }
+    if (strcmp(argv[1], "--version") == 0 || (argc > 2 && strcmp(argv[2], "--version") == 0)) {
+        version();
+        return fflush(stdout) == 0 ? EXIT_OK : EXIT_FAIL;
     }
     for (int i = 0; i < NCOMMANDS; i++) {
         if (strcmp(argv[1], commands[i].name) != 0) continue;

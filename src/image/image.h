@@ -55,6 +55,8 @@ int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e);
 /* Resolution and channel names only (no pixel allocation). */
 int img_probe(const char *path, img *out, ldir_err *e);
 
+/* "OpenImageIO A.B.C, OpenEXR X.Y.Z" (the OpenImageIO library loaded at run time) into out[n]. */
+void img_library_versions(char *out, size_t n);
 /* The sRGB transfer function (IEC 61966-2-1), clamped to [0, 1] (NaN -> 0). */
 float img_srgb_encode(float linear);
 float img_srgb_decode(float code);

@@ -2,6 +2,7 @@
 // Every exception or OIIO error becomes an ldir_err; nothing throws across the C boundary.
 #include "image/image.h"
 
+#include <OpenEXR/OpenEXRConfig.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <OpenImageIO/strutil.h>
@@ -26,6 +27,13 @@ static bool ends_with_ci(const char *s, const char *suf)
 {
     size_t n = std::strlen(s), m = std::strlen(suf);
     return n >= m && strcasecmp(s + n - m, suf) == 0;
+}
+
+extern "C" void img_library_versions(char *out, size_t n)
+{
+    int v = openimageio_version(); // 10000 * major + 100 * minor + patch
+    std::snprintf(out, n, "OpenImageIO %d.%d.%d, OpenEXR %s", v / 10000, v / 100 % 100, v % 100,
+                  OPENEXR_VERSION_STRING);
 }
 
 extern "C" int img_alloc(img *im, int w, int h, int nch, const char *const *names, ldir_err *e)

@@ -466,11 +466,16 @@ static void test_mesh_textured_quad(void **st)
     snprintf(dir, sizeof dir, "%s/textures", tmpdir);
     ldir_err e = {0};
     assert_int_equal(fs_mkdirs(dir, &e), 0);
-    /* a solid 4x4 texture whose 8-bit values survive PNG exactly */
+    /* a solid 4x4 texture holding the 8-bit codes 51, 153, 102 (img_write encodes sRGB; the
+     * texture is read as its codes) */
     img im = {0};
     const char *names[] = {"R", "G", "B"};
     assert_int_equal(img_alloc(&im, 4, 4, 3, names, &e), 0);
-    for (int k = 0; k < 16; k++) { im.px[3 * k] = 51 / 255.0f; im.px[3 * k + 1] = 153 / 255.0f; im.px[3 * k + 2] = 102 / 255.0f; }
+    for (int k = 0; k < 16; k++) {
+        im.px[3 * k] = img_srgb_decode(51 / 255.0f);
+        im.px[3 * k + 1] = img_srgb_decode(153 / 255.0f);
+        im.px[3 * k + 2] = img_srgb_decode(102 / 255.0f);
+    }
     snprintf(path, sizeof path, "%s/textures/a.png", tmpdir);
     assert_int_equal(img_write(path, &im, NULL, &e), 0);
     img_free(&im);

@@ -1,0 +1,92 @@
+#!/bin/sh
+# frames.sh: frames that fit users' tools (issue 18) on the test sphere and paths/tiny.path:
+# frame patterns (%04d, @@, a lone #) and frame specs (K, A-B, A-BxS, lists) in render, truth and
+# eval; PNG frames sRGB with alpha evaluating like EXR; eval refusing a bad spec; --json - and
+# --stats - on stdout; --opt=value; -q/-v anywhere; --version; PNG and EXR writes under a file-size
+# limit (a full disk for one file) failing with exit 1 and leaving no file behind.
+# Env: LDIR (optimised binary), ROOT (the tree).
+set -u
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT
+fail() { echo "frames.sh: $*" >&2; exit 1; }
+P="$ROOT/paths/tiny.path"
+S="$ROOT/scenes/test_sphere.scene"
+D="$T/ds"
+"$LDIR" -q capture "$S" -o "$D" || fail "capture failed"
+# exactly the files $2.. exist in folder $1
+only() {
+  d=$1; shift
+  want=$(for f in "$@"; do echo "$f"; done | LC_ALL=C sort | tr '\n' ' ')
+  got=$(ls "$d" | LC_ALL=C sort | tr '\n' ' ')
+  [ "$got" = "$want" ] || fail "$d holds '$got', want '$want'"
+}
+
+# ---- patterns and specs ----
+"$LDIR" -q render "$D" "$P" --mode sparse --frames 0-3x2,1 -o "$T/a/f.%04d.exr" || fail "render %04d"
+only "$T/a" f.0000.exr f.0001.exr f.0002.exr
+"$LDIR" render "$D" "$P" --mode=sparse --frames=3 -o "$T/b/f.@@.png" -q || fail "render @@ --frames=3"
+only "$T/b" f.03.png
+"$LDIR" truth "$S" "$P" --frames 1-3x2 -o "$T/t/t.#.exr" -v > /dev/null 2>&1 || fail "truth #"
+only "$T/t" t.0001.exr t.0003.exr
+# oiiotool reads the same names
+oiiotool --frames 1,3 "$T/t/t.#.exr" --printstats > /dev/null 2>&1 || fail "oiiotool cannot read t.#.exr"
+"$LDIR" -q truth "$S" "$P" --frames 0-2 -o "$T/t/t.#.exr" || fail "truth 0-2"
+"$LDIR" -q eval "$T/a/f.%04d.exr" "$T/t/t.@@@@.exr" --frames=0,2 --json "$T/e.json" > /dev/null ||
+  fail "eval over two pattern styles"
+python3 -c 'import json, sys; sys.exit([f["frame"] for f in json.load(open(sys.argv[1]))["frames"]] != [0, 2])' \
+  "$T/e.json" || fail "eval --frames=0,2 compared other frames"
+code() { "$@" > /dev/null 2> "$T/err.txt"; echo $?; }
+[ "$(code "$LDIR" render "$D" "$P" --discard --frames 3-1)" -eq 2 ] || fail "--frames 3-1: want 2"
+grep -q "frames '3-1'" "$T/err.txt" || fail "--frames 3-1: unclear: $(cat "$T/err.txt")"
+[ "$(code "$LDIR" render "$D" "$P" --discard --frames 1,9)" -eq 2 ] || fail "--frames past the path: want 2"
+grep -q "frame 9 is outside" "$T/err.txt" || fail "--frames 1,9: unclear: $(cat "$T/err.txt")"
+[ "$(code "$LDIR" truth "$S" "$P" -o "$T/x.exr" --frames 0x2)" -eq 2 ] || fail "truth --frames 0x2: want 2"
+[ "$(code "$LDIR" eval "$T/a/f.%04d.exr" "$T/t/t.#.exr" --frames=1-)" -eq 2 ] || fail "eval --frames 1-: want 2"
+
+# ---- PNG: sRGB with alpha, evaluates like the EXR frames ----
+"$LDIR" -q render "$D" "$P" --mode sparse --frames 0-2 -o "$T/p/f.####.png" || fail "render png"
+"$LDIR" -q truth "$S" "$P" --frames 0-2 -o "$T/p/t.####.png" || fail "truth png"
+"$LDIR" -q eval "$T/p/f.####.png" "$T/p/t.####.png" --json - > "$T/png.json" 2> "$T/table.txt" ||
+  fail "eval png --json -"
+"$LDIR" -q eval "$T/a/f.####.exr" "$T/t/t.####.exr" --frames 0-2 --json - > "$T/exr.json" 2> /dev/null ||
+  fail "eval exr --json -"
+grep -q "psnr_cov" "$T/table.txt" || fail "--json -: the table is not on stderr"
+python3 - "$T/png.json" "$T/exr.json" <<'PY' || fail "PNG and EXR frames evaluate differently"
+import json, sys
+p, x = (json.load(open(f)) for f in sys.argv[1:3])
+a, b = p["summary"]["psnr_covered"]["mean"], x["summary"]["psnr_covered"]["mean"]
+ha, hb = p["summary"]["holes"]["mean"], x["summary"]["holes"]["mean"]
+# 8-bit sRGB quantisation costs far less than 0.5 dB at these PSNRs; holes are the same pixels
+sys.exit(0 if abs(a - b) < 0.5 and abs(ha - hb) < 1e-9 else 1)
+PY
+"$LDIR" -q render "$D" "$P" --mode sparse --frames 0 -o "$T/p16/f.####.png" --png-bits=16 || fail "--png-bits 16"
+oiiotool --info "$T/p16/f.0000.png" | grep -q "uint16 png" || fail "--png-bits 16: not 16-bit"
+[ "$(code "$LDIR" render "$D" "$P" -o "$T/x.####.exr" --hole-color 1,0,1)" -eq 2 ] || fail "--hole-color on EXR: want 2"
+[ "$(code "$LDIR" render "$D" "$P" -o "$T/x.####.png" --hole-color 1,0)" -eq 2 ] || fail "--hole-color 1,0: want 2"
+
+# ---- standard output, versions, flags ----
+"$LDIR" render "$D" "$P" --mode sparse --discard --stats - --frames 1,2 > "$T/stats.txt" 2> /dev/null ||
+  fail "--stats -"
+[ "$(grep -c '^{"frame":' "$T/stats.txt")" -eq 2 ] || fail "--stats -: stdout is not the two JSON lines"
+"$LDIR" --version > "$T/v.txt" || fail "--version"
+grep -q '^ldir [0-9]' "$T/v.txt" && grep -q 'OpenImageIO [0-9]' "$T/v.txt" || fail "--version: $(cat "$T/v.txt")"
+"$LDIR" prep --version | grep -q '^ldir [0-9]' || fail "ldir prep --version"
+out=$("$LDIR" truth "$S" "$P" --frames 0 -o "$T/q.exr" -q) || fail "truth -q"
+[ -z "$out" ] || fail "-q printed '$out'"
+"$LDIR" arc --radius=2 --focal=1 --edge=-0.5,1,0.5,1 --json | grep -q '"arcs":\[{' || fail "arc --opt=value"
+
+# ---- a write that cannot complete: exit 1, a message, nothing under the final name ----
+# The file-size limit makes write(2) fail with EFBIG once a file would pass it (SIGXFSZ ignored),
+# as a full disk does: the PNG writer once said "rendered", exit 0, with 0-byte frames.
+for ext in png exr; do
+  for cmd in render truth; do
+    o="$T/full$cmd$ext"
+    if [ $cmd = render ]; then set -- render "$D" "$P" --mode sparse; else set -- truth "$S" "$P"; fi
+    (trap '' XFSZ; ulimit -f 2; exec "$LDIR" "$@" --res 256x192 -o "$o/f.####.$ext") > "$T/out.txt" 2> "$T/err.txt"
+    rc=$?
+    [ "$rc" -eq 1 ] || fail "$cmd .$ext over the size limit: exit $rc, want 1 ($(cat "$T/out.txt"))"
+    grep -q "f.0000.$ext" "$T/err.txt" || fail "$cmd .$ext over the limit: message names no frame: $(cat "$T/err.txt")"
+    [ -z "$(ls -A "$o" 2>/dev/null)" ] || fail "$cmd .$ext over the limit left: $(ls -lA "$o")"
+  done
+done
+exit 0
