@@ -4,8 +4,8 @@
 #   ldir-gather.sh PATTERN FRAMES [--stats-glob GLOB] [--summary FILE] [--quiet]
 #
 # FRAMES is N (frames 0..N-1) or A-B (inclusive), the frames the shards were asked for.
-# 1. every frame file (PATTERN's last run of '#' = the zero-padded frame number, as
-#    fs_frame_name; no '#' = NAME.####.EXT) exists and reads (oiiotool --info), and all have one
+# 1. every frame file (PATTERN's placeholder = the frame number, as frames_name: ####, @@@@, a
+#    lone #, %04d; none = NAME.####.EXT) exists and reads (oiiotool --info), and all have one
 #    resolution;
 # 2. the per-chunk stats files (GLOB, JSON lines of `ldir render --stats`) are merged: one line
 #    per frame (a frame seen twice, e.g. after a resume, counts once: the last line), and a summary
@@ -44,18 +44,29 @@ command -v oiiotool >/dev/null 2>&1 || { echo "$me: oiiotool (openimageio-tools)
 T=$(mktemp -d "${TMPDIR:-/tmp}/ldir_gather.XXXXXX") || exit 1
 trap 'rm -rf "$T"' EXIT INT TERM
 
-# the frame names, exactly as fs_frame_name makes them (src/core/fsutil.c)
+# the frame names, exactly as frames_name makes them (src/core/frames.c, docs/conventions.md):
+# the last placeholder of '@' runs (a digit each), '#' alone (4 digits), '#' runs (a digit each)
+# and %d/%0Nd; none: NAME.####.EXT; %% is a literal %
 awk -v p="$pattern" -v a="$fa" -v b="$fb" 'BEGIN {
-  s = 0; l = 0; n = length(p)
-  for (i = 1; i <= n; i++)
-    if (substr(p, i, 1) == "#") { j = i; while (j <= n && substr(p, j, 1) == "#") j++; s = i; l = j - i; i = j - 1 }
-  if (!s) {                                   # no #: NAME.####.EXT (the dot after the last slash)
+  s = 0; l = 0; w = 4; n = length(p)
+  for (i = 1; i <= n; i++) {
+    c = substr(p, i, 1)
+    if (c == "%" && substr(p, i + 1, 1) == "%") { i++; continue }
+    if (c == "#" || c == "@") {
+      j = i; while (j <= n && substr(p, j, 1) == c) j++
+      s = i; l = j - i; w = (c == "#" && l == 1) ? 4 : l; i = j - 1
+    } else if (c == "%" && match(substr(p, i), /^%0?[0-9]?[0-9]?d/)) {
+      s = i; l = RLENGTH; w = substr(p, i + 1, l - 2) + 0; i += l - 1
+    }
+  }
+  if (!s) {                                   # none: NAME.####.EXT (the dot after the last slash)
     k = 0; for (i = 1; i <= n; i++) if (substr(p, i, 1) == "/") k = i
     dot = 0; for (i = k + 1; i <= n; i++) if (substr(p, i, 1) == ".") dot = i
     if (dot) { pre = substr(p, 1, dot - 1); post = substr(p, dot) } else { pre = p; post = "" }
-    pre = pre "."; l = 4
+    pre = pre "."
   } else { pre = substr(p, 1, s - 1); post = substr(p, s + l) }
-  for (f = a; f <= b; f++) printf "%d\t%s%s%s\n", f, pre, sprintf("%0" l "d", f), post
+  gsub(/%%/, "%", pre); gsub(/%%/, "%", post)
+  for (f = a; f <= b; f++) printf "%d\t%s%s%s\n", f, pre, sprintf("%0" w "d", f), post
 }' > "$T/names" || exit 1
 
 # 1. existence, then readability: one oiiotool --info over every present frame (OIIO starts in

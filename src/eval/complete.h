@@ -65,7 +65,7 @@ void compl_sampler_score(const compl_sampler *s, const merge_index *t, compl_set
 /* The three sets of ds against t (t->voxel is the grid). Errors: those of loading views and of
  * store_open (a damaged adaptive/ is an error, a missing one is available = 0). */
 int compl_measure(const dataset *ds, const merge_index *t, compl_report *r, ldir_err *e);
-/* Truth frames pattern[frames[0..n-1]] (fs_frame_name), then compl_measure. */
+/* Truth frames pattern[frames[0..n-1]] (frames_name), then compl_measure. */
 int compl_run(const dataset *ds, const char *truth_pattern, const long *frames, long n,
               compl_report *r, ldir_err *e);
 

@@ -35,6 +35,12 @@ oiiotool --frames 1,3 "$T/t/t.#.exr" --printstats > /dev/null 2>&1 || fail "oiio
   fail "eval over two pattern styles"
 python3 -c 'import json, sys; sys.exit([f["frame"] for f in json.load(open(sys.argv[1]))["frames"]] != [0, 2])' \
   "$T/e.json" || fail "eval --frames=0,2 compared other frames"
+# the gather step of a sharded render names frames the same way
+for pat in "$T/a/f.%04d.exr" "$T/t/t.#.exr" "$T/t/t.@@@@.exr" "$T/t/t.####.exr"; do
+  sh "$ROOT/scripts/ldir-gather.sh" "$pat" 0-2 --quiet > /dev/null 2> "$T/g.txt" || fail "gather $pat: $(cat "$T/g.txt")"
+done
+sh "$ROOT/scripts/ldir-gather.sh" "$T/b/f.@@.png" 3-3 --quiet > /dev/null 2>&1 || fail "gather f.@@.png"
+sh "$ROOT/scripts/ldir-gather.sh" "$T/t/t.@@.exr" 0-2 --quiet > /dev/null 2>&1 && fail "gather t.@@.exr found frames that are not there"
 code() { "$@" > /dev/null 2> "$T/err.txt"; echo $?; }
 [ "$(code "$LDIR" render "$D" "$P" --discard --frames 3-1)" -eq 2 ] || fail "--frames 3-1: want 2"
 grep -q "frames '3-1'" "$T/err.txt" || fail "--frames 3-1: unclear: $(cat "$T/err.txt")"
