@@ -758,6 +758,7 @@ static int prep_select_done(void *ctx, int item, void *slot, ldir_err *e)
     const int vi = c->items[item];
     const dataset_view *dv = &c->ds.views[vi];
     const dataset_pixels px = s->px;
+    progress_step(&c->pg, 1);
     int rc = 0;
     prep_px_account(c, s);
     const select_depth sd = {px.w, px.h, px.depth, px.valid};
@@ -835,8 +836,11 @@ static int prep_select_and_cut(prep_ctx *c, ldir_err *e)
                 if (prep_azimuth_in_arc(kp, c->ds.views[first + q].azimuth)) need[first + q] = 1;
     }
     c->pend = pend;
-    rc = vpipe_run(prep_need_items(c, need), sizeof(prep_px_slot), prep_px_work, prep_select_done,
-                   prep_px_clear, c, &c->vo, e);
+    const int nitems = prep_need_items(c, need);
+    progress_begin(&c->pg, "prep 2/3 cut", nitems);
+    rc = vpipe_run(nitems, sizeof(prep_px_slot), prep_px_work, prep_select_done, prep_px_clear, c,
+                   &c->vo, e);
+    progress_end(&c->pg);
     c->pend = NULL;
     for (size_t k = 0; k < c->nkp && !rc; k++) {
         kpatch *kp = &c->kp[k];
@@ -880,6 +884,7 @@ static int prep_coverage_done(void *ctx, int item, void *slot, ldir_err *e)
     const dataset_pixels px = s->px;
     rect_list rl = {0};
     int rc = 0;
+    progress_step(&c->pg, 1);
     prep_px_account(c, s);
     const double t = now_seconds();
     const size_t n = (size_t)px.w * px.h;
@@ -924,8 +929,11 @@ static int prep_coverage(prep_ctx *c, ldir_err *e)
     for (size_t s = 0; s < c->dense.cap; s++)
         if (c->dense.keys[s] && c->dense.val[s] && merge_index_find(&c->cover, c->dense.keys[s]) < 0)
             need[c->dense.val[s] - 1] = 1;
-    const int rc = vpipe_run(prep_need_items(c, need), sizeof(prep_px_slot), prep_px_work,
-                             prep_coverage_done, prep_px_clear, c, &c->vo, e);
+    const int nitems = prep_need_items(c, need);
+    progress_begin(&c->pg, "prep 3/3 coverage", nitems);
+    const int rc = vpipe_run(nitems, sizeof(prep_px_slot), prep_px_work, prep_coverage_done,
+                             prep_px_clear, c, &c->vo, e);
+    progress_end(&c->pg);
     ldir_free(need);
     return rc;
 }
@@ -1139,7 +1147,7 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
         goto done;
     prep_walk(&c);
 
-    progress_begin(&c.pg, "prep", c.ds.nviews);
+    progress_begin(&c.pg, "prep 1/3 views", c.ds.nviews);
     rc = vpipe_run(c.ds.nviews, sizeof(prep_p1_slot), prep_p1_work, prep_p1_done, prep_p1_clear, &c,
                    &c.vo, e);
     progress_end(&c.pg);

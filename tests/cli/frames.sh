@@ -81,6 +81,14 @@ out=$("$LDIR" truth "$S" "$P" --frames 0 -o "$T/q.exr" -q) || fail "truth -q"
 [ -z "$out" ] || fail "-q printed '$out'"
 "$LDIR" arc --radius=2 --focal=1 --edge=-0.5,1,0.5,1 --json | grep -q '"arcs":\[{' || fail "arc --opt=value"
 
+# ---- the progress bar moves through every pass of prep (drawn on a terminal only: script(1)) ----
+cp -r "$D" "$T/pds"
+script -qec "\"$LDIR\" prep \"$T/pds\"" /dev/null < /dev/null > "$T/tty.txt" 2>&1 || fail "prep under script"
+for stage in "prep 1/3 views" "prep 2/3 cut" "prep 3/3 coverage"; do
+  tr '\r' '\n' < "$T/tty.txt" | grep -a "^$stage \[" | tail -1 | grep -Eq '\] ([0-9]+)/\1 ' ||
+    fail "no finished progress bar for '$stage': $(tr '\r' '\n' < "$T/tty.txt" | grep -a '^prep' | tail -3)"
+done
+
 # ---- a write that cannot complete: exit 1, a message, nothing under the final name ----
 # The file-size limit makes write(2) fail with EFBIG once a file would pass it (SIGXFSZ ignored),
 # as a full disk does: the PNG writer once said "rendered", exit 0, with 0-byte frames.
