@@ -226,6 +226,10 @@ static int render_job_run(render_job *j)
         q->ms_write = g->out ? (now_seconds() - tw) * 1e3 : 0.0;
         q->state = 1;
         q->thread = j->thread;
+        log_verbose("render: frame %ld %s key %ld, %d refs, %zu samples, %zu holes, %.2f ms + %.2f ms write%s%s",
+                    k, q->st.regenerated ? "built its LDI at" : "reused the LDI of", q->st.key, q->st.refs,
+                    q->st.samples, q->st.holes, q->st.ms_total, q->ms_write, g->out ? " -> " : "",
+                    g->out ? file : "");
         atomic_fetch_add(&g->done, 1);
         if (j->pb) progress_step(j->pb, 1);
     }

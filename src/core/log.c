@@ -18,9 +18,11 @@ double now_seconds(void)
 static void vlog(int min, const char *prefix, const char *fmt, va_list ap)
 {
     if (log_level < min) return;
+    flockfile(stderr); /* one whole line even when render threads log at once */
     fputs(prefix, stderr);
     vfprintf(stderr, fmt, ap);
     fputc('\n', stderr);
+    funlockfile(stderr);
 }
 
 void log_info(const char *fmt, ...)

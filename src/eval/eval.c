@@ -317,6 +317,9 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
         if (!rc) rc = frames_name(o->truth, k, tpath, sizeof tpath, e);
         if (!rc) rc = eval_frame_one(rpath, tpath, &r->frames[i].m, e);
         r->frames[i].frame = k;
+        if (!rc)
+            log_verbose("eval: frame %ld: %s against %s: PSNR %.2f dB covered, holes %.5f", k, rpath, tpath,
+                        r->frames[i].m.psnr_covered, r->frames[i].m.holes);
         if (!rc && r->frames[i].m.nonfinite > 0)
             log_warn("%s: %ld pixels with NaN or inf (left out of the metrics)", rpath,
                      r->frames[i].m.nonfinite);

@@ -100,6 +100,7 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
         img_free(&im);
         if (rc) break;
         (*nframes)++;
+        log_verbose("truth: frame %ld -> %s", k, name);
         progress_step(&pg, 1);
     }
     progress_end(&pg);

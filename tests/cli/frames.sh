@@ -79,6 +79,10 @@ grep -q '^ldir [0-9]' "$T/v.txt" && grep -q 'OpenImageIO [0-9]' "$T/v.txt" || fa
 "$LDIR" prep --version | grep -q '^ldir [0-9]' || fail "ldir prep --version"
 out=$("$LDIR" truth "$S" "$P" --frames 0 -o "$T/q.exr" -q) || fail "truth -q"
 [ -z "$out" ] || fail "-q printed '$out'"
+"$LDIR" render "$D" "$P" --mode sparse --discard --frames 1,2 -v 2> "$T/v.txt" > /dev/null || fail "render -v"
+[ "$(grep -c '^render: frame [12] ' "$T/v.txt")" -eq 2 ] || fail "render -v: not a line per frame: $(cat "$T/v.txt")"
+"$LDIR" -q render "$D" "$P" --mode sparse --discard --frames 1,2 > "$T/q.txt" 2>&1 || fail "render -q"
+[ ! -s "$T/q.txt" ] || fail "render -q said: $(cat "$T/q.txt")"
 "$LDIR" arc --radius=2 --focal=1 --edge=-0.5,1,0.5,1 --json | grep -q '"arcs":\[{' || fail "arc --opt=value"
 
 # ---- the progress bar moves through every pass of prep (drawn on a terminal only: script(1)) ----
