@@ -110,8 +110,8 @@ static int render_done(const char *file, int w, int h)
 
 /* EXR: R G B A Z as rendered. PNG: R G B A, holes transparent (A = 0, colour 0); with a hole
  * colour (hole[0] >= 0) the frame is composited over it instead and comes out opaque. */
-static int render_write(const char *file, int png, const float *hole, int png_bits, const warp_out *f,
-                        ldir_err *e)
+static int render_write(const char *file, int png, const float *hole, int png_bits, const cam *fc,
+                        const warp_out *f, ldir_err *e)
 {
     static const char *const ch[] = {"R", "G", "B", "A", "Z"};
     int nch = png ? 4 : 5;
@@ -134,7 +134,9 @@ static int render_write(const char *file, int png, const float *hole, int png_bi
             o[3] = 1.0f;
         }
     }
-    img_write_opts wo = {.png_bits = png_bits};
+    double wc[16], wn[16];
+    cam_exr_matrices(fc, wc, wn);
+    img_write_opts wo = {.png_bits = png_bits, .world_to_camera = wc, .world_to_ndc = wn};
     int rc = fs_mkdirs_for(file, e);
     if (!rc) rc = img_write(file, &im, &wo, e);
     img_free(&im);
@@ -222,7 +224,10 @@ static int render_job_run(render_job *j)
             if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &r.L, e))) break;
         }
         double tw = now_seconds();
-        if (g->out && (rc = render_write(file, g->png, g->hole, g->png_bits, &f, e))) break;
+        cam fc;
+        if (g->out && ((rc = path_camera(g->path, k, g->fo.w, g->fo.h, &fc, e)) ||
+                       (rc = render_write(file, g->png, g->hole, g->png_bits, &fc, &f, e))))
+            break;
         q->ms_write = g->out ? (now_seconds() - tw) * 1e3 : 0.0;
         q->state = 1;
         q->thread = j->thread;

@@ -93,3 +93,21 @@ m4 cam_proj_matrix(const cam *c)
 
 double cam_fov_h_deg(const cam *c) { return RAD2DEG(2.0 * atan(c->w * 0.5 / c->fx)); }
 double cam_fov_v_deg(const cam *c) { return RAD2DEG(2.0 * atan(c->h * 0.5 / c->fy)); }
+
+void cam_exr_matrices(const cam *c, double world_to_camera[16], double world_to_ndc[16])
+{
+    /* column-vector forms, then transposed into OpenEXR's row-vector layout */
+    m4 flip = m4_identity();
+    flip.m[1][1] = -1.0;
+    const m4 wc = m4_mul(flip, c->w2c);
+    m4 ndc = {{{c->fx / c->w, 0, c->cx / c->w, 0},
+               {0, c->fy / c->h, c->cy / c->h, 0},
+               {0, 0, 0, 1},   /* z / w = 1 / depth: OpenEXR discards it */
+               {0, 0, 1, 0}}}; /* w = depth */
+    const m4 wn = m4_mul(ndc, c->w2c);
+    for (int r = 0; r < 4; r++)
+        for (int k = 0; k < 4; k++) {
+            world_to_camera[4 * r + k] = wc.m[k][r];
+            world_to_ndc[4 * r + k] = wn.m[k][r];
+        }
+}

@@ -95,8 +95,13 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
         if ((rc = raster_render(r, &c, &g, e)) ||
             (rc = (exr ? truth_image_world : truth_image)(&g, &im, e)))
             break;
+        double wc[16], wn[16];
+        img_write_opts wo = o->exr;
+        cam_exr_matrices(&c, wc, wn);
+        wo.world_to_camera = wc;
+        wo.world_to_ndc = wn;
         if (!(rc = frames_name(pattern, k, name, sizeof name, e)))
-            rc = img_write(name, &im, &o->exr, e);
+            rc = img_write(name, &im, &wo, e);
         img_free(&im);
         if (rc) break;
         (*nframes)++;

@@ -38,6 +38,9 @@ typedef struct img_write_opts {
     int half_color;   /* EXR: store R, G, B, A as 16-bit half (default 0: float) */
     int compression;  /* EXR: 0 = zip (default), 1 = none, 2 = piz */
     int png_bits;     /* PNG: 8 (default, also 0) or 16 bits a channel; else LDIR_EUSAGE */
+    /* EXR: the standard worldToCamera and worldToNDC attributes (m44f, cam_exr_matrices), or
+     * NULL for none */
+    const double *world_to_camera, *world_to_ndc;
 } img_write_opts;
 
 int img_alloc(img *im, int w, int h, int nch, const char *const *names, ldir_err *e);
@@ -52,6 +55,9 @@ int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e);
  * R, G, B are decoded from sRGB unless its header declares a linear colour space, and multiplied by
  * its straight alpha. Float images (EXR) come back as img_read gives them. */
 int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e);
+/* The matrix attribute name (e.g. "worldToCamera") of an image file into m[16] (row-major, as
+ * stored). LDIR_EMISSING if the file has no such 4x4 matrix. */
+int img_read_matrix(const char *path, const char *name, double m[16], ldir_err *e);
 /* Resolution and channel names only (no pixel allocation). */
 int img_probe(const char *path, img *out, ldir_err *e);
 

@@ -129,6 +129,13 @@ static int write_exr(const char *tmp, const char *path, const img *im, const img
             if (c >= 0) spec.channelformats[(size_t)c] = TypeDesc::HALF;
         }
     }
+    for (int k = 0; o && k < 2; k++) {
+        const double *src = k ? o->world_to_ndc : o->world_to_camera;
+        if (!src) continue;
+        float m[16];
+        for (int i = 0; i < 16; i++) m[i] = (float)src[i];
+        spec.attribute(k ? "worldToNDC" : "worldtocamera", TypeMatrix, m);
+    }
     int comp = o ? o->compression : 0;
     spec.attribute("compression", comp == 1 ? "none" : comp == 2 ? "piz" : "zip");
     auto out = ImageOutput::create("openexr");
@@ -304,6 +311,28 @@ static int fill_header(const char *path, const ImageSpec &spec, img *out, ldir_e
     for (int c = 0; c < spec.nchannels; c++)
         std::snprintf(out->ch[c], IMG_CHNAME, "%s", spec.channel_name(c).c_str());
     return 0;
+}
+
+extern "C" int img_read_matrix(const char *path, const char *name, double m[16], ldir_err *e)
+{
+    try {
+        std::unique_ptr<ImageInput> in;
+        int rc = open_input(path, in, 0, false, e);
+        if (rc) return rc;
+        const ParamValue *p = in->spec().find_attribute(name);
+        rc = 0;
+        const bool dbl = p && p->type() == TypeDesc(TypeDesc::DOUBLE, TypeDesc::MATRIX44);
+        if (!p || p->nvalues() != 1 || !(p->type() == TypeMatrix44 || dbl)) {
+            rc = err_set(e, LDIR_EMISSING, path, 0, "no 4x4 matrix %s", name);
+        } else {
+            for (int i = 0; i < 16; i++)
+                m[i] = dbl ? ((const double *)p->data())[i] : ((const float *)p->data())[i];
+        }
+        in->close();
+        return rc;
+    } catch (const std::exception &ex) {
+        return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());
+    }
 }
 
 extern "C" int img_probe(const char *path, img *out, ldir_err *e)

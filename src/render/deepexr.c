@@ -160,6 +160,14 @@ int deepexr_write_ldi(const char *path, const ldi *L, ldir_err *e)
         snprintf(k, sizeof k, "%.17g %.17g %.17g %.17g", L->c.fx, L->c.fy, L->c.cx, L->c.cy);
         rv = exr_attr_set_string(ctx, part, DEEPEXR_ATTR_K, k);
     }
+    /* the standard attributes too (cam_exr_matrices): what other tools read */
+    double wm[2][16];
+    cam_exr_matrices(&L->c, wm[0], wm[1]);
+    for (int k = 0; k < 2 && rv == EXR_ERR_SUCCESS; k++) {
+        exr_attr_m44f_t m;
+        for (int i = 0; i < 16; i++) m.m[i] = (float)wm[k][i];
+        rv = exr_attr_set_m44f(ctx, part, k ? "worldToNDC" : "worldToCamera", &m);
+    }
     if (rv == EXR_ERR_SUCCESS) rv = exr_write_header(ctx);
     for (int y = 0; y < L->h && rv == EXR_ERR_SUCCESS; y++) {
         size_t nb = deepexr_pack_line(L, y, tab, buf);

@@ -14,8 +14,9 @@
  * 32-bit FLOAT: R, G, B (the layer's colour), A (1: every layer is an opaque surface), Z (the layer's
  * camera depth in the LDI camera, metres: ldi.depth). Uncompressed, one scanline per chunk (deep
  * files allow only NONE, RLE, ZIPS or ZIP; NONE keeps float values exact and the reader simple).
- * The LDI camera goes into two attributes of our own (not the standard worldToCamera: its axes
- * and row-vector layout differ from ours and tools would misread it): ldirWorldToCamera (m44d,
+ * The LDI camera goes into the standard worldToCamera and worldToNDC (m44f, OpenEXR's axes and
+ * row-vector layout: cam_exr_matrices, docs/conventions.md), which other tools read, and, exactly,
+ * into two attributes of our own that deepexr_read takes it from: ldirWorldToCamera (m44d,
  * ldir's w2c row-major, m[4 r + c] = w2c.m[r][c]: x right, y down, z forward, camera.h) and
  * ldirCamera (string "fx fy cx cy", %.17g), so a user can unproject a sample: pixel (x, y), depth Z
  * -> cam_unproject(c, x + 0.5, y + 0.5, Z).

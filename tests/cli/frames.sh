@@ -49,6 +49,32 @@ grep -q "frame 9 is outside" "$T/err.txt" || fail "--frames 1,9: unclear: $(cat 
 [ "$(code "$LDIR" truth "$S" "$P" -o "$T/x.exr" --frames 0x2)" -eq 2 ] || fail "truth --frames 0x2: want 2"
 [ "$(code "$LDIR" eval "$T/a/f.%04d.exr" "$T/t/t.#.exr" --frames=1-)" -eq 2 ] || fail "eval --frames 1-: want 2"
 
+# ---- the standard camera attributes reproject a truth frame's surface points onto their pixels ----
+oiiotool --info -v "$T/t/t.0001.exr" > "$T/info.txt" && oiiotool --dumpdata "$T/t/t.0001.exr" > "$T/dump.txt" ||
+  fail "oiiotool on t.0001.exr"
+"$LDIR" -q render "$D" "$P" --mode sparse --frames 1 -o "$T/a/f.####.exr" || fail "render frame 1"
+oiiotool --info -v "$T/a/f.0001.exr" | grep -q "worldToNDC:" || fail "render frame: no worldToNDC"
+python3 - "$T/info.txt" "$T/dump.txt" <<'PY' || fail "worldToNDC / worldToCamera do not reproject the truth frame"
+import re, sys
+info = open(sys.argv[1]).read()
+m = {k: [float(x) for x in re.search(k + r": (.*)", info).group(1).split(",")] for k in ("worldToNDC", "worldToCamera")}
+w, h = (int(x) for x in re.search(r"(\d+) x +(\d+)", info).groups())
+chans = re.search(r"channel list: (.*)", info).group(1).split(", ")
+n = 0
+for line in open(sys.argv[2]):
+    g = re.match(r"\s*Pixel \((\d+), (\d+)\): (.*)", line)
+    if not g: continue
+    x, y, v = int(g.group(1)), int(g.group(2)), dict(zip(chans, map(float, g.group(3).split()[:len(chans)])))
+    if v["A"] < 1: continue
+    p = (v["P.X"], v["P.Y"], v["P.Z"], 1.0)
+    row = lambda M: [sum(p[r] * M[4 * r + c] for r in range(4)) for c in range(4)]
+    q, cpt = row(m["worldToNDC"]), row(m["worldToCamera"])
+    if abs(q[0] / q[3] * w - (x + 0.5)) > 1e-3 or abs(q[1] / q[3] * h - (y + 0.5)) > 1e-3: sys.exit(1)
+    if abs(cpt[2] - v["Z"]) > 1e-4 * v["Z"]: sys.exit(1)
+    n += 1
+sys.exit(0 if n > 100 else 1)
+PY
+
 # ---- PNG: sRGB with alpha, evaluates like the EXR frames ----
 "$LDIR" -q render "$D" "$P" --mode sparse --frames 0-2 -o "$T/p/f.####.png" || fail "render png"
 "$LDIR" -q truth "$S" "$P" --frames 0-2 -o "$T/p/t.####.png" || fail "truth png"

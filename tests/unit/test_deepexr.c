@@ -169,6 +169,8 @@ static void test_oiiotool(void **st)
     assert_non_null(strstr(out, "deep float openexr"));
     assert_non_null(strstr(out, "channel list: R, G, B, A, Z"));
     assert_non_null(strstr(out, "ldirWorldToCamera"));
+    assert_non_null(strstr(out, "worldToCamera: "));
+    assert_non_null(strstr(out, "worldToNDC: "));
     snprintf(cmd, sizeof cmd, "oiiotool --stats '%s' 2>&1", f);
     run(cmd, out, sizeof out);
     snprintf(want, sizeof want, "Total deep samples in all pixels: %zu", L.n);
@@ -316,12 +318,40 @@ static void test_alloc_faults(void **st)
     ldi_free(&L);
 }
 
+/* The standard worldToNDC of the file puts every sample back on its pixel (its depth on z of
+ * worldToCamera): other tools can place the LDI without ldir's own attributes. */
+static void test_standard_camera(void **st)
+{
+    (void)st;
+    ldi L;
+    hand_ldi(&L, 6, 4);
+    char f[512];
+    file_in(f, sizeof f, "std.exr");
+    ldir_err e = {0};
+    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    double wc[16], wn[16];
+    assert_int_equal(img_read_matrix(f, "worldToCamera", wc, &e), 0);
+    assert_int_equal(img_read_matrix(f, "worldToNDC", wn, &e), 0);
+    for (size_t p = 0; p < (size_t)L.w * L.h; p++)
+        for (uint32_t k = L.off[p]; k < L.off[p + 1]; k++) {
+            const double u = (double)(p % (size_t)L.w) + 0.5, v = (double)(p / (size_t)L.w) + 0.5;
+            v3 w = cam_unproject(&L.c, u, v, L.depth[k]);
+            double q[4], z = 0;
+            for (int c = 0; c < 4; c++) q[c] = w.x * wn[c] + w.y * wn[4 + c] + w.z * wn[8 + c] + wn[12 + c];
+            z = w.x * wc[2] + w.y * wc[6] + w.z * wc[10] + wc[14];
+            assert_true(fabs(q[0] / q[3] * L.w - u) < 1e-4 && fabs(q[1] / q[3] * L.h - v) < 1e-4);
+            assert_true(fabs(z - L.depth[k]) < 1e-5);
+        }
+    ldi_free(&L);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_roundtrip_hand),
         cmocka_unit_test(test_roundtrip_built),
         cmocka_unit_test(test_oiiotool),
+        cmocka_unit_test(test_standard_camera),
         cmocka_unit_test(test_corrupt),
         cmocka_unit_test(test_bad_args),
         cmocka_unit_test(test_alloc_faults),
