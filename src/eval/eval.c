@@ -162,7 +162,7 @@ static int eval_frame_one(const char *rpath, const char *tpath, metrics *m, ldir
                      tpath, ti.w, ti.h);
     if (!rc) {
         ldir_err sub = {0};
-        rc = metrics_frame(&ri, &ti, m, &sub);
+        rc = metrics_frame_iv(&ri, &ti, m, &sub);
         if (rc) err_set(e, rc, rpath, 0, "%s", sub.msg);
     }
     img_free(&ri);
@@ -196,25 +196,26 @@ static void eval_stat_of(double *v, long n, eval_stat *s)
 }
 
 /* The metrics summarised, in the order of the table's columns. */
-#define EVAL_NSTAT 7
+#define EVAL_NSTAT 8
 
 static double eval_metric(const metrics *m, int k)
 {
     switch (k) {
     case 0: return m->psnr_covered;
     case 1: return m->psnr_frame;
-    case 2: return m->ssim;
-    case 3: return m->holes;
-    case 4: return m->wrong_surface;
-    case 5: return m->wrong_surface_tight;
+    case 2: return m->iv_psnr;
+    case 3: return m->ssim;
+    case 4: return m->holes;
+    case 5: return m->wrong_surface;
+    case 6: return m->wrong_surface_tight;
     default: return m->extra;
     }
 }
 
 static eval_stat *eval_stat_field(eval_summary *s, int k)
 {
-    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered,  &s->psnr_frame, &s->ssim, &s->holes,
-                                &s->wrong_surface, &s->wrong_surface_tight, &s->extra};
+    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered,  &s->psnr_frame,          &s->iv_psnr, &s->ssim,
+                                &s->holes,         &s->wrong_surface, &s->wrong_surface_tight, &s->extra};
     return f[k];
 }
 
@@ -359,19 +360,20 @@ static const char *eval_cell(char *buf, size_t n, double v, int width, int prec)
 
 int eval_write_table(FILE *f, const eval_report *r)
 {
-    static const char *const names[EVAL_NSTAT] = {"psnr_covered",  "psnr_frame", "ssim", "holes",
-                                                  "wrong_surface", "wrong_surface_tight", "extra"};
-    static const int prec[EVAL_NSTAT] = {2, 2, 5, 5, 5, 5, 5};
+    static const char *const names[EVAL_NSTAT] = {"psnr_covered", "psnr_frame",    "iv_psnr",
+                                                  "ssim",         "holes",         "wrong_surface",
+                                                  "wrong_surface_tight", "extra"};
+    static const int prec[EVAL_NSTAT] = {2, 2, 2, 5, 5, 5, 5, 5};
     char c[EVAL_NSTAT][32];
     /* wrong: |dZ| > 2 % of Z_truth; wrong_t: > 0.5 % (metrics.h) */
-    fprintf(f, "%7s %9s %9s %8s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "ssim",
-            "holes", "wrong", "wrong_t", "extra", "nonfin");
+    fprintf(f, "%7s %9s %9s %9s %8s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "iv_psnr",
+            "ssim", "holes", "wrong", "wrong_t", "extra", "nonfin");
     for (long i = 0; i < r->nframes; i++) {
         const metrics *m = &r->frames[i].m;
         for (int k = 0; k < EVAL_NSTAT; k++)
-            eval_cell(c[k], sizeof c[k], eval_metric(m, k), k < 2 ? 9 : 8, prec[k]);
-        fprintf(f, "%7ld %s %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
-                c[4], c[5], c[6], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
+            eval_cell(c[k], sizeof c[k], eval_metric(m, k), k < 3 ? 9 : 8, prec[k]);
+        fprintf(f, "%7ld %s %s %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
+                c[4], c[5], c[6], c[7], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
     }
     const eval_summary *s = &r->sum;
     fprintf(f, "\nsummary over %ld frame%s", s->nframes, s->nframes == 1 ? "" : "s");
@@ -500,6 +502,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
         eval_put(&b, ",\"identical_covered\":%s,", isinf(m->psnr_covered) ? "true" : "false");
         eval_put_num(&b, "psnr_frame", m->psnr_frame);
         eval_put(&b, ",\"identical_frame\":%s,", isinf(m->psnr_frame) ? "true" : "false");
+        eval_put_num(&b, "iv_psnr", m->iv_psnr);
+        eval_put(&b, ",");
         eval_put_num(&b, "ssim", m->ssim);
         eval_put(&b, ",");
         eval_put_num(&b, "holes", m->holes);
@@ -517,6 +521,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
     eval_put_stat(&b, "psnr_covered", &s->psnr_covered);
     eval_put(&b, ",");
     eval_put_stat(&b, "psnr_frame", &s->psnr_frame);
+    eval_put(&b, ",");
+    eval_put_stat(&b, "iv_psnr", &s->iv_psnr);
     eval_put(&b, ",");
     eval_put_stat(&b, "ssim", &s->ssim);
     eval_put(&b, ",");

@@ -57,7 +57,7 @@ typedef struct eval_stat {
 
 typedef struct eval_summary {
     long nframes;
-    eval_stat psnr_covered, psnr_frame, ssim, holes, wrong_surface, extra;
+    eval_stat psnr_covered, psnr_frame, iv_psnr, ssim, holes, wrong_surface, extra;
     eval_stat wrong_surface_tight;           /* metrics.h EVAL_WRONG_TIGHT_REL */
     long identical_covered, identical_frame; /* frames with PSNR +inf: not in the PSNR stats */
     long nonfinite, truth_nonfinite;         /* pixels, summed over the frames */

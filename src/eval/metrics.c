@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "eval/ivpsnr.h"
 
 /* Named channels of one image, -1 where absent. */
 typedef struct metrics_chan {
@@ -124,9 +125,35 @@ int metrics_ssim(const float *ya, const float *yb, const unsigned char *mask, in
     return 0;
 }
 
+static int metrics_frame_rgb(const img *render, const img *truth, metrics *out, float *rgb, ldir_err *e);
+
 int metrics_frame(const img *render, const img *truth, metrics *out, ldir_err *e)
 {
+    return metrics_frame_rgb(render, truth, out, NULL, e);
+}
+
+int metrics_frame_iv(const img *render, const img *truth, metrics *out, ldir_err *e)
+{
+    size_t bytes;
+    if (alloc_size3((size_t)render->w * (size_t)render->h, 6, sizeof(float), &bytes))
+        return err_set(e, LDIR_ERANGE, NULL, 0, "%dx%d image too large", render->w, render->h);
+    float *rgb = ldir_malloc(bytes);
+    if (!rgb) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for a %dx%d frame", render->w, render->h);
+    int rc = metrics_frame_rgb(render, truth, out, rgb, e);
+    if (!rc) {
+        const size_t n3 = 3 * (size_t)out->w * (size_t)out->h;
+        rc = ivpsnr_frame(rgb, rgb + n3, out->w, out->h, 3, 3, &out->iv_psnr, e);
+    }
+    ldir_free(rgb);
+    return rc;
+}
+
+/* metrics_frame; rgb (6 w h floats, or NULL): the render's and the truth's R G B packed, one
+ * after the other, 0 where a pixel is not finite. */
+static int metrics_frame_rgb(const img *render, const img *truth, metrics *out, float *rgb, ldir_err *e)
+{
     memset(out, 0, sizeof *out);
+    out->iv_psnr = NAN;
     metrics_chan cr, ct;
     if (render->w != truth->w || render->h != truth->h)
         return err_set(e, LDIR_ERANGE, NULL, 0, "render is %dx%d but truth is %dx%d", render->w,
@@ -156,6 +183,14 @@ int metrics_frame(const img *render, const img *truth, metrics *out, ldir_err *e
         if (!ft) out->truth_nonfinite++;
         ok[p] = (unsigned char)(fr && ft);
         ya[p] = yb[p] = 0;
+        if (rgb) {
+            float *qa = rgb + 3 * p, *qb = rgb + 3 * (npx + p);
+            const int ia[3] = {cr.r, cr.g, cr.b}, ib[3] = {ct.r, ct.g, ct.b};
+            for (int c = 0; c < 3; c++) {
+                qa[c] = fr ? pr[ia[c]] : 0.0f;
+                qb[c] = ft ? pt[ib[c]] : 0.0f;
+            }
+        }
         if (!ok[p]) continue;
         ya[p] = (float)metrics_luma(pr, &cr);
         yb[p] = (float)metrics_luma(pt, &ct);

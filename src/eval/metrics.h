@@ -59,6 +59,7 @@ typedef struct metrics {
     double psnr_frame;      /* dB over the whole frame, RGB; +INFINITY if identical */
     double mse_covered, mse_frame; /* the mean squared errors behind them (per channel) */
     double ssim;            /* mean SSIM of luminance over the frame's pixels */
+    double iv_psnr;         /* IV-PSNR over the whole frame (ivpsnr.h; metrics_frame_iv), else NaN */
     double holes;           /* truth-covered pixels the render left empty / truth-covered */
     double wrong_surface;   /* covered in both with the wrong depth / covered in both */
     double wrong_surface_tight; /* the same with EVAL_WRONG_TIGHT_REL (NaN without Z) */
@@ -71,6 +72,10 @@ typedef struct metrics {
 
 /* Compare render with truth (same resolution). Channels are looked up by name. */
 int metrics_frame(const img *render, const img *truth, metrics *out, ldir_err *e);
+
+/* metrics_frame, and IV-PSNR (ivpsnr.h) over the whole frame into out->iv_psnr, non-finite
+ * pixels taken as 0 (`ldir eval`; the bench leaves it out: 50 window matches a pixel). */
+int metrics_frame_iv(const img *render, const img *truth, metrics *out, ldir_err *e);
 
 /* PSNR of a mean squared error: 10 log10(peak^2 / mse); +INFINITY for 0, NaN for NaN. */
 double metrics_psnr(double mse);
