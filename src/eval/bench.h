@@ -49,7 +49,7 @@ int bench_fit_loglog(const double *x, const double *y, int n, double *slope, dou
 
 /* ---- SVG plots ---- */
 
-#define BENCH_SERIES_MAX 8
+#define BENCH_SERIES_MAX 12
 #define BENCH_POINTS_MAX 16
 #define BENCH_LABEL 48
 /* Canvas in SVG user units; the plot area leaves margins for axes and the legend. */

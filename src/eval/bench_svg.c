@@ -9,14 +9,21 @@
 #include "core/fsutil.h"
 #include "eval/bench.h"
 
-/* Ticks per axis (the ends included). */
-#define BENCH_SVG_TICKS 5
-/* Share of the data range added on each side, so no point sits on the frame. */
-#define BENCH_SVG_PAD 0.06
+/* About this many tick intervals per linear axis; the step is 1, 2 or 5 times a power of ten. */
+#define BENCH_SVG_TICKS 4
+#define BENCH_SVG_MAX_TICKS 12
 #define BENCH_SVG_DOT 3.5
+/* Text metrics of the 12-unit sans-serif font, for the legend's width and the label boxes. */
+#define BENCH_SVG_CHAR_W 6.8
+#define BENCH_SVG_LABEL_CHAR_W 5.6 /* 10-unit point labels */
+#define BENCH_SVG_LABEL_H 11.0
+#define BENCH_SVG_MAX_LABELS (BENCH_SERIES_MAX * BENCH_POINTS_MAX)
 
+/* One colour per series, in order (bench.c gives every render mode the same series index in
+ * every plot, so a mode keeps its colour across plots). */
 static const char *const bench_svg_colour[BENCH_SERIES_MAX] = {
-    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"};
+    "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+    "#7f7f7f", "#bcbd22", "#393b79", "#ad494a"};
 
 typedef struct bench_svg_buf {
     char *p;
@@ -88,10 +95,13 @@ static int bench_svg_usable(double v, int logaxis)
     return isfinite(v) && (!logaxis || v > 0);
 }
 
-/* An axis: data range -> [lo, hi] in transformed units (log10 for a log axis). */
+/* An axis: data range -> [lo, hi] in transformed units (log10 for a log axis), and its ticks
+ * (data values, round numbers inside [lo, hi]). */
 typedef struct bench_axis {
     int log;
     double lo, hi;
+    int nticks;
+    double tick[BENCH_SVG_MAX_TICKS];
 } bench_axis;
 
 static double bench_svg_tf(const bench_axis *a, double v)
@@ -99,21 +109,91 @@ static double bench_svg_tf(const bench_axis *a, double v)
     return a->log ? log10(v) : v;
 }
 
+/* 1, 2 or 5 times a power of ten, the smallest at least x (> 0). */
+static double bench_svg_nice(double x)
+{
+    const double p = pow(10, floor(log10(x))), f = x / p;
+    return (f <= 1 ? 1 : f <= 2 ? 2 : f <= 5 ? 5 : 10) * p;
+}
+
+/* The 1-2-5 value after v (a 1-2-5 value): 1 -> 2 -> 5 -> 10. */
+static double bench_svg_next125(double v)
+{
+    const double p = pow(10, floor(log10(v) + 1e-9)), m = v / p;
+    return (m < 1.5 ? 2 : m < 3.5 ? 5 : 10) * p;
+}
+
+/* The axis spans the data out to the round ticks around it: a range of non-negative data never
+ * reaches below 0, and every tick is a round number. A log axis spans whole decades (1, 2, 5
+ * between them when it spans fewer than three). */
 static void bench_svg_range(bench_axis *a, double mn, double mx)
 {
     if (!(mn <= mx)) { /* no usable point: any range */
         mn = a->log ? 1 : 0;
         mx = a->log ? 10 : 1;
     }
-    double lo = bench_svg_tf(a, mn), hi = bench_svg_tf(a, mx);
-    if (hi - lo < 1e-12 * (fabs(lo) + fabs(hi)) || hi == lo) {
-        const double d = a->log ? 0.5 : (lo != 0 ? 0.5 * fabs(lo) : 1.0);
-        lo -= d;
-        hi += d;
+    a->nticks = 0;
+    if (a->log) {
+        /* from the 1-2-5 value at or below the least datum to the one at or above the greatest */
+        double lo = pow(10, floor(log10(mn))), hi = pow(10, floor(log10(mx)));
+        while (bench_svg_next125(lo) <= mn) lo = bench_svg_next125(lo);
+        while (hi < mx) hi = bench_svg_next125(hi);
+        if (hi <= lo) hi = lo * 10;
+        a->lo = log10(lo);
+        a->hi = log10(hi);
+        /* ticks: the 1-2-5 values inside, only the powers of ten (and the ends) when too many */
+        double v[3 * 40];
+        int nv = 0;
+        for (double d = floor(log10(lo)) - 1; d <= ceil(log10(hi)) && nv < 3 * 40 - 3; d++)
+            for (int m = 0; m < 3; m++) {
+                const double t = (m == 0 ? 1 : m == 1 ? 2 : 5) * pow(10, d);
+                if (t >= lo * (1 - 1e-9) && t <= hi * (1 + 1e-9)) v[nv++] = t;
+            }
+        const int thin = nv > BENCH_SVG_MAX_TICKS / 2 + 1;
+        for (int i = 0; i < nv && a->nticks < BENCH_SVG_MAX_TICKS; i++) {
+            const double mant = v[i] / pow(10, floor(log10(v[i]) + 1e-9));
+            if (!thin || i == 0 || i == nv - 1 || fabs(mant - 1) < 1e-6) a->tick[a->nticks++] = v[i];
+        }
+        return;
     }
-    const double pad = BENCH_SVG_PAD * (hi - lo);
-    a->lo = lo - pad;
-    a->hi = hi + pad;
+    double span = mx - mn;
+    if (!(span > 1e-12 * (fabs(mn) + fabs(mx)))) span = mn != 0 ? fabs(mn) : 1.0;
+    const double step = bench_svg_nice(span / BENCH_SVG_TICKS);
+    double lo = floor(mn / step) * step, hi = ceil(mx / step) * step;
+    if (hi - lo < step) hi = lo + step;
+    if (mn == mx) { /* one value: a tick below and above */
+        lo = mn - step;
+        hi = mx + step;
+        if (mn >= 0 && lo < 0) lo = 0;
+    }
+    a->lo = lo;
+    a->hi = hi;
+    for (double t = lo; t <= hi + 0.5 * step && a->nticks < BENCH_SVG_MAX_TICKS; t += step)
+        a->tick[a->nticks++] = fabs(t) < 1e-9 * step ? 0.0 : t;
+}
+
+/* A tick label: round numbers print short (%g), big ones as 50k / 2M. */
+static void bench_svg_tick_text(char *buf, size_t n, double v)
+{
+    const double a = fabs(v);
+    if (a >= 1e6 && a < 1e12) snprintf(buf, n, "%gM", v / 1e6);
+    else if (a >= 1e4 && a < 1e6) snprintf(buf, n, "%gk", v / 1e3);
+    else snprintf(buf, n, "%g", v);
+}
+
+/* Point labels that would overlap one already placed (or leave the plot area) are left out;
+ * the point keeps its tooltip and report.md its number. */
+typedef struct bench_svg_box {
+    double x0, y0, x1, y1;
+} bench_svg_box;
+
+static int bench_svg_place(bench_svg_box *placed, int *n, bench_svg_box b, double xmax, double ymin)
+{
+    if (b.x1 > xmax || b.y0 < ymin) return 0;
+    for (int i = 0; i < *n; i++)
+        if (b.x0 < placed[i].x1 && placed[i].x0 < b.x1 && b.y0 < placed[i].y1 && placed[i].y0 < b.y1) return 0;
+    if (*n < BENCH_SVG_MAX_LABELS) placed[(*n)++] = b;
+    return 1;
 }
 
 int bench_svg(const bench_plot *p, char **text, size_t *len, ldir_err *e)
@@ -136,33 +216,47 @@ int bench_svg(const bench_plot *p, char **text, size_t *len, ldir_err *e)
 #define BENCH_PX(v) (x0 + (bench_svg_tf(&ax, (v)) - ax.lo) / (ax.hi - ax.lo) * (x1 - x0))
 #define BENCH_PY(v) (y1 - (bench_svg_tf(&ay, (v)) - ay.lo) / (ay.hi - ay.lo) * (y1 - y0))
 
+    /* the canvas grows to the right until the longest legend entry fits */
+    size_t longest = 0;
+    for (int k = 0; k < p->nseries; k++)
+        if (strlen(p->s[k].name) > longest) longest = strlen(p->s[k].name);
+    const int cw = (int)ceil(fmax(BENCH_SVG_W, x1 + 27 + BENCH_SVG_CHAR_W * (double)longest + 8));
+    bench_svg_box placed[BENCH_SVG_MAX_LABELS];
+    int nplaced = 0;
     bench_svg_buf b = {0};
     bench_svg_put(&b,
                   "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
                   "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" "
                   "viewBox=\"0 0 %d %d\" font-family=\"sans-serif\" font-size=\"12\">\n",
-                  BENCH_SVG_W, BENCH_SVG_H, BENCH_SVG_W, BENCH_SVG_H);
+                  cw, BENCH_SVG_H, cw, BENCH_SVG_H);
     bench_svg_put(&b, "<rect x=\"0\" y=\"0\" width=\"%d\" height=\"%d\" fill=\"white\"/>\n",
-                  BENCH_SVG_W, BENCH_SVG_H);
+                  cw, BENCH_SVG_H);
     bench_svg_put(&b, "<text x=\"%d\" y=\"22\" font-size=\"15\">", BENCH_SVG_LEFT);
     bench_svg_text(&b, p->title);
     bench_svg_put(&b, "</text>\n");
     bench_svg_put(&b, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" "
                       "stroke=\"#444\"/>\n", x0, y0, x1 - x0, y1 - y0);
-    /* ticks evenly spaced in the transformed unit, labelled with the data value */
-    for (int t = 0; t < BENCH_SVG_TICKS; t++) {
-        const double f = (double)t / (BENCH_SVG_TICKS - 1);
-        const double tx = ax.lo + f * (ax.hi - ax.lo), ty = ay.lo + f * (ay.hi - ay.lo);
-        const double vx = ax.log ? pow(10, tx) : tx, vy = ay.log ? pow(10, ty) : ty;
-        const double px = x0 + f * (x1 - x0), py = y1 - f * (y1 - y0);
-        bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
-                      px, y0, px, y1);
-        bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
-                      x0, py, x1, py);
-        bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%.3g</text>\n", px,
-                      y1 + 16, vx);
-        bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%.3g</text>\n", x0 - 5,
-                      py + 4, vy);
+    /* round ticks, labelled with the data value */
+    for (int k = 0; k < 2; k++) {
+        const bench_axis *a = k ? &ay : &ax;
+        for (int t = 0; t < a->nticks; t++) {
+            const double f = (bench_svg_tf(a, a->tick[t]) - a->lo) / (a->hi - a->lo);
+            char lab[32];
+            bench_svg_tick_text(lab, sizeof lab, a->tick[t]);
+            if (!k) {
+                const double px = x0 + f * (x1 - x0);
+                bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
+                              px, y0, px, y1);
+                bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", px,
+                              y1 + 16, lab);
+            } else {
+                const double py = y1 - f * (y1 - y0);
+                bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
+                              x0, py, x1, py);
+                bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n", x0 - 5,
+                              py + 4, lab);
+            }
+        }
     }
     bench_svg_put(&b, "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">", 0.5 * (x0 + x1),
                   BENCH_SVG_H - 12);
@@ -192,9 +286,18 @@ int bench_svg(const bench_plot *p, char **text, size_t *len, ldir_err *e)
                           BENCH_SVG_DOT, col);
             bench_svg_text(&b, s->name);
             bench_svg_put(&b, " %s: %.4g, %.4g</title></circle>\n", s->label[i], s->x[i], s->y[i]);
+            /* above right of the dot, else above left; else left out */
+            const double lw = BENCH_SVG_LABEL_CHAR_W * (double)strlen(s->label[i]);
+            const bench_svg_box right = {px + 5, py - 5 - BENCH_SVG_LABEL_H, px + 5 + lw, py - 5};
+            const bench_svg_box left = {px - 5 - lw, py - 5 - BENCH_SVG_LABEL_H, px - 5, py - 5};
+            int at = 0;
             if (s->label[i][0]) {
-                bench_svg_put(&b, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"10\" fill=\"%s\">", px + 5,
-                              py - 5, col);
+                if (bench_svg_place(placed, &nplaced, right, x1, y0)) at = 1;
+                else if (left.x0 >= x0 && bench_svg_place(placed, &nplaced, left, x1, y0)) at = 2;
+            }
+            if (at) {
+                bench_svg_put(&b, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"10\" fill=\"%s\">",
+                              at == 1 ? right.x0 : left.x0, py - 5, col);
                 bench_svg_text(&b, s->label[i]);
                 bench_svg_put(&b, "</text>\n");
             }

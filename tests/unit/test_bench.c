@@ -83,6 +83,88 @@ static void check_svg(const bench_plot *pl, int want_points)
     ldir_free(t);
 }
 
+/* The y tick labels of an SVG (text-anchor end) into v[], their count returned. */
+static int svg_yticks(const char *t, double *v, int max)
+{
+    int n = 0;
+    for (const char *p = strstr(t, "text-anchor=\"end\">"); p && n < max; p = strstr(p + 1, "text-anchor=\"end\">")) {
+        char *end;
+        v[n] = strtod(p + strlen("text-anchor=\"end\">"), &end);
+        if (*end == 'k') v[n] *= 1e3;
+        n++;
+    }
+    return n;
+}
+
+/* A multiple of a 1, 2 or 5 step: what a reader takes in at a glance. */
+static int is_round(double v, double step)
+{
+    const double q = v / step;
+    return fabs(q - round(q)) < 1e-6;
+}
+
+/* Round ticks, axes clamped to the data (no negative holes), a legend that fits, labels that do
+ * not overlap. */
+static void test_svg_axes(void **st)
+{
+    (void)st;
+    bench_plot pl;
+    memset(&pl, 0, sizeof pl);
+    snprintf(pl.title, sizeof pl.title, "holes");
+    /* the data: holes 0 .. 2.23 %%; a long series name */
+    const double ys[] = {0.0, 0.127, 0.9, 2.23};
+    for (int i = 0; i < 4; i++) bench_plot_add(&pl, 0, "a series with a rather long name in the legend", 1 + i, ys[i], "same");
+    char *t;
+    size_t len;
+    ldir_err e = {0};
+    assert_int_equal(bench_svg(&pl, &t, &len, &e), 0);
+    double v[32];
+    int n = svg_yticks(t, v, 32);
+    assert_true(n >= 3 && n <= 12);
+    const double step = v[1] - v[0];
+    assert_true(step > 0);
+    for (int i = 0; i < n; i++) {
+        assert_true(v[i] >= 0.0);                 /* clamped: nothing below the data's 0 */
+        assert_true(is_round(v[i], step));
+        if (i) assert_true(fabs(v[i] - v[i - 1] - step) < 1e-9);
+    }
+    const double m = step / pow(10, floor(log10(step) + 1e-9));
+    assert_true(fabs(m - 1) < 1e-9 || fabs(m - 2) < 1e-9 || fabs(m - 5) < 1e-9);
+    assert_true(v[0] <= 0.0 && v[n - 1] >= 2.23 && v[n - 1] - step < 2.23); /* the data, not more */
+    /* the canvas grows until the legend entry fits */
+    int w = 0;
+    assert_int_equal(sscanf(strstr(t, "viewBox=\"0 0 "), "viewBox=\"0 0 %d", &w), 1);
+    assert_true(w > BENCH_SVG_W);
+    assert_true(w >= BENCH_SVG_W - BENCH_SVG_RIGHT + 27 + 6 * (int)strlen(pl.s[0].name));
+    /* four points labelled "same" one unit apart on x: the labels fit, all four drawn */
+    assert_int_equal(count_str(t, ">same</text>"), 4);
+    ldir_free(t);
+    /* ten points on top of each other: ten dots, a label right and one left of them, no more */
+    bench_plot q;
+    memset(&q, 0, sizeof q);
+    for (int i = 0; i < 10; i++) bench_plot_add(&q, 0, "s", 5.0, 5.0, "crowded");
+    bench_plot_add(&q, 0, "s", 1.0, 1.0, NULL);
+    bench_plot_add(&q, 0, "s", 9.0, 9.0, NULL);
+    assert_int_equal(bench_svg(&q, &t, &len, &e), 0);
+    assert_int_equal(count_str(t, ">crowded</text>"), 2);
+    assert_int_equal(count_str(t, "<circle"), 12);
+    ldir_free(t);
+    /* a log axis: 1-2-5 ticks from just below the least datum to just above the greatest */
+    memset(&q, 0, sizeof q);
+    q.logy = 1;
+    bench_plot_add(&q, 0, "s", 1, 0.0006, NULL);
+    bench_plot_add(&q, 0, "s", 2, 0.35, NULL);
+    assert_int_equal(bench_svg(&q, &t, &len, &e), 0);
+    n = svg_yticks(t, v, 32);
+    assert_true(n >= 2);
+    assert_true(fabs(v[0] - 0.0005) < 1e-12 && fabs(v[n - 1] - 0.5) < 1e-12);
+    for (int i = 0; i < n; i++) {
+        const double mm = v[i] / pow(10, floor(log10(v[i]) + 1e-9));
+        assert_true(fabs(mm - 1) < 1e-6 || fabs(mm - 2) < 1e-6 || fabs(mm - 5) < 1e-6);
+    }
+    ldir_free(t);
+}
+
 static void test_svg_points_inside(void **st)
 {
     (void)st;
@@ -571,6 +653,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fit_exact_power_laws),
         cmocka_unit_test(test_svg_points_inside),
+        cmocka_unit_test(test_svg_axes),
         cmocka_unit_test(test_completeness_known_share),
         cmocka_unit_test(test_holemap_and_sheet),
         cmocka_unit_test(test_font_glyphs),
