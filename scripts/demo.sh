@@ -1,7 +1,8 @@
 #!/bin/sh
 # make demo: capture the default scene, prep it (adaptive sampling), render the default path in
 # adaptive mode into out/demo/adaptive/ (EXR + PNG) with its ground truth, and a contact sheet
-# out/demo/contact.png: one frame in truth, adaptive, sparse, splat, dense and mesh mode.
+# out/demo/contact.png (ldir sheet): one frame in truth, adaptive, sparse, splat, dense and mesh
+# mode, labelled with PSNR and holes, each over its hole map.
 set -e
 LDIR=${1:-build/ldir}
 SCENE=scenes/mannequin_rods.scene
@@ -21,25 +22,20 @@ echo "demo: ground truth along $PATHF into $OUT/truth.####.png and .exr" >&2
 "$LDIR" truth "$SCENE" "$PATHF" -o "$OUT/truth.####.png"
 "$LDIR" eval "$OUT/adaptive/f.####.exr" "$OUT/truth.####.exr" --json "$OUT/eval_adaptive.json" | tail -n 8
 
-# contact sheet, left to right, top to bottom: truth, adaptive, sparse / splat, dense, mesh
+# contact sheet (ldir sheet): truth, adaptive, sparse, splat, dense, mesh, each labelled with its
+# PSNR and holes over its hole map (red only where the truth has a surface)
 F=$(printf '%04d' "$FRAME")
-sheet="$OUT/truth.$F.png $OUT/adaptive/f.$F.png"
+sheet="adaptive=$OUT/adaptive/f.$F.exr"
 for m in sparse splat dense mesh; do
-  if "$LDIR" --quiet render "$OUT/dataset" "$PATHF" --mode "$m" --frames "$FRAME-$FRAME" \
-       -o "$OUT/modes/$m.####.png"; then
-    sheet="$sheet $OUT/modes/$m.$F.png"
+  if "$LDIR" --quiet render "$OUT/dataset" "$PATHF" --mode "$m" --frames "$FRAME" \
+       -o "$OUT/modes/$m.####.exr"; then
+    sheet="$sheet $m=$OUT/modes/$m.$F.exr"
   else
     echo "demo: mode $m failed; left out of the contact sheet" >&2
   fi
 done
-n=$(echo "$sheet" | wc -w)
-cols=3
-rows=$(( (n + cols - 1) / cols ))
-# every tile as R G B (the truth PNG also has alpha; a mixed mosaic would keep it)
-args=""
-for f in $sheet; do args="$args $f --ch R,G,B"; done
 # shellcheck disable=SC2086
-oiiotool $args --mosaic:pad=4 ${cols}x${rows} -o "$OUT/contact.png"
-echo "demo: contact sheet $OUT/contact.png (frame $FRAME: truth, adaptive, then" \
-     "$(echo "$sheet" | tr ' ' '\n' | tail -n +3 | sed 's|.*/||; s|\..*||' | tr '\n' ' ')); holes in magenta" >&2
+"$LDIR" sheet -o "$OUT/contact.png" "$OUT/truth.$F.exr" $sheet
+echo "demo: contact sheet $OUT/contact.png (frame $FRAME: truth, then" \
+     "$(echo "$sheet" | tr ' ' '\n' | sed 's|=.*||' | tr '\n' ' ')); under each frame its hole map" >&2
 echo "demo: frames in $OUT/" >&2

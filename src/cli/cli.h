@@ -22,6 +22,7 @@ int cmd_prep(int argc, char **argv);
 int cmd_render(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
+int cmd_sheet(int argc, char **argv);
 
 /* Print "ldir: MSG" for an error and return EXIT_FAIL (or EXIT_USAGE for LDIR_EUSAGE). */
 int cli_fail(const ldir_err *e);

@@ -27,6 +27,7 @@ static const command commands[] = {
     {"render", cmd_render, "render a camera path from a dataset with LDIs", 1},
     {"eval", cmd_eval, "compare rendered frames with the ground truth", 0},
     {"bench", cmd_bench, "capture, prep, render every mode, evaluate, write a report", 1},
+    {"sheet", cmd_sheet, "a labelled contact sheet of frames beside their truth, with hole maps", 0},
 };
 #define NCOMMANDS (int)(sizeof commands / sizeof commands[0])
 

@@ -96,6 +96,20 @@ oiiotool --info "$T/p16/f.0000.png" | grep -q "uint16 png" || fail "--png-bits 1
 [ "$(code "$LDIR" render "$D" "$P" -o "$T/x.####.exr" --hole-color 1,0,1)" -eq 2 ] || fail "--hole-color on EXR: want 2"
 [ "$(code "$LDIR" render "$D" "$P" -o "$T/x.####.png" --hole-color 1,0)" -eq 2 ] || fail "--hole-color 1,0: want 2"
 
+# ---- ldir sheet: truth and a frame, labelled, over their hole maps ----
+"$LDIR" -q sheet -o "$T/sheet.png" "$T/t/t.0001.exr" sparse="$T/a/f.0001.exr" || fail "ldir sheet"
+oiiotool --info "$T/sheet.png" > "$T/si.txt" || fail "sheet.png unreadable"
+python3 - "$T/si.txt" <<'PY' || fail "sheet size: $(cat "$T/si.txt")"
+import re, sys
+w, h = (int(v) for v in re.search(r"(\d+) x +(\d+)", open(sys.argv[1]).read()).groups())
+# two 64x48 columns and 4-pixel gaps: 2 * 64 + 3 * 4 wide; a label strip over 2 * 48 + 3 * 4
+sys.exit(0 if w == 140 and h > 2 * 48 + 3 * 4 else 1)
+PY
+"$LDIR" -q render "$D" "$P" --mode sparse --frames 1 --res 32x24 -o "$T/small/f.####.exr" || fail "small render"
+[ "$(code "$LDIR" sheet -o "$T/bad.png" "$T/t/t.0001.exr" "$T/small/f.0001.exr")" -eq 1 ] || fail "sheet of two sizes: want 1"
+[ ! -e "$T/bad.png" ] || fail "a failed sheet left a file"
+[ "$(code "$LDIR" sheet "$T/t/t.0001.exr" "$T/a/f.0001.exr")" -eq 2 ] || fail "sheet without -o: want 2"
+
 # ---- standard output, versions, flags ----
 "$LDIR" render "$D" "$P" --mode sparse --discard --stats - --frames 1,2 > "$T/stats.txt" 2> /dev/null ||
   fail "--stats -"
