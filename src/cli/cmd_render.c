@@ -57,7 +57,8 @@ static void render_usage(FILE *f)
             "      --recon MODE      points (the point warp), foot (crack-free footprints) or\n"
             "                        blend (footprints of one surface blended: the adaptive\n"
             "                        default); not for splat and mesh\n"
-            "      --dump-ldi FILE   write the LDI as deep EXR ('#' in FILE: every LDI built, by key frame)\n"
+            "      --dump-ldi FILE   write the LDI as deep EXR (a placeholder in FILE: every LDI built,\n"
+            "                        named by the first frame drawn from it)\n"
             "      --cache-mb N      reference cache limit in MiB (default %d; split over threads)\n"
             "      --threads N       render frames on N threads (default 1; same pixels)\n"
             "      --fill on|off     depth-aware fill of 1-pixel cracks after the warp\n"
@@ -156,7 +157,8 @@ typedef struct render_cfg {
     frame_opts fo;           /* fo.adaptive: the shared patch set */
     const char *out;         /* NULL = --discard */
     const char *dump;        /* --dump-ldi pattern or NULL */
-    int dump_all;            /* dump has '#': every LDI built, named by its key frame */
+    int dump_all;            /* dump has a placeholder: every LDI built, named by the frame that
+                              * built it (its camera, the key frame's, is in the file) */
     const long *frames;      /* the frames to render, ascending: job indices point here */
     long first;              /* first frame of the whole range (dump without a placeholder) */
     int png, resume;
@@ -218,7 +220,7 @@ static int render_job_run(render_job *j)
         if ((rc = frame_render(&r, k, &f, &q->st, e))) break;
         if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
             char df[DATASET_PATH_MAX];
-            if (g->dump_all ? (rc = frames_name(g->dump, q->st.key, df, sizeof df, e))
+            if (g->dump_all ? (rc = frames_name(g->dump, k, df, sizeof df, e))
                             : (snprintf(df, sizeof df, "%s", g->dump), 0))
                 break;
             if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &r.L, e))) break;

@@ -121,11 +121,19 @@ for k in 0000 0001 0002; do
   idiff -q -fail 0 "$T/g1/f.$k.exr" "$T/eon/f.$k.exr" >/dev/null || fail "--edge on differs from the default"
 done
 
-# --dump-ldi: one deep EXR per LDI built ('#'), or just the first frame's
+# --dump-ldi: one deep EXR per LDI built (a placeholder), named by the frame that built it, or
+# just the first frame's
 "$LDIR" --quiet render "$D" "$P" --discard --dump-ldi "$T/ldi/l.####.exr" --stats "$T/dump.jsonl" || fail "--dump-ldi"
-for key in $(grep -o '"key":[0-9]*' "$T/dump.jsonl" | tr -d '"key:' | sort -u); do
-  f=$(printf '%s/ldi/l.%04d.exr' "$T" "$key")
+built=$(grep '"regenerated":true' "$T/dump.jsonl" | grep -o '"frame":[0-9]*' | tr -d '"frame:')
+[ -n "$built" ] || fail "--dump-ldi: no frame built an LDI"
+for k in $built; do
+  f=$(printf '%s/ldi/l.%04d.exr' "$T" "$k")
   oiiotool --info "$f" | grep -q "deep float openexr" || fail "--dump-ldi: $f is not a deep EXR"
+done
+[ "$(ls "$T/ldi" | wc -l)" -eq "$(echo "$built" | wc -w)" ] || fail "--dump-ldi: not one file per LDI built"
+"$LDIR" --quiet render "$D" "$P" --discard --dump-ldi "$T/ldi2/l.####.exr" --frames 1-2 || fail "--dump-ldi 1-2"
+for f in "$T"/ldi2/*; do
+  case "$f" in */l.0001.exr|*/l.0002.exr) ;; *) fail "--dump-ldi --frames 1-2 wrote $f" ;; esac
 done
 "$LDIR" --quiet render "$D" "$P" --discard --dump-ldi "$T/one.exr" --frames 1-2 || fail "--dump-ldi one file"
 [ -f "$T/one.exr" ] || fail "--dump-ldi without #: no file"
