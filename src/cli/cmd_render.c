@@ -313,9 +313,9 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE,
-        OPT_HOLE, OPT_PNG_BITS
+        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE
     };
+    enum { OPT_HOLE = 512, OPT_PNG_BITS }; /* the output's options */
     static const struct option longopts[] = {
         {"output", required_argument, NULL, 'o'},
         {"discard", no_argument, NULL, OPT_DISCARD},

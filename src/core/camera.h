@@ -47,6 +47,9 @@ v3 cam_ray_dir(const cam *c, double u, double v);
 /* 4x4 K*w2c with rows (fx r0 + cx r2, fy r1 + cy r2, r2, 0 0 0 1): maps (X,Y,Z,1) to
  * (u*d, v*d, d, 1). */
 m4 cam_proj_matrix(const cam *c);
+/* Horizontal and vertical fov in degrees derived from the intrinsics. */
+double cam_fov_h_deg(const cam *c);
+double cam_fov_v_deg(const cam *c);
 /* The OpenEXR standard attributes of a frame made by camera c (docs/conventions.md), row-major
  * for row vectors as OpenEXR stores them (p' = p M, Imath's order):
  *   worldToCamera: world -> OpenEXR camera space (x right, y UP, z forward: ldir's y negated);
@@ -54,8 +57,5 @@ m4 cam_proj_matrix(const cam *c);
  *                  image's normalised coordinates ((0, 0) its top-left corner, (1, 1) bottom-right).
  * m[4 r + col] is row r, column col. */
 void cam_exr_matrices(const cam *c, double world_to_camera[16], double world_to_ndc[16]);
-/* Horizontal and vertical fov in degrees derived from the intrinsics. */
-double cam_fov_h_deg(const cam *c);
-double cam_fov_v_deg(const cam *c);
 
 #endif
