@@ -76,17 +76,23 @@ sys.exit(0 if n > 100 else 1)
 PY
 
 # ---- PNG: sRGB with alpha, evaluates like the EXR frames ----
-"$LDIR" -q render "$D" "$P" --mode sparse --frames 0-2 -o "$T/p/f.####.png" || fail "render png"
-"$LDIR" -q truth "$S" "$P" --frames 0-2 -o "$T/p/t.####.png" || fail "truth png"
+# (frames between the captured views: a frame on a view can be exact, PSNR inf)
+OFF="$T/off.path"
+printf 'res 64 48\nfov 30\norbit radius 3 height 0.5 from 7 step 11 frames 3\n' > "$OFF"
+for ext in png exr; do
+  "$LDIR" -q render "$D" "$OFF" --mode sparse -o "$T/p/f.####.$ext" || fail "render $ext"
+  "$LDIR" -q truth "$S" "$OFF" -o "$T/p/t.####.$ext" || fail "truth $ext"
+done
 "$LDIR" -q eval "$T/p/f.####.png" "$T/p/t.####.png" --json - > "$T/png.json" 2> "$T/table.txt" ||
   fail "eval png --json -"
-"$LDIR" -q eval "$T/a/f.####.exr" "$T/t/t.####.exr" --frames 0-2 --json - > "$T/exr.json" 2> /dev/null ||
+"$LDIR" -q eval "$T/p/f.####.exr" "$T/p/t.####.exr" --json - > "$T/exr.json" 2> /dev/null ||
   fail "eval exr --json -"
 grep -q "psnr_cov" "$T/table.txt" || fail "--json -: the table is not on stderr"
 python3 - "$T/png.json" "$T/exr.json" <<'PY' || fail "PNG and EXR frames evaluate differently"
 import json, sys
 p, x = (json.load(open(f)) for f in sys.argv[1:3])
 a, b = p["summary"]["psnr_covered"]["mean"], x["summary"]["psnr_covered"]["mean"]
+if a is None or b is None: sys.exit(1)  # no finite PSNR: the frames were not between views
 ha, hb = p["summary"]["holes"]["mean"], x["summary"]["holes"]["mean"]
 # 8-bit sRGB quantisation costs far less than 0.5 dB at these PSNRs; holes are the same pixels
 sys.exit(0 if abs(a - b) < 0.5 and abs(ha - hb) < 1e-9 else 1)

@@ -460,9 +460,9 @@ static void test_find_frames(void **st)
     assert_non_null(mkdtemp(dir));
     touch(dir, "r.0000.exr");
     touch(dir, "r.0002.exr");
-    touch(dir, "r.12345.exr"); /* wider than the run: fs_frame_name makes it too */
+    touch(dir, "r.12345.exr"); /* wider than the run: frames_name makes it too */
     touch(dir, "r.12.exr");    /* narrower: not a name of the pattern */
-    touch(dir, "r.00003.exr"); /* zero-padded beyond the run: not made by fs_frame_name */
+    touch(dir, "r.00003.exr"); /* zero-padded beyond the run: not made by frames_name */
     touch(dir, "r.0001.png");
     touch(dir, "q.0004.exr");
     char pat[512];
@@ -475,7 +475,7 @@ static void test_find_frames(void **st)
     assert_int_equal(f[1], 2);
     assert_int_equal(f[2], 12345);
     ldir_free(f);
-    /* no '#': NAME.####.EXT, as fs_frame_name */
+    /* no '#': NAME.####.EXT, as frames_name */
     snprintf(pat, sizeof pat, "%s/q.exr", dir);
     assert_int_equal(eval_find_frames(pat, &f, &n, &e), 0);
     assert_int_equal(n, 1);
