@@ -34,9 +34,9 @@ fi
 
 # The readers and what they call; nothing else of the library is compiled. prep/store.c joins
 # when it exists (its harness is fuzz_store.c).
-LIBSRC="src/core/alloc.c src/core/camera.c src/core/err.c src/core/fsutil.c src/core/lex.c
+LIBSRC="src/core/alloc.c src/core/camera.c src/core/err.c src/core/frames.c src/core/fsutil.c src/core/lex.c
 src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
-src/prep/lookup.c src/capture/dataset.c src/capture/rangemap.c src/image/oiio.cpp"
+src/prep/lookup.c src/capture/dataset.c src/capture/rangemap.c src/image/oiio.cpp src/image/srgb.c"
 [ -f src/prep/store.c ] && LIBSRC="$LIBSRC src/prep/store.c"
 
 PKG_CFLAGS=$(pkg-config --cflags OpenImageIO OpenEXR) || exit 2

@@ -14,6 +14,7 @@
 #include "capture/rangemap.h"
 #include "core/alloc.h"
 #include "core/err.h"
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "prep/lookup.h"
 #include "prep/params.h"
@@ -556,10 +557,49 @@ int fuzz_store(const uint8_t *data, size_t len)
     return 0;
 }
 
+/* A frame spec, then after the first newline a frame pattern (frames.h): the spec parses to an
+ * ascending, distinct, bounded list or is refused with a message; the pattern names every frame
+ * of it (or the first thousand) or is refused. */
+int fuzz_frames(const uint8_t *data, size_t len)
+{
+    /* frames.h takes C strings (the command line's): a NUL-terminated copy */
+    char *text = malloc(len + 1);
+    LDIR_ASSERT(text != NULL);
+    if (len) memcpy(text, data, len);
+    text[len] = 0;
+    char *nl = strchr(text, '\n');
+    const char *pattern = nl ? nl + 1 : "f.####.exr";
+    if (nl) *nl = 0;
+    frame_list L;
+    ldir_err e = {0};
+    int rc = frames_parse(text, &L, &e);
+    if (rc) {
+        fuzz_check_refusal(rc, &e, "frames");
+        LDIR_ASSERT(L.k == NULL && L.n == 0);
+        free(text);
+        return rc;
+    }
+    LDIR_ASSERT(L.n >= 1 && L.n <= FRAMES_MAX_COUNT && L.k);
+    for (long i = 0; i < L.n; i++) {
+        LDIR_ASSERT(L.k[i] >= 0 && L.k[i] <= FRAMES_MAX_NUMBER);
+        if (i) LDIR_ASSERT(L.k[i] > L.k[i - 1]);
+    }
+    for (long i = 0; i < L.n && i < 1000; i++) {
+        char name[256];
+        ldir_err ne = {0};
+        if (frames_name(pattern, L.k[i], name, sizeof name, &ne) == 0) LDIR_ASSERT(memchr(name, 0, sizeof name));
+        else LDIR_ASSERT(ne.code == LDIR_ERANGE && ne.msg[0]);
+    }
+    frames_free(&L);
+    free(text);
+    return 0;
+}
+
 static const fuzz_reader fuzz_table[] = {
     {"scene", fuzz_scene},       {"path", fuzz_path},         {"params", fuzz_params},
     {"lookup", fuzz_lookup},     {"views", fuzz_views},       {"rangemap", fuzz_rangemap},
     {"ppm", fuzz_ppm},           {"exr", fuzz_exr},           {"store", fuzz_store},
+    {"frames", fuzz_frames},
 };
 
 const fuzz_reader *fuzz_readers(int *n)

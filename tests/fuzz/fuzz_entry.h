@@ -52,6 +52,7 @@ int fuzz_rangemap(const uint8_t *data, size_t len); /* rangemap_read */
 int fuzz_ppm(const uint8_t *data, size_t len);      /* rangemap_ppm_read */
 int fuzz_exr(const uint8_t *data, size_t len);      /* dataset_load_view -> img_probe, img_read */
 int fuzz_store(const uint8_t *data, size_t len);    /* store_open_file, store_load_patch */
+int fuzz_frames(const uint8_t *data, size_t len);   /* frames_parse, frames_name */
 
 /* Every reader above, in that order; *n receives the count. */
 const fuzz_reader *fuzz_readers(int *n);
