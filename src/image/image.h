@@ -8,7 +8,7 @@
  *     img_free(&im);
  * Formats go by extension: .exr (32-bit float channels, ZIP; linear, colour associated with A) and
  * .png (R, G, B[, A], 8 or 16 bits: colour sRGB-encoded and tagged so (an sRGB chunk), alpha the
- * coverage A as it is, straight: colour is divided by A where 0 < A < 1). A PNG is encoded in memory
+ * coverage A as it is, straight: colour is divided by A where 0 < A < 1). Both are encoded in memory
  * and written with fs_write_atomic, so every write error (a full disk) comes back as LDIR_EIO and
  * no file appears under the final name. Anything OpenImageIO reads is accepted by img_read, which
  * returns the stored values (PNG codes / 255: what textures want); img_read_linear undoes the PNG

@@ -14,7 +14,6 @@
 #include <memory>
 #include <string>
 
-#include <unistd.h>
 
 extern "C" {
 #include "core/alloc.h"
@@ -67,10 +66,27 @@ extern "C" int img_channel(const img *im, const char *name)
     return -1;
 }
 
+// Encode one image with OpenImageIO's writer for fmt into memory, then write the bytes with
+// fs_write_atomic (temporary name, every write, flush and close checked, rename): OpenImageIO's
+// writers do not report every failed write(2) (on a full disk a PNG came out empty and an EXR
+// truncated under its final name, with success reported), so nothing of theirs touches the disk.
+static int encode_and_write(const char *fmt, const char *path, ImageSpec &spec, TypeDesc type,
+                            const void *data, ldir_err *e)
+{
+    Filesystem::IOVecOutput mem;
+    Filesystem::IOProxy *proxy = &mem;
+    spec.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
+    auto out = ImageOutput::create(fmt);
+    if (!out) return err_set(e, LDIR_EIO, path, 0, "no %s writer: %s", fmt, OIIO::geterror().c_str());
+    if (!out->supports("ioproxy"))
+        return err_set(e, LDIR_EIO, path, 0, "the %s writer cannot write to memory", fmt);
+    if (!out->open(path, spec) || !out->write_image(type, data) || !out->close())
+        return err_set(e, LDIR_EIO, path, 0, "cannot encode %s: %s", fmt, out->geterror().c_str());
+    return fs_write_atomic(path, mem.buffer().data(), mem.buffer().size(), e);
+}
+
 // PNG: R, G, B[, A] sRGB-encoded straight colour (img_to_display) at 8 or 16 bits, tagged sRGB;
-// OpenImageIO is told the alpha is already straight so it does not divide again. The file is
-// encoded into memory first: OpenImageIO's PNG writer does not report a failed write(2), so on a
-// full disk it "succeeded" with an empty file. fs_write_atomic checks every byte.
+// OpenImageIO is told the alpha is already straight so it does not divide again.
 static int write_png(const char *path, const img *im, const img_write_opts *o, ldir_err *e)
 {
     int src[4] = {img_channel(im, "R"), img_channel(im, "G"), img_channel(im, "B"),
@@ -101,21 +117,12 @@ static int write_png(const char *path, const img *im, const img_write_opts *o, l
     ImageSpec spec(im->w, im->h, nout, fmt);
     spec.attribute("oiio:ColorSpace", "sRGB");
     spec.attribute("oiio:UnassociatedAlpha", 1);
-    Filesystem::IOVecOutput mem;
-    Filesystem::IOProxy *proxy = &mem;
-    spec.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
-    auto out = ImageOutput::create("png");
-    int rc = 0;
-    if (!out || !out->open(path, spec) || !out->write_image(fmt, buf) || !out->close())
-        rc = err_set(e, LDIR_EIO, path, 0, "cannot encode PNG: %s",
-                     out ? out->geterror().c_str() : OIIO::geterror().c_str());
+    int rc = encode_and_write("png", path, spec, fmt, buf, e);
     ldir_free(buf);
-    if (!rc) rc = fs_write_atomic(path, mem.buffer().data(), mem.buffer().size(), e);
     return rc;
 }
 
-static int write_exr(const char *tmp, const char *path, const img *im, const img_write_opts *o,
-                     ldir_err *e)
+static int write_exr(const char *path, const img *im, const img_write_opts *o, ldir_err *e)
 {
     ImageSpec spec(im->w, im->h, im->nch, TypeDesc::FLOAT);
     spec.channelnames.clear();
@@ -138,45 +145,19 @@ static int write_exr(const char *tmp, const char *path, const img *im, const img
     }
     int comp = o ? o->compression : 0;
     spec.attribute("compression", comp == 1 ? "none" : comp == 2 ? "piz" : "zip");
-    auto out = ImageOutput::create("openexr");
-    if (!out) return err_set(e, LDIR_EIO, path, 0, "no OpenEXR writer: %s", OIIO::geterror().c_str());
-    if (!out->open(tmp, spec) || !out->write_image(TypeDesc::FLOAT, im->px) || !out->close())
-        return err_set(e, LDIR_EIO, path, 0, "cannot write EXR: %s", out->geterror().c_str());
-    return 0;
-}
-
-// OpenImageIO's messages drop errno ("File output failed"): a full disk must say so. errno is
-// cleared before the write and read right after a failure, when the failing write(2) set it last.
-static void disk_reason(ldir_err *e)
-{
-    int er = errno;
-    if (!e || (er != ENOSPC && er != EDQUOT && er != EFBIG)) return;
-    size_t n = std::strlen(e->msg);
-    std::snprintf(e->msg + n, sizeof e->msg - n, " (%s)", std::strerror(er));
+    return encode_and_write("openexr", path, spec, TypeDesc::FLOAT, im->px, e);
 }
 
 extern "C" int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
 {
-    char tmp[4096];
-    if (fs_mkdirs_for(path, e) || fs_tmp_name(path, tmp, sizeof tmp, e)) return e ? e->code : -1;
-    int rc;
-    errno = 0;
+    if (fs_mkdirs_for(path, e)) return e ? e->code : LDIR_EIO;
     try {
-        if (ends_with_ci(path, ".png"))
-            return write_png(path, im, opts, e);
-        if (ends_with_ci(path, ".exr"))
-            rc = write_exr(tmp, path, im, opts, e);
-        else
-            rc = err_set(e, LDIR_EUSAGE, path, 0, "unknown image format (use .exr or .png)");
+        if (ends_with_ci(path, ".png")) return write_png(path, im, opts, e);
+        if (ends_with_ci(path, ".exr")) return write_exr(path, im, opts, e);
+        return err_set(e, LDIR_EUSAGE, path, 0, "unknown image format (use .exr or .png)");
     } catch (const std::exception &ex) {
-        rc = err_set(e, LDIR_EIO, path, 0, "image write failed: %s", ex.what());
+        return err_set(e, LDIR_EIO, path, 0, "image write failed: %s", ex.what());
     }
-    if (rc) {
-        if (rc == LDIR_EIO) disk_reason(e);
-        unlink(tmp);
-        return rc;
-    }
-    return fs_commit(tmp, path, e);
 }
 
 // OpenEXR 3.1 allocates an attribute's declared size before checking it against the file (a
