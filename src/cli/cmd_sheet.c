@@ -25,7 +25,7 @@ static const char sheet_usage_text[] =
     "(default: the file name), its PSNR over the truth-covered pixels and its holes, as ldir eval\n"
     "computes them. Frames need R, G, B and A (EXR, or PNG with alpha) and the truth's size.\n"
     "\n"
-    "  -o, --output FILE   the sheet (.png or .exr)\n"
+    "  -o, --output FILE   the sheet (.png or .exr; '-': PNG on the standard output)\n"
     "  -h, --help          this text\n";
 
 int cmd_sheet(int argc, char **argv)

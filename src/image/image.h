@@ -10,7 +10,7 @@
  * .png (R, G, B[, A], 8 or 16 bits: colour sRGB-encoded and tagged so (an sRGB chunk), alpha the
  * coverage A as it is, straight: colour is divided by A where 0 < A < 1). Both are encoded in memory
  * and written with fs_write_atomic, so every write error (a full disk) comes back as LDIR_EIO and
- * no file appears under the final name. Anything OpenImageIO reads is accepted by img_read, which
+ * no file appears under the final name. The path "-" writes a PNG to the standard output. Anything OpenImageIO reads is accepted by img_read, which
  * returns the stored values (PNG codes / 255: what textures want); img_read_linear undoes the PNG
  * encoding, so frames written by img_write read back as they were (to quantisation).
  */

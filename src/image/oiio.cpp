@@ -152,7 +152,7 @@ extern "C" int img_write(const char *path, const img *im, const img_write_opts *
 {
     if (fs_mkdirs_for(path, e)) return e ? e->code : LDIR_EIO;
     try {
-        if (ends_with_ci(path, ".png")) return write_png(path, im, opts, e);
+        if (ends_with_ci(path, ".png") || fs_is_stdout(path)) return write_png(path, im, opts, e);
         if (ends_with_ci(path, ".exr")) return write_exr(path, im, opts, e);
         return err_set(e, LDIR_EUSAGE, path, 0, "unknown image format (use .exr or .png)");
     } catch (const std::exception &ex) {

@@ -115,6 +115,9 @@ PY
 [ "$(code "$LDIR" sheet -o "$T/bad.png" "$T/t/t.0001.exr" "$T/small/f.0001.exr")" -eq 1 ] || fail "sheet of two sizes: want 1"
 [ ! -e "$T/bad.png" ] || fail "a failed sheet left a file"
 [ "$(code "$LDIR" sheet "$T/t/t.0001.exr" "$T/a/f.0001.exr")" -eq 2 ] || fail "sheet without -o: want 2"
+"$LDIR" -q sheet -o - "$T/t/t.0001.exr" sparse="$T/a/f.0001.exr" > "$T/stdout.png" || fail "sheet -o -"
+cmp -s "$T/stdout.png" "$T/sheet.png" || fail "sheet -o - differs from the file"
+[ ! -e ./- ] || fail "sheet -o - wrote a file named -"
 
 # ---- standard output, versions, flags ----
 "$LDIR" render "$D" "$P" --mode sparse --discard --stats - --frames 1,2 > "$T/stats.txt" 2> /dev/null ||
