@@ -9,7 +9,6 @@
 #include "cli/cli.h"
 #include "core/camera.h"
 #include "core/frames.h"
-#include "core/lex.h"
 #include "core/log.h"
 #include "eval/truth.h"
 
