@@ -1,10 +1,14 @@
 /* cli.h: the subcommands of `ldir`. Each gets argv with argv[0] = its own name and returns the
  * process exit status: 0 success, 1 bad input or runtime failure (message on stderr naming
- * FILE[:LINE]), 2 usage error. Global flags (--quiet, --verbose) are removed before the call. */
+ * FILE[:LINE]), 2 usage error. Global flags (-q/--quiet, -v/--verbose) are removed before the
+ * call; `ldir --version` and `ldir COMMAND --version` never reach a command. */
 #ifndef LDIR_CLI_H
 #define LDIR_CLI_H
 
 #include "core/err.h"
+
+/* ldir's own version (ldir --version also names its libraries'). */
+#define LDIR_VERSION "0.18.0"
 
 #define EXIT_OK 0
 #define EXIT_FAIL 1
@@ -19,6 +23,7 @@ int cmd_render(int argc, char **argv);
 int cmd_eval(int argc, char **argv);
 int cmd_path(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
+int cmd_sheet(int argc, char **argv);
 
 /* Print "ldir: MSG" for an error and return EXIT_FAIL (or EXIT_USAGE for LDIR_EUSAGE). */
 int cli_fail(const ldir_err *e);
@@ -28,5 +33,13 @@ int cli_usage_error(const char *cmd, const char *fmt, ...) __attribute__((format
 int cli_parse_res(const char *s, int *w, int *h);
 /* 1 if argv has -h or --help (checked before any parsing). */
 int cli_wants_help(int argc, char **argv);
+/* The usage error for what getopt_long returned as c (':' a missing value, else an unknown
+ * option), naming argv[optind - 1]. Commands parse with optind = 0, opterr = 0 and a leading ':'
+ * in the short options. */
+int cli_bad_option(const char *cmd, int c, char **argv);
+/* "R,G,B", each a decimal in [0, 1]; 0 or -1. */
+int cli_parse_rgb(const char *s, float rgb[3]);
+/* "WxH", each 1..CAM_MAX_RES; 0 or -1. */
+int cli_parse_res(const char *s, int *w, int *h);
 
 #endif

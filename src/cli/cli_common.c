@@ -1,11 +1,13 @@
 /* cli_common.c: shared helpers of the subcommands (see cli.h). */
+#include <errno.h>
+#include <getopt.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli/cli.h"
 #include "core/camera.h"
-#include "core/lex.h"
 
 int cli_fail(const ldir_err *e)
 {
@@ -33,19 +35,38 @@ int cli_wants_help(int argc, char **argv)
     return 0;
 }
 
+int cli_parse_rgb(const char *s, float rgb[3])
+{
+    const char *p = s;
+    for (int c = 0; c < 3; c++) {
+        char *end;
+        errno = 0;
+        double v = strtod(p, &end);
+        if (end == p || errno || !(v >= 0.0 && v <= 1.0)) return -1;
+        if (*end != (c < 2 ? ',' : '\0')) return -1;
+        rgb[c] = (float)v;
+        p = end + 1;
+    }
+    return 0;
+}
+
 int cli_parse_res(const char *s, int *w, int *h)
 {
-    char buf[64];
-    long lw, lh;
-    if (strlen(s) >= sizeof buf) return -1;
-    strcpy(buf, s);
-    char *x = strchr(buf, 'x');
-    if (!x) return -1;
-    *x = 0;
-    if (parse_long(buf, &lw) || parse_long(x + 1, &lh) || lw < 1 || lh < 1 || lw > CAM_MAX_RES ||
-        lh > CAM_MAX_RES)
-        return -1;
+    char *end;
+    errno = 0;
+    long lw = strtol(s, &end, 10);
+    if (end == s || errno || *end != 'x' || lw < 1 || lw > CAM_MAX_RES) return -1;
+    const char *q = end + 1;
+    long lh = strtol(q, &end, 10);
+    if (end == q || errno || *end || lh < 1 || lh > CAM_MAX_RES) return -1;
     *w = (int)lw;
     *h = (int)lh;
     return 0;
+}
+
+int cli_bad_option(const char *cmd, int c, char **argv)
+{
+    const char *opt = optind > 0 ? argv[optind - 1] : "?";
+    if (c == ':') return cli_usage_error(cmd, "%s needs a value", opt);
+    return cli_usage_error(cmd, "unknown option '%s'", opt);
 }

@@ -134,8 +134,7 @@ int cmd_import(int argc, char **argv)
             break;
         }
         case OPT_VIEWS: io.views_only = 1; break;
-        case ':': return cli_usage_error("import", "%s needs a value", argv[optind - 1]);
-        default: return cli_usage_error("import", "unknown option '%s'", argv[optind - 1]);
+        default: return cli_bad_option("import", c, argv);
         }
     }
     if (optind != argc - 1)

@@ -10,6 +10,7 @@
 #include <strings.h>
 
 #include "core/alloc.h"
+#include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
 #include "capture/dataset.h"
@@ -21,7 +22,7 @@
 /* ---- which frames ---- */
 
 /* The folder, the text before and after the frame number, and the number's minimum width, by
- * the rule of fs_frame_name (its last '#' run; no '#': NAME.####.EXT). */
+ * the rule of frames_name (frames.h). */
 typedef struct eval_pattern {
     char dir[EVAL_PATH_MAX];   /* "" = current folder */
     char pre[EVAL_PATH_MAX];   /* file-name part before the number */
@@ -31,40 +32,18 @@ typedef struct eval_pattern {
 
 static int eval_pattern_split(const char *pattern, eval_pattern *ep, ldir_err *e)
 {
-    char eff[EVAL_PATH_MAX];
-    const char *run = NULL;
-    size_t runlen = 0;
-    for (const char *p = pattern; *p; p++)
-        if (*p == '#') {
-            const char *q = p;
-            while (*q == '#') q++;
-            run = p;
-            runlen = (size_t)(q - p);
-            p = q - 1;
-        }
-    int r;
-    if (run) {
-        r = snprintf(eff, sizeof eff, "%s", pattern);
-        run = eff + (run - pattern);
-    } else {
-        const char *slash = strrchr(pattern, '/');
-        const char *dot = strrchr(slash ? slash : pattern, '.');
-        size_t stem = dot ? (size_t)(dot - pattern) : strlen(pattern);
-        r = snprintf(eff, sizeof eff, "%.*s.####%s", (int)stem, pattern, dot ? dot : "");
-        run = eff + stem + 1;
-        runlen = 4;
-    }
-    if (r < 0 || (size_t)r >= sizeof eff) return err_set(e, LDIR_ERANGE, pattern, 0, "path too long");
-    const char *slash = strrchr(eff, '/');
-    if (slash && slash > run)
+    frames_pat fp;
+    if (frames_split(pattern, &fp, e)) return e ? e->code : LDIR_ERANGE;
+    if (strchr(fp.suf, '/'))
         return err_set(e, LDIR_EUSAGE, pattern, 0,
-                       "the frame number ('#') must be in the file name to find frames; give --frames");
-    const char *base = slash ? slash + 1 : eff;
-    snprintf(ep->dir, sizeof ep->dir, "%.*s", slash ? (int)(slash - eff) : 0, eff);
-    if (slash && slash == eff) snprintf(ep->dir, sizeof ep->dir, "/");
-    snprintf(ep->pre, sizeof ep->pre, "%.*s", (int)(run - base), base);
-    snprintf(ep->suf, sizeof ep->suf, "%s", run + runlen);
-    ep->width = runlen;
+                       "the frame number must be in the file name to find frames; give --frames");
+    const char *slash = strrchr(fp.pre, '/');
+    const char *base = slash ? slash + 1 : fp.pre;
+    snprintf(ep->dir, sizeof ep->dir, "%.*s", slash ? (int)(slash - fp.pre) : 0, fp.pre);
+    if (slash && slash == fp.pre) snprintf(ep->dir, sizeof ep->dir, "/");
+    snprintf(ep->pre, sizeof ep->pre, "%s", base);
+    snprintf(ep->suf, sizeof ep->suf, "%s", fp.suf);
+    ep->width = (size_t)fp.width;
     return 0;
 }
 
@@ -107,9 +86,9 @@ int eval_find_frames(const char *pattern, long **frames, long *n, ldir_err *e)
     while ((de = readdir(d)) != NULL) {
         long k = eval_match(&ep, de->d_name);
         if (k < 0) continue;
-        /* Only the names fs_frame_name would make (no "7" for "####", no "00012" for "####"). */
+        /* Only the names frames_name would make (no "7" for "####", no "00012" for "####"). */
         char want[EVAL_PATH_MAX], got[EVAL_PATH_MAX];
-        if (fs_frame_name(pattern, k, want, sizeof want, NULL)) continue;
+        if (frames_name(pattern, k, want, sizeof want, NULL)) continue;
         int r = ep.dir[0] ? snprintf(got, sizeof got, "%s%s%s", ep.dir,
                                      strcmp(ep.dir, "/") ? "/" : "", de->d_name)
                           : snprintf(got, sizeof got, "%s", de->d_name);
@@ -150,11 +129,15 @@ static int eval_is_exr(const char *path)
     return n >= 4 && strcasecmp(path + n - 4, ".exr") == 0;
 }
 
-/* Our EXRs carry R, G, B, A, Z (docs/conventions.md); other formats only colour. */
+/* Our EXRs carry R, G, B, A, Z (docs/conventions.md); other formats colour and coverage. */
 static int eval_check_channels(const char *path, const img *im, ldir_err *e)
 {
     static const char *const need[] = {"R", "G", "B", "A", "Z"};
-    int nneed = eval_is_exr(path) ? 5 : 3;
+    int nneed = eval_is_exr(path) ? 5 : 4;
+    if (nneed == 4 && img_channel(im, "A") < 0 && img_channel(im, "R") >= 0)
+        return err_set(e, LDIR_EFORMAT, path, 0,
+                       "no alpha: its coverage is unknown, holes cannot be told from colour "
+                       "(write PNG frames with alpha, or EXR)");
     for (int i = 0; i < nneed; i++)
         if (img_channel(im, need[i]) < 0) {
             char have[IMG_MAX_CH * (IMG_CHNAME + 2)] = "";
@@ -170,8 +153,8 @@ static int eval_check_channels(const char *path, const img *im, ldir_err *e)
 static int eval_frame_one(const char *rpath, const char *tpath, metrics *m, ldir_err *e)
 {
     img ri = {0}, ti = {0};
-    int rc = img_read(rpath, &ri, 0, e);
-    if (!rc) rc = img_read(tpath, &ti, 0, e);
+    int rc = img_read_linear(rpath, &ri, 0, e);
+    if (!rc) rc = img_read_linear(tpath, &ti, 0, e);
     if (!rc) rc = eval_check_channels(rpath, &ri, e);
     if (!rc) rc = eval_check_channels(tpath, &ti, e);
     if (!rc && (ri.w != ti.w || ri.h != ti.h))
@@ -179,7 +162,7 @@ static int eval_frame_one(const char *rpath, const char *tpath, metrics *m, ldir
                      tpath, ti.w, ti.h);
     if (!rc) {
         ldir_err sub = {0};
-        rc = metrics_frame(&ri, &ti, m, &sub);
+        rc = metrics_frame_iv(&ri, &ti, m, &sub);
         if (rc) err_set(e, rc, rpath, 0, "%s", sub.msg);
     }
     img_free(&ri);
@@ -213,25 +196,26 @@ static void eval_stat_of(double *v, long n, eval_stat *s)
 }
 
 /* The metrics summarised, in the order of the table's columns. */
-#define EVAL_NSTAT 7
+#define EVAL_NSTAT 8
 
 static double eval_metric(const metrics *m, int k)
 {
     switch (k) {
     case 0: return m->psnr_covered;
     case 1: return m->psnr_frame;
-    case 2: return m->ssim;
-    case 3: return m->holes;
-    case 4: return m->wrong_surface;
-    case 5: return m->wrong_surface_tight;
+    case 2: return m->iv_psnr;
+    case 3: return m->ssim;
+    case 4: return m->holes;
+    case 5: return m->wrong_surface;
+    case 6: return m->wrong_surface_tight;
     default: return m->extra;
     }
 }
 
 static eval_stat *eval_stat_field(eval_summary *s, int k)
 {
-    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered,  &s->psnr_frame, &s->ssim, &s->holes,
-                                &s->wrong_surface, &s->wrong_surface_tight, &s->extra};
+    eval_stat *f[EVAL_NSTAT] = {&s->psnr_covered,  &s->psnr_frame,          &s->iv_psnr, &s->ssim,
+                                &s->holes,         &s->wrong_surface, &s->wrong_surface_tight, &s->extra};
     return f[k];
 }
 
@@ -311,10 +295,9 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
     r->completeness = NAN;
 
     long *list = NULL, n = 0;
-    if (o->range) {
-        if (o->first < 0 || o->last < o->first || o->last - o->first >= EVAL_MAX_FRAMES)
-            return err_set(e, LDIR_EUSAGE, NULL, 0, "bad frame range %ld-%ld", o->first, o->last);
-        n = o->last - o->first + 1;
+    if (o->frames) {
+        n = o->frames->n;
+        if (n < 1) return err_set(e, LDIR_EUSAGE, NULL, 0, "no frames to compare");
     } else {
         if (eval_find_frames(o->render, &list, &n, e)) return e ? e->code : LDIR_EMISSING;
         if (n == 0) return err_set(e, LDIR_EMISSING, o->render, 0, "no frames found");
@@ -329,12 +312,15 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
     progress bar;
     progress_begin(&bar, "eval", n);
     for (long i = 0; i < n && !rc; i++) {
-        long k = list ? list[i] : o->first + i;
+        long k = list ? list[i] : o->frames->k[i];
         char rpath[EVAL_PATH_MAX], tpath[EVAL_PATH_MAX];
-        rc = fs_frame_name(o->render, k, rpath, sizeof rpath, e);
-        if (!rc) rc = fs_frame_name(o->truth, k, tpath, sizeof tpath, e);
+        rc = frames_name(o->render, k, rpath, sizeof rpath, e);
+        if (!rc) rc = frames_name(o->truth, k, tpath, sizeof tpath, e);
         if (!rc) rc = eval_frame_one(rpath, tpath, &r->frames[i].m, e);
         r->frames[i].frame = k;
+        if (!rc)
+            log_verbose("eval: frame %ld: %s against %s: PSNR %.2f dB covered, holes %.5f", k, rpath, tpath,
+                        r->frames[i].m.psnr_covered, r->frames[i].m.holes);
         if (!rc && r->frames[i].m.nonfinite > 0)
             log_warn("%s: %ld pixels with NaN or inf (left out of the metrics)", rpath,
                      r->frames[i].m.nonfinite);
@@ -374,19 +360,20 @@ static const char *eval_cell(char *buf, size_t n, double v, int width, int prec)
 
 int eval_write_table(FILE *f, const eval_report *r)
 {
-    static const char *const names[EVAL_NSTAT] = {"psnr_covered",  "psnr_frame", "ssim", "holes",
-                                                  "wrong_surface", "wrong_surface_tight", "extra"};
-    static const int prec[EVAL_NSTAT] = {2, 2, 5, 5, 5, 5, 5};
+    static const char *const names[EVAL_NSTAT] = {"psnr_covered", "psnr_frame",    "iv_psnr",
+                                                  "ssim",         "holes",         "wrong_surface",
+                                                  "wrong_surface_tight", "extra"};
+    static const int prec[EVAL_NSTAT] = {2, 2, 2, 5, 5, 5, 5, 5};
     char c[EVAL_NSTAT][32];
     /* wrong: |dZ| > 2 % of Z_truth; wrong_t: > 0.5 % (metrics.h) */
-    fprintf(f, "%7s %9s %9s %8s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "ssim",
-            "holes", "wrong", "wrong_t", "extra", "nonfin");
+    fprintf(f, "%7s %9s %9s %9s %8s %8s %8s %8s %8s %8s\n", "frame", "psnr_cov", "psnr_frm", "iv_psnr",
+            "ssim", "holes", "wrong", "wrong_t", "extra", "nonfin");
     for (long i = 0; i < r->nframes; i++) {
         const metrics *m = &r->frames[i].m;
         for (int k = 0; k < EVAL_NSTAT; k++)
-            eval_cell(c[k], sizeof c[k], eval_metric(m, k), k < 2 ? 9 : 8, prec[k]);
-        fprintf(f, "%7ld %s %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
-                c[4], c[5], c[6], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
+            eval_cell(c[k], sizeof c[k], eval_metric(m, k), k < 3 ? 9 : 8, prec[k]);
+        fprintf(f, "%7ld %s %s %s %s %s %s %s %s %8ld%s\n", r->frames[i].frame, c[0], c[1], c[2], c[3],
+                c[4], c[5], c[6], c[7], m->nonfinite, m->nonfinite ? "  NON-FINITE" : "");
     }
     const eval_summary *s = &r->sum;
     fprintf(f, "\nsummary over %ld frame%s", s->nframes, s->nframes == 1 ? "" : "s");
@@ -515,6 +502,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
         eval_put(&b, ",\"identical_covered\":%s,", isinf(m->psnr_covered) ? "true" : "false");
         eval_put_num(&b, "psnr_frame", m->psnr_frame);
         eval_put(&b, ",\"identical_frame\":%s,", isinf(m->psnr_frame) ? "true" : "false");
+        eval_put_num(&b, "iv_psnr", m->iv_psnr);
+        eval_put(&b, ",");
         eval_put_num(&b, "ssim", m->ssim);
         eval_put(&b, ",");
         eval_put_num(&b, "holes", m->holes);
@@ -532,6 +521,8 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
     eval_put_stat(&b, "psnr_covered", &s->psnr_covered);
     eval_put(&b, ",");
     eval_put_stat(&b, "psnr_frame", &s->psnr_frame);
+    eval_put(&b, ",");
+    eval_put_stat(&b, "iv_psnr", &s->iv_psnr);
     eval_put(&b, ",");
     eval_put_stat(&b, "ssim", &s->ssim);
     eval_put(&b, ",");
