@@ -664,6 +664,9 @@ int fuzz_colmap(const uint8_t *data, size_t len)
     }
     fuzz_check_import_set(&s);
     import_set_free(&s);
+    return 0;
+}
+
 /* A frame spec, then after the first newline a frame pattern (frames.h): the spec parses to an
  * ascending, distinct, bounded list or is refused with a message; the pattern names every frame
  * of it (or the first thousand) or is refused. */
