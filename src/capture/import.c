@@ -11,6 +11,7 @@
 #include "core/fsutil.h"
 #include "core/interrupt.h"
 #include "core/log.h"
+#include "image/image.h"
 
 int import_set_alloc(import_set *s, int n, ldir_err *e)
 {
@@ -63,13 +64,6 @@ int import_rigid(const double *m16, const char *what, const char *field, m4 *out
     }
     for (int r = 0; r < 3; r++) out->m[r][3] = m16[4 * r + 3];
     return 0;
-}
-
-float import_srgb_to_linear(float c)
-{
-    if (!(c > 0.0f)) return 0.0f;
-    if (c >= 1.0f) return 1.0f;
-    return c <= 0.04045f ? c / 12.92f : powf((c + 0.055f) / 1.055f, 2.4f);
 }
 
 int import_resolve_color(const import_set *s, const import_view *v, char *out, size_t n,
@@ -145,7 +139,7 @@ static int import_color(const import_set *s, const import_view *v, dataset_pixel
                              k % (size_t)im.w, k / (size_t)im.w);
                 goto cleanup;
             }
-            px->rgb[3 * k + (size_t)c] = linear ? val : import_srgb_to_linear(val);
+            px->rgb[3 * k + (size_t)c] = linear ? val : img_srgb_decode(val);
         }
         cleared[k] = a >= 0 && !(p[a] > 0);
     }

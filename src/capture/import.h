@@ -73,7 +73,5 @@ int import_resolve_color(const import_set *s, const import_view *v, char *out, s
 /* Index of the depth channel of a depth EXR: the first of Z, depth, Depth, V, Y, R present, also
  * as the last part of a layered name ("ViewLayer.Depth.Z"); -1 if none. */
 int import_depth_channel(const img *im);
-/* Decode one sRGB-encoded value in [0, 1] to linear. */
-float import_srgb_to_linear(float c);
 
 #endif

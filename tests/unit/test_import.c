@@ -354,12 +354,6 @@ static void test_transforms_refusals(void **st)
 
 /* ---- whole imports against the capture ---- */
 
-/* Linear -> sRGB-encoded (the inverse of import_srgb_to_linear). */
-static float srgb_encode(float c)
-{
-    return c <= 0.0031308f ? 12.92f * c : 1.055f * powf(c, 1 / 2.4f) - 0.055f;
-}
-
 /* View i's colour (PNG for even i: sRGB, 8 bits; EXR for odd i) and depth EXR (channel named
  * after i; no surface as 0, inf, 1e10 or NaN) into folder dir as NNNN.png|exr, NNNN.depth.exr. */
 static void write_view_files(const char *dir, int i, const char *depth_name)
@@ -375,7 +369,7 @@ static void write_view_files(const char *dir, int i, const char *depth_name)
     static const float nothing[4] = {0, INFINITY, 1e10f, NAN};
     for (int k = 0; k < px.w * px.h; k++) {
         for (int ch = 0; ch < 3; ch++)
-            c.px[4 * k + ch] = i % 2 ? px.rgb[3 * k + ch] : srgb_encode(px.rgb[3 * k + ch]);
+            c.px[4 * k + ch] = px.rgb[3 * k + ch]; /* img_write encodes a PNG as sRGB */
         c.px[4 * k + 3] = 1; /* opaque: validity comes from the depth */
         d.px[k] = px.valid[k] ? px.depth[k] : nothing[(i + k) % 4];
     }
