@@ -20,6 +20,7 @@
 #include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
+#include "eval/eval.h"
 #include "eval/metrics.h"
 #include "eval/truth.h"
 #include "prep/params.h"
@@ -234,6 +235,9 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
     double sum[BENCH_NMETRICS] = {0}, refs = 0;
     long cnt[BENCH_NMETRICS] = {0};
     int failed = 0;
+    const int sparse_set = fo->mode == FRAME_SPARSE || fo->mode == FRAME_SPLAT || fo->mode == FRAME_MESH;
+    res->ang_bin_deg = ds->ncircles > 0 && ds->circles[0].dense > 0
+                           ? BENCH_ANGLE_BIN_SPACINGS * 360.0 / ds->circles[0].dense : NAN;
     for (long i = 0; i < n && !rc && !failed; i++) {
         frame_stats st;
         if (frame_render(&fr, frames[i], &f, &st, &fe)) {
@@ -259,6 +263,16 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
                     sum[k] += v[k];
                     cnt[k]++;
                 }
+            cam fc;
+            if (isfinite(m.psnr_covered) && isfinite(res->ang_bin_deg) && !(rc = frame_camera(&fr, frames[i], &fc, e))) {
+                const double deg = eval_ref_angle_deg(ds, cam_center(&fc), sparse_set);
+                if (isfinite(deg)) {
+                    const double b = floor(deg / res->ang_bin_deg);
+                    const int k = b < BENCH_ANGLE_BINS - 1 ? (int)b : BENCH_ANGLE_BINS - 1;
+                    res->ang_psnr[k] += m.psnr_covered;
+                    res->ang_n[k]++;
+                }
+            }
             if (keep && frames[i] == c->r->sheet_frame) {
                 img_free(keep);
                 *keep = ri;
@@ -276,6 +290,7 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
         double *dst[BENCH_NMETRICS] = {&res->psnr,  &res->psnr_frame,  &res->ssim, &res->holes,
                                        &res->wrong, &res->wrong_tight, &res->extra};
         for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = cnt[k] ? sum[k] / (double)cnt[k] : NAN;
+        for (int k = 0; k < BENCH_ANGLE_BINS; k++) res->ang_psnr[k] = res->ang_n[k] ? res->ang_psnr[k] / (double)res->ang_n[k] : NAN;
     }
     ldir_free(ms);
     warp_out_free(&f);
@@ -1065,6 +1080,22 @@ static int bench_plots(bench_ctx *c, ldir_err *e)
         if ((rc = bench_pathf(p, sizeof p, e, "%s/plots/%s.svg", r->out, which ? "accuracy_holes" : "accuracy_psnr")))
             break;
         rc = bench_svg_write(p, &pl, e);
+    }
+    if (!rc) { /* PSNR against the angle to the nearest reference (issue 20) */
+        bench_plot pl;
+        memset(&pl, 0, sizeof pl);
+        snprintf(pl.title, sizeof pl.title, "PSNR against the angle to the nearest reference view (%dx%d)", r->w, r->h);
+        snprintf(pl.xlabel, sizeof pl.xlabel, "degrees to the nearest reference view");
+        snprintf(pl.ylabel, sizeof pl.ylabel, "PSNR covered (dB, bin mean)");
+        for (int m = 0; m < BENCH_NMODES; m++) {
+            const bench_run_result *q = &r->mode[m].run;
+            pl.s[m].lines = 1;
+            for (int k = 0; k < BENCH_ANGLE_BINS; k++)
+                if (q->ok && q->ang_n[k] > 0)
+                    bench_plot_add(&pl, m, r->mode[m].name, (k + 0.5) * q->ang_bin_deg, q->ang_psnr[k], NULL);
+            if (pl.nseries <= m) bench_plot_add(&pl, m, r->mode[m].name, NAN, NAN, NULL);
+        }
+        if (!(rc = bench_pathf(p, sizeof p, e, "%s/plots/psnr_angle.svg", r->out))) rc = bench_svg_write(p, &pl, e);
     }
     for (int which = 0; which < 2 && !rc; which++) {
         bench_plot pl;

@@ -134,6 +134,12 @@ typedef struct bench_opts {
 enum { BENCH_ADAPTIVE, BENCH_SPARSE, BENCH_SPLAT, BENCH_DENSE, BENCH_MESH, BENCH_NMODES };
 
 /* One render run (a mode, or a sweep point) over the frames measured. */
+/* Bins of the PSNR-against-angle measure (bench_run_result.ang_*): a quarter of the first circle's
+ * dense view spacing each, so 16 bins reach four spacings (the farthest a frame on the circle is
+ * from a sparse view of every 7th: 3.5 spacings). */
+#define BENCH_ANGLE_BINS 16
+#define BENCH_ANGLE_BIN_SPACINGS 0.25
+
 typedef struct bench_run_result {
     int ok;                        /* 0 = n/a: note says why */
     char note[1100];               /* room for an ldir_err message */
@@ -146,6 +152,12 @@ typedef struct bench_run_result {
     double wrong_tight;            /* mean wrong_surface_tight (metrics.h EVAL_WRONG_TIGHT_REL) */
     double refs;                   /* mean references per frame */
     long regens;                   /* frames that (re)built their LDI (frame_stats.regenerated) */
+    /* PSNR covered against the angle to the nearest reference view of the mode's set
+     * (eval_ref_angle_deg; the sparse set for sparse, splat and mesh): bin k holds the frames at
+     * [k, k + 1) x ang_bin_deg (the last also those beyond), their mean PSNR and count. */
+    double ang_bin_deg;
+    double ang_psnr[BENCH_ANGLE_BINS];
+    long ang_n[BENCH_ANGLE_BINS];
 } bench_run_result;
 
 typedef struct bench_mode {

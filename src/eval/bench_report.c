@@ -417,6 +417,43 @@ static void bench_report_sweeps(FILE *f, const bench_results *r)
     }
 }
 
+/* Each mode's mean PSNR per bin of the angle from the frame's camera to the nearest view of the
+ * mode's set (bench.h, bench_run_result.ang_*): how quality falls away from the captured views. */
+static void bench_report_angle(FILE *f, const bench_results *r)
+{
+    const bench_run_result *q0 = NULL;
+    for (int m = 0; m < BENCH_NMODES && !q0; m++)
+        if (r->mode[m].run.ok && isfinite(r->mode[m].run.ang_bin_deg)) q0 = &r->mode[m].run;
+    if (!q0) {
+        fprintf(f, "n/a: no mode was measured.\n\n");
+        return;
+    }
+    fprintf(f, "![PSNR against the angle](plots/psnr_angle.svg)\n\n"
+               "Angle seen from the axis at the view's circle height, between the frame's camera and the "
+               "nearest view of the mode's set (sparse, splat, mesh: the sparse set; dense, adaptive: every "
+               "view), in bins of %.3g degrees (a quarter of the view spacing). Mean PSNR over the truth's "
+               "covered pixels, frames in the bin in brackets; a frame identical to its truth (on a view) is "
+               "left out of the mean.\n\n| degrees |", q0->ang_bin_deg);
+    for (int m = 0; m < BENCH_NMODES; m++) fprintf(f, " %s |", r->mode[m].name);
+    fprintf(f, "\n|---|");
+    for (int m = 0; m < BENCH_NMODES; m++) fprintf(f, "---|");
+    fprintf(f, "\n");
+    for (int k = 0; k < BENCH_ANGLE_BINS; k++) {
+        int any = 0;
+        for (int m = 0; m < BENCH_NMODES; m++) any |= r->mode[m].run.ok && r->mode[m].run.ang_n[k] > 0;
+        if (!any) continue;
+        if (k + 1 < BENCH_ANGLE_BINS) fprintf(f, "| %.2f-%.2f |", k * q0->ang_bin_deg, (k + 1) * q0->ang_bin_deg);
+        else fprintf(f, "| >= %.2f |", k * q0->ang_bin_deg);
+        for (int m = 0; m < BENCH_NMODES; m++) {
+            const bench_run_result *q = &r->mode[m].run;
+            if (q->ok && q->ang_n[k] > 0) fprintf(f, " %.2f (%ld) |", q->ang_psnr[k], q->ang_n[k]);
+            else fprintf(f, " |");
+        }
+        fprintf(f, "\n");
+    }
+    fprintf(f, "\n");
+}
+
 static void bench_report_growth(FILE *f, const bench_results *r)
 {
     fprintf(f, "![Render time against output pixels](plots/growth_res.svg)\n\n"
@@ -531,6 +568,8 @@ int bench_report_write(const bench_results *r, const char *path, ldir_err *e)
             bench_num(g, sizeof g, 100 * r->prep_completeness, 3, " %"));
     fprintf(f, "## What accuracy costs in time\n\n");
     bench_report_sweeps(f, r);
+    fprintf(f, "## PSNR against the angle to the nearest reference\n\n");
+    bench_report_angle(f, r);
     fprintf(f, "## How cost grows with the work\n\n");
     bench_report_growth(f, r);
     fprintf(f, "## At %dx%d from a capture at that size\n\n", r->hd.w, r->hd.h);

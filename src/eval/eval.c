@@ -10,6 +10,8 @@
 #include <strings.h>
 
 #include "core/alloc.h"
+#include "core/camera.h"
+#include "core/vmath.h"
 #include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
@@ -269,6 +271,62 @@ static int eval_completeness(const eval_opts *o, eval_report *r, ldir_err *e)
     return 0;
 }
 
+/* The world position of the camera whose OpenEXR worldToCamera is M (row-vector form,
+ * cam_exr_matrices: M = (F w2c)^T, F = diag(1, -1, 1, 1)): w2c = [R | t] with R's row k = F_k times
+ * M's column k, and the centre is -R^T t. */
+static v3 eval_exr_centre(const double M[16])
+{
+    double R[3][3], t[3];
+    for (int k = 0; k < 3; k++) {
+        const double f = k == 1 ? -1.0 : 1.0;
+        for (int j = 0; j < 3; j++) R[k][j] = f * M[4 * j + k];
+        t[k] = f * M[12 + k];
+    }
+    return v3_make(-(R[0][0] * t[0] + R[1][0] * t[1] + R[2][0] * t[2]),
+                   -(R[0][1] * t[0] + R[1][1] * t[1] + R[2][1] * t[2]),
+                   -(R[0][2] * t[0] + R[1][2] * t[1] + R[2][2] * t[2]));
+}
+
+double eval_ref_angle_deg(const dataset *ds, v3 c, int sparse_only)
+{
+    double best = NAN;
+    for (int v = 0; v < ds->nviews; v++) {
+        const dataset_view *dv = &ds->views[v];
+        if (sparse_only && !dv->sparse) continue;
+        const v3 axis = v3_make(0.0, ds->circles[dv->circle].height, 0.0);
+        const v3 a = v3_sub(c, axis), b = v3_sub(cam_center(&dv->cam), axis);
+        const double la = v3_len(a), lb = v3_len(b);
+        if (!(la > 0 && lb > 0)) continue;
+        double cs = v3_dot(a, b) / (la * lb);
+        cs = cs > 1 ? 1 : cs < -1 ? -1 : cs;
+        const double deg = acos(cs) * 180.0 / LDIR_PI;
+        if (!(deg >= best)) best = deg; /* also replaces NaN */
+    }
+    return best;
+}
+
+/* eval_frame.ref_deg_*: for every frame whose truth carries worldToCamera. */
+static int eval_ref_angles(const eval_opts *o, eval_report *r, ldir_err *e)
+{
+    dataset ds;
+    int rc = dataset_open(o->dataset, &ds, e);
+    if (rc) return rc;
+    for (long i = 0; i < r->nframes && !rc; i++) {
+        eval_frame *f = &r->frames[i];
+        f->ref_deg_dense = f->ref_deg_sparse = NAN;
+        char tpath[EVAL_PATH_MAX];
+        double M[16];
+        ldir_err me = {0};
+        if ((rc = frames_name(o->truth, f->frame, tpath, sizeof tpath, e))) break;
+        if (img_read_matrix(tpath, "worldToCamera", M, &me)) continue; /* no camera: NaN */
+        const v3 c = eval_exr_centre(M);
+        f->ref_deg_dense = eval_ref_angle_deg(&ds, c, 0);
+        f->ref_deg_sparse = eval_ref_angle_deg(&ds, c, 1);
+    }
+    dataset_close(&ds);
+    return rc;
+}
+
 void eval_report_free(eval_report *r)
 {
     ldir_free(r->frames);
@@ -337,7 +395,8 @@ int eval_run(const eval_opts *o, eval_report *r, ldir_err *e)
         eval_report_free(r);
         return e ? e->code : LDIR_ENOMEM;
     }
-    if (o->dataset && (rc = eval_completeness(o, r, e))) {
+    for (long i = 0; i < n; i++) r->frames[i].ref_deg_dense = r->frames[i].ref_deg_sparse = NAN;
+    if (o->dataset && ((rc = eval_completeness(o, r, e)) || (rc = eval_ref_angles(o, r, e)))) {
         eval_report_free(r);
         return rc;
     }
@@ -513,6 +572,10 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
         eval_put_num(&b, "wrong_surface_tight", m->wrong_surface_tight);
         eval_put(&b, ",");
         eval_put_num(&b, "extra", m->extra);
+        eval_put(&b, ",");
+        eval_put_num(&b, "ref_deg_dense", r->frames[i].ref_deg_dense);
+        eval_put(&b, ",");
+        eval_put_num(&b, "ref_deg_sparse", r->frames[i].ref_deg_sparse);
         eval_put(&b, ",\"nonfinite\":%ld,\"truth_nonfinite\":%ld,\"flagged\":%s,\"covered\":%ld}",
                  m->nonfinite, m->truth_nonfinite, m->nonfinite ? "true" : "false", m->n_covered);
     }

@@ -26,6 +26,7 @@
 
 #include <stdio.h>
 
+#include "capture/dataset.h"
 #include "core/err.h"
 #include "core/frames.h"
 #include "eval/complete.h"
@@ -47,6 +48,11 @@ typedef struct eval_opts {
 typedef struct eval_frame {
     long frame;
     metrics m;
+    /* With a dataset (eval_opts.dataset) and a truth frame that carries worldToCamera
+     * (docs/conventions.md): the angle in degrees, seen from the axis point at each view's circle
+     * height, between the frame's camera centre and the nearest view of the dense set (every view)
+     * and of the sparse set; NaN otherwise. */
+    double ref_deg_dense, ref_deg_sparse;
 } eval_frame;
 
 /* Statistics over the frames where a metric is a finite number. */
@@ -86,5 +92,10 @@ int eval_write_table(FILE *f, const eval_report *r);
 int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e);
 int eval_write_json(const char *path, const eval_report *r, ldir_err *e);
 void eval_report_free(eval_report *r);
+
+/* The angle in degrees, seen from the axis point at each view's circle height, between world point
+ * c (a camera centre) and the nearest view of ds (sparse_only: of the sparse set); NaN if none.
+ * What eval_frame.ref_deg_* hold and the bench's PSNR against that angle bins. */
+double eval_ref_angle_deg(const dataset *ds, v3 c, int sparse_only);
 
 #endif
