@@ -48,6 +48,9 @@ for m in adaptive sparse 'sparse + splatting'; do
 done
 
 # both cores: prep and every LDI mode with 1 and 2 threads, a speed-up, identical outputs
+grep -q '^## PSNR against the angle to the nearest reference$' "$R" &&
+  grep -q '^| [0-9.]*-[0-9.]* | [0-9.]* ([0-9]*) |' "$R" && [ -s "$T/b/plots/psnr_angle.svg" ] ||
+  fail "no PSNR against the angle to the nearest reference (section, a bin row, plot)"
 grep -q '^## Both cores: 2 threads against 1$' "$R" || fail "no both-cores section"
 grep -q '^| prep (prep_opts.threads) | [0-9]* views | [0-9.]* s | [0-9.]* s | [0-9.]*× | yes (patches.bin, lookup.bin byte for byte) |$' "$R" ||
   fail "prep threads row missing or outputs differ: $(grep '^| prep (prep' "$R")"

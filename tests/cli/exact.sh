@@ -50,6 +50,17 @@ for m in sparse dense adaptive; do
   esac
 done
 
+# eval --dataset: the angle to the nearest view of each set (frames 3-4: dense views 3, 5, whose
+# nearest sparse views are 0 and 7: 8.4375 and 5.625 degrees)
+"$LDIR" --quiet eval "$T/sparse/f.####.exr" "$T/truth/f.####.exr" --dataset "$D" --json "$T/ang.json" >/dev/null ||
+  fail "eval --dataset"
+python3 - "$T/ang.json" <<'PY' || fail "eval's angles to the nearest reference"
+import json, sys
+f = json.load(open(sys.argv[1]))["frames"]
+want = [(0, 0), (0, 0), (0, 0), (0, 8.4375), (0, 5.625)]
+for k, (d, s) in enumerate(want):
+    assert abs(f[k]["ref_deg_dense"] - d) < 1e-3 and abs(f[k]["ref_deg_sparse"] - s) < 1e-3, (k, f[k])
+PY
 # the schedule: half a view spacing a frame, so every even frame is on a dense view
 cat > "$T/half.path" <<'EOF'
 res 296 222
