@@ -13,7 +13,9 @@ ifeq ($(origin CXX),default)
 CXX := g++
 endif
 
-PKGS := osmesa OpenImageIO OpenEXR assimp libcjson
+# OpenImageIO is linked only into the image plugin (src/image/img_load.c) and the test programs.
+PKGS_BASE := osmesa OpenEXR assimp libcjson
+PKGS := $(PKGS_BASE) OpenImageIO
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wformat=2
 # No -ffast-math anywhere: pixels are compared against goldens and NaN must stay NaN.
@@ -30,11 +32,13 @@ CFLAGS   = -std=c11 -D_XOPEN_SOURCE=700 -D_DEFAULT_SOURCE $(OPT) $(WARN) $(SANFL
 CXXFLAGS = -std=c++17 $(OPT) -Wall -Wextra -Werror $(SANFLAGS) -Isrc $(PKG_CFLAGS) -MMD -MP
 LDLIBS   = $(PKG_LIBS) -lstdc++ -lm -lpthread
 
-LIB_C   := $(filter-out src/cli/main.c,$(shell find src -name '*.c' | sort))
-LIB_CXX := $(shell find src -name '*.cpp' | sort)
-LIB_OBJ := $(LIB_C:%.c=$(BUILD)/obj/%.o) $(LIB_CXX:%.cpp=$(BUILD)/obj/%.o)
+LIB_C   := $(filter-out src/cli/main.c src/image/img_load.c,$(shell find src -name '*.c' | sort))
+LIB_OBJ := $(LIB_C:%.c=$(BUILD)/obj/%.o)
 LIB     := $(BUILD)/libldir.a
 BIN     := $(BUILD)/ldir
+# The image library (image.h): the executable loads it as a plugin (img_load.c); the tests link it.
+IMG_OBJ := $(BUILD)/obj/src/image/oiio.o
+PLUGIN  := $(BUILD)/ldir-oiio.so
 
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
@@ -46,11 +50,12 @@ deps:
 	@sh scripts/install-deps.sh
 
 # Regenerated when missing (a fresh clone): installs packages, then records their flags.
-$(BUILD)/deps.mk: scripts/install-deps.sh
+$(BUILD)/deps.mk: scripts/install-deps.sh Makefile
 	@mkdir -p $(BUILD)
 	@sh scripts/install-deps.sh
-	@printf 'PKG_CFLAGS := %s\nPKG_LIBS := %s\nCMOCKA_LIBS := %s\n' \
-	  "$$(pkg-config --cflags $(PKGS))" "$$(pkg-config --libs $(PKGS))" "$$(pkg-config --libs cmocka)" > $@
+	@printf 'PKG_CFLAGS := %s\nPKG_LIBS := %s\nOIIO_LIBS := %s\nCMOCKA_LIBS := %s\n' \
+	  "$$(pkg-config --cflags $(PKGS))" "$$(pkg-config --libs $(PKGS_BASE))" \
+	  "$$(pkg-config --libs OpenImageIO)" "$$(pkg-config --libs cmocka)" > $@
 
 $(BUILD)/obj/%.o: %.c $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
@@ -60,16 +65,25 @@ $(BUILD)/obj/%.o: %.cpp $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -c $< -o $@
 
+$(BUILD)/obj/%.pic.o: %.cpp $(BUILD)/deps.mk
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) -fPIC -c $< -o $@
+
 $(LIB): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BIN): $(BUILD)/obj/src/cli/main.o $(LIB)
-	$(CXX) $(SANFLAGS) -o $@ $^ $(LDLIBS)
+# The whole library and its symbols exported: the plugin calls back into it (img_load.c).
+$(BIN): $(BUILD)/obj/src/cli/main.o $(BUILD)/obj/src/image/img_load.o $(LIB) $(PLUGIN)
+	$(CXX) $(SANFLAGS) -rdynamic -o $@ $(BUILD)/obj/src/cli/main.o $(BUILD)/obj/src/image/img_load.o \
+	  -Wl,--whole-archive $(LIB) -Wl,--no-whole-archive $(LDLIBS) -ldl
 
-$(BUILD)/tests/%: tests/unit/%.c $(LIB) $(BUILD)/deps.mk
+$(PLUGIN): $(BUILD)/obj/src/image/oiio.pic.o
+	$(CXX) $(SANFLAGS) -shared -Wl,-Bsymbolic-functions -o $@ $< $(OIIO_LIBS)
+
+$(BUILD)/tests/%: tests/unit/%.c $(LIB) $(IMG_OBJ) $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -Itests -o $@ $< $(LIB) $(CMOCKA_LIBS) $(LDLIBS) -lstdc++
+	$(CC) $(CFLAGS) -Itests -o $@ $< $(IMG_OBJ) $(LIB) $(CMOCKA_LIBS) $(LDLIBS) $(OIIO_LIBS) -lstdc++
 
 unit: $(TEST_BIN)
 

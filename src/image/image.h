@@ -25,6 +25,9 @@
 extern "C" {
 #endif
 
+/* The image library's plugin (img_load.c), looked for beside the executable. */
+#define IMG_PLUGIN_NAME "ldir-oiio.so"
+
 #define IMG_MAX_CH 16
 #define IMG_CHNAME 32
 

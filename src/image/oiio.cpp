@@ -35,37 +35,6 @@ extern "C" void img_library_versions(char *out, size_t n)
                   OPENEXR_VERSION_STRING);
 }
 
-extern "C" int img_alloc(img *im, int w, int h, int nch, const char *const *names, ldir_err *e)
-{
-    std::memset(im, 0, sizeof *im);
-    if (w < 1 || h < 1 || nch < 1 || nch > IMG_MAX_CH)
-        return err_set(e, LDIR_ERANGE, NULL, 0, "bad image size %dx%dx%d", w, h, nch);
-    size_t n;
-    if (alloc_size3((size_t)w * (size_t)h, (size_t)nch, sizeof(float), &n))
-        return err_set(e, LDIR_ERANGE, NULL, 0, "image %dx%dx%d is too large", w, h, nch);
-    im->px = (float *)ldir_calloc(n, 1);
-    if (!im->px) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for a %dx%d image", w, h);
-    im->w = w;
-    im->h = h;
-    im->nch = nch;
-    for (int c = 0; c < nch; c++)
-        std::snprintf(im->ch[c], IMG_CHNAME, "%s", names ? names[c] : "");
-    return 0;
-}
-
-extern "C" void img_free(img *im)
-{
-    ldir_free(im->px);
-    im->px = nullptr;
-}
-
-extern "C" int img_channel(const img *im, const char *name)
-{
-    for (int c = 0; c < im->nch; c++)
-        if (std::strcmp(im->ch[c], name) == 0) return c;
-    return -1;
-}
-
 // Encode one image with OpenImageIO's writer for fmt into memory, then write the bytes with
 // fs_write_atomic (temporary name, every write, flush and close checked, rename): OpenImageIO's
 // writers do not report every failed write(2) (on a full disk a PNG came out empty and an EXR
