@@ -475,11 +475,11 @@ void dataset_abort(const char *tmp)
 
 int dataset_copy_file(const char *from, const char *to, ldir_err *e)
 {
-    FILE *f = fopen(from, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, from, 0, "cannot open: %s", strerror(errno));
+    FILE *f;
+    int rc = fs_fopen_regular(from, &f, e);
+    if (rc) return rc;
     char *buf = NULL;
     size_t len = 0, cap = 0;
-    int rc = 0;
     for (;;) {
         if (len == cap) {
             if (cap >= LEX_MAX_FILE) {

@@ -225,9 +225,9 @@ static int rm_slurp(const char *path, size_t max, unsigned char **out, size_t *l
 {
     *out = NULL;
     *len = 0;
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, path, 0, "cannot open: %s", strerror(errno));
-    int rc = 0;
+    FILE *f;
+    int rc = fs_fopen_regular(path, &f, e);
+    if (rc) return rc;
     long size = -1;
     if (fseek(f, 0, SEEK_END) == 0) size = ftell(f);
     if (size < 0 || fseek(f, 0, SEEK_SET) != 0) {

@@ -22,6 +22,58 @@ int fs_is_dir(const char *path)
     return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+/* What a non-regular file is, for messages. */
+static const char *fs_kind(mode_t m)
+{
+    if (S_ISDIR(m)) return "a folder";
+    if (S_ISFIFO(m)) return "a FIFO";
+    if (S_ISCHR(m)) return "a character device";
+    if (S_ISBLK(m)) return "a block device";
+    if (S_ISSOCK(m)) return "a socket";
+    return "not a plain file";
+}
+
+int fs_open_regular(const char *path, int *fd, ldir_err *e)
+{
+    *fd = -1;
+    int d = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (d < 0 && errno == ENOENT) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
+    if (d < 0) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(errno));
+    struct stat st;
+    if (fstat(d, &st) != 0) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot stat: %s", strerror(er));
+    }
+    if (!S_ISREG(st.st_mode)) {
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "not a regular file (%s)", fs_kind(st.st_mode));
+    }
+    int fl = fcntl(d, F_GETFL);
+    if (fl < 0 || fcntl(d, F_SETFL, fl & ~O_NONBLOCK) != 0) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(er));
+    }
+    *fd = d;
+    return 0;
+}
+
+int fs_fopen_regular(const char *path, FILE **f, ldir_err *e)
+{
+    *f = NULL;
+    int d;
+    int rc = fs_open_regular(path, &d, e);
+    if (rc) return rc;
+    *f = fdopen(d, "rb");
+    if (!*f) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(er));
+    }
+    return 0;
+}
+
 int fs_mkdirs(const char *dir, ldir_err *e)
 {
     char buf[4096];

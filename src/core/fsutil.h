@@ -5,6 +5,7 @@
 #define LDIR_FSUTIL_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "core/err.h"
 
@@ -18,6 +19,14 @@ int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e);
 int fs_commit(const char *tmp, const char *path, ldir_err *e);
 int fs_exists(const char *path);
 int fs_is_dir(const char *path);
+/* Open path for reading only if it is a regular file (or a symlink to one): a FIFO, a device
+ * (/dev/zero never ends, a FIFO blocks in open()), a socket or a folder is refused with
+ * "not a regular file (a FIFO)" and LDIR_EIO; a missing file is LDIR_EMISSING. The open itself
+ * never blocks (O_NONBLOCK, cleared once fstat says the file is regular). *fd gets the
+ * descriptor (close it), or -1 on error. */
+int fs_open_regular(const char *path, int *fd, ldir_err *e);
+/* The same, as a stdio stream opened "rb"; *f is NULL on error. */
+int fs_fopen_regular(const char *path, FILE **f, ldir_err *e);
 /* Write a whole buffer atomically. */
 int fs_write_atomic(const char *path, const void *data, size_t len, ldir_err *e);
 /* "a/b" + "c" -> "a/b/c" into out[n]; error if it does not fit. */

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "core/fsutil.h"
 
 
 
@@ -55,11 +56,11 @@ int lex_open(lex *L, const char *path, size_t max_bytes, ldir_err *e)
 {
     memset(L, 0, sizeof *L);
     L->path = path;
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, path, 0, "cannot open: %s", strerror(errno));
+    FILE *f;
+    int rc = fs_fopen_regular(path, &f, e);
+    if (rc) return rc;
     char *buf = NULL;
     size_t len = 0, cap = 0;
-    int rc = 0;
     for (;;) {
         if (len == cap) {
             if (cap >= max_bytes) {

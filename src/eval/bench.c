@@ -146,8 +146,9 @@ static int64_t bench_file_bytes(const char *dir, const char *name)
 
 static int bench_read_text(const char *file, char **text, size_t *len, ldir_err *e)
 {
-    FILE *f = fopen(file, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, file, 0, "cannot open");
+    FILE *f;
+    int rc = fs_fopen_regular(file, &f, e);
+    if (rc) return rc;
     long n = -1;
     if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
     if (n < 0 || n > BENCH_SCENE_MAX_BYTES || fseek(f, 0, SEEK_SET) != 0) {

@@ -7,7 +7,10 @@
  *     img_write("out/f.0001.exr", &im, NULL, &e);   // atomic: temp name, then rename
  *     img_free(&im);
  * Formats go by extension: .exr (32-bit float channels, ZIP) and .png (8-bit R, G, B[, A]; values
- * clamped to [0, 1] and rounded); anything else OpenImageIO reads is accepted by img_read.
+ * clamped to [0, 1] and rounded). img_read and img_probe accept any format OpenImageIO has a reader
+ * for, but only the one the extension names (a PNG named .exr fails as "cannot read as openexr"),
+ * and only a regular file or a symlink to one (a FIFO or a device fails with LDIR_EIO, see
+ * fs_open_regular).
  */
 #ifndef LDIR_IMAGE_H
 #define LDIR_IMAGE_H

@@ -159,10 +159,8 @@ static int32_t exr_i32(const unsigned char *b)
     return (int32_t)((uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24));
 }
 
-static int exr_header_sane(const char *path, size_t max_pixels, ldir_err *e)
+static int exr_header_sane(const char *path, FILE *f, size_t max_pixels, ldir_err *e)
 {
-    FILE *f = std::fopen(path, "rb");
-    if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", std::strerror(errno));
     int rc = 0;
     unsigned char hdr[8];
     long size = -1;
@@ -238,19 +236,36 @@ static int exr_header_sane(const char *path, size_t max_pixels, ldir_err *e)
         }
     }
 done:
-    std::fclose(f);
     return rc;
 }
 
+// Only a regular file reaches OpenImageIO (fs_open_regular: a symlink to /dev/zero made its IFF
+// reader seek forever, a FIFO blocked in open()), and only the reader its extension names: a file
+// that is not what its name says fails with that reader's message instead of being offered to
+// every reader OpenImageIO has.
 static int open_input(const char *path, std::unique_ptr<ImageInput> &in, size_t max_pixels, ldir_err *e)
 {
-    if (!fs_exists(path)) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
-    if (int rc = exr_header_sane(path, max_pixels, e)) return rc;
-    in = ImageInput::open(path);
+    FILE *f;
+    if (int rc = fs_fopen_regular(path, &f, e)) return rc;
+    int rc = exr_header_sane(path, f, max_pixels, e);
+    std::fclose(f);
+    if (rc) return rc;
+    const char *slash = std::strrchr(path, '/');
+    const char *dot = std::strrchr(slash ? slash + 1 : path, '.');
+    if (!dot || !dot[1])
+        return err_set(e, LDIR_EFORMAT, path, 0, "no file extension to name its image format");
+    in = ImageInput::create(dot + 1);
     if (!in) {
-        std::string m = OIIO::geterror();
-        return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s",
-                       m.empty() ? "unknown format" : m.c_str());
+        OIIO::geterror(); // clear OpenImageIO's pending message
+        return err_set(e, LDIR_EFORMAT, path, 0, "unknown image format '%s'", dot);
+    }
+    ImageSpec spec;
+    if (!in->open(path, spec)) {
+        std::string m = in->geterror();
+        std::string fmt = in->format_name();
+        in.reset();
+        return err_set(e, LDIR_EFORMAT, path, 0, "cannot read as %s: %s", fmt.c_str(),
+                       m.empty() ? "not a valid file" : m.c_str());
     }
     return 0;
 }

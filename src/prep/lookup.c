@@ -1078,8 +1078,9 @@ fail:
 int lookup_read(const char *path, uint32_t npatch_known, lookup_set *L, ldir_err *e)
 {
     memset(L, 0, sizeof *L);
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, errno == ENOENT ? LDIR_EMISSING : LDIR_EIO, path, 0, "cannot open: %s", strerror(errno));
+    FILE *f;
+    int rc = fs_fopen_regular(path, &f, e);
+    if (rc) return rc;
     long n = -1;
     if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
     if (n < 0 || fseek(f, 0, SEEK_SET) != 0) {
@@ -1102,7 +1103,7 @@ int lookup_read(const char *path, uint32_t npatch_known, lookup_set *L, ldir_err
         ldir_free(buf);
         return err_set(e, LDIR_EIO, path, 0, "read failed");
     }
-    int rc = lookup_decode(buf, got, path, npatch_known, L, e);
+    rc = lookup_decode(buf, got, path, npatch_known, L, e);
     ldir_free(buf);
     return rc;
 }

@@ -140,12 +140,10 @@ int store_open_file(const char *path, store *s, ldir_err *e)
     s->fd = -1;
     if (strlen(path) >= sizeof s->path) return err_set(e, LDIR_EUSAGE, path, 0, "path too long");
     strcpy(s->path, path);
-    int rc = 0;
     uint8_t *tab = NULL;
-    int fd = open(path, O_RDONLY);
-    if (fd < 0)
-        return err_set(e, errno == ENOENT ? LDIR_EMISSING : LDIR_EIO, path, 0, "cannot open: %s",
-                       strerror(errno));
+    int fd;
+    int rc = fs_open_regular(path, &fd, e);
+    if (rc) return rc;
     s->fd = fd;
     struct stat st;
     if (fstat(fd, &st) != 0) { rc = err_set(e, LDIR_EIO, path, 0, "cannot stat"); goto fail; }

@@ -8,8 +8,10 @@
 #include <math.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/alloc.h"
+#include "core/fsutil.h"
 #include "core/log.h"
 
 /* What assimp does for us: triangles only (points and lines sorted out and skipped), smooth
@@ -130,7 +132,10 @@ static int mesh_materials(const char *file, const struct aiScene *sc, mesh *m, l
 int mesh_import(const char *file, mesh *m, ldir_err *e)
 {
     memset(m, 0, sizeof *m);
-    if (!mesh_is_file(file)) return err_set(e, LDIR_EMISSING, file, 0, "mesh file not found");
+    int fd; /* assimp opens by name: only a regular file may reach it (a FIFO would block) */
+    int orc = fs_open_regular(file, &fd, e);
+    if (orc) return orc;
+    close(fd);
     const struct aiScene *sc = aiImportFile(file, MESH_AI_FLAGS);
     if (!sc) return err_set(e, LDIR_EFORMAT, file, 0, "cannot import mesh: %s", aiGetErrorString());
     int rc = 0;

@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
@@ -67,6 +69,44 @@ static void test_lex_rejects_binary_and_missing(void **st)
     assert_int_equal(lex_open_mem(&L, "bin.scene", text, sizeof text, &e), LDIR_EFORMAT);
     assert_int_equal(lex_open(&L, "/nonexistent/x.scene", LEX_MAX_FILE, &e), LDIR_EMISSING);
     assert_non_null(strstr(e.msg, "/nonexistent/x.scene: "));
+}
+
+/* Readers open only regular files: a FIFO (open() would block until a writer came) and a device
+ * (/dev/zero never ends) are refused at once, with what they are. alarm() turns a hang into a
+ * failure. */
+static void test_readers_refuse_non_regular(void **st)
+{
+    (void)st;
+    char dir[] = "/tmp/ldir_test_core_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char fifo[256], link[256];
+    snprintf(fifo, sizeof fifo, "%s/fifo.scene", dir);
+    snprintf(link, sizeof link, "%s/zero.scene", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(symlink("/dev/zero", link), 0);
+    alarm(20);
+    lex L;
+    ldir_err e = {0};
+    assert_int_equal(lex_open(&L, fifo, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "fifo.scene: not a regular file (a FIFO)"));
+    assert_int_equal(lex_open(&L, link, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "zero.scene: not a regular file (a character device)"));
+    assert_int_equal(lex_open(&L, dir, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "not a regular file (a folder)"));
+    int fd = -2;
+    assert_int_equal(fs_open_regular(fifo, &fd, &e), LDIR_EIO);
+    assert_int_equal(fd, -1);
+    alarm(0);
+    /* a symlink to a regular file is a regular file */
+    char real[256];
+    snprintf(real, sizeof real, "%s/real.scene", dir);
+    assert_int_equal(fs_write_atomic(real, "name x\n", 7, &e), 0);
+    assert_int_equal(unlink(link), 0);
+    assert_int_equal(symlink(real, link), 0);
+    assert_int_equal(lex_open(&L, link, LEX_MAX_FILE, &e), 0);
+    assert_int_equal(L.len, 7);
+    lex_close(&L);
+    fs_remove_tree(dir);
 }
 
 static void test_lex_too_many_tokens(void **st)
@@ -181,6 +221,7 @@ int main(void)
         cmocka_unit_test(test_lex_rejects_bad_numbers),
         cmocka_unit_test(test_lex_rejects_binary_and_missing),
         cmocka_unit_test(test_lex_too_many_tokens),
+        cmocka_unit_test(test_readers_refuse_non_regular),
         cmocka_unit_test(test_alloc_sizes_and_faults),
         cmocka_unit_test(test_frame_names),
         cmocka_unit_test(test_atomic_write),

@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "core/fsutil.h"
@@ -212,6 +213,47 @@ static void test_exr_window_refused_early(void **st)
     assert_non_null(strstr(e.msg, "16384x4 image is larger than allowed"));
 }
 
+/* A view that is a FIFO or a symlink to /dev/zero never reaches OpenImageIO (its IFF reader
+ * seeked through /dev/zero forever; a FIFO blocked in open()), and a file that is not what its
+ * extension says is read by that format's reader alone, whose name the message carries. */
+static void test_read_only_regular_named_format(void **st)
+{
+    (void)st;
+    img im;
+    ldir_err e = {0};
+    char path[512];
+    alarm(20);
+    snprintf(path, sizeof path, "%s/fifo.exr", tmpdir);
+    assert_int_equal(mkfifo(path, 0600), 0);
+    assert_int_equal(img_read(path, &im, 0, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "fifo.exr: not a regular file (a FIFO)"));
+    assert_int_equal(img_probe(path, &im, &e), LDIR_EIO);
+    snprintf(path, sizeof path, "%s/zero.exr", tmpdir);
+    assert_int_equal(symlink("/dev/zero", path), 0);
+    assert_int_equal(img_read(path, &im, 0, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "zero.exr: not a regular file (a character device)"));
+    assert_null(im.px);
+    alarm(0);
+    /* a PNG named .exr: refused by the EXR reader, not read as a PNG */
+    img f6;
+    make_f(&f6);
+    char png[512];
+    snprintf(png, sizeof png, "%s/real.png", tmpdir);
+    assert_int_equal(img_write(png, &f6, NULL, &e), 0);
+    img_free(&f6);
+    assert_int_equal(img_read(png, &im, 0, &e), 0);
+    img_free(&im);
+    snprintf(path, sizeof path, "%s/png_named.exr", tmpdir);
+    assert_int_equal(rename(png, path), 0);
+    assert_int_equal(img_read(path, &im, 0, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "png_named.exr: cannot read as openexr"));
+    assert_null(im.px);
+    snprintf(png, sizeof png, "%s/noext", tmpdir);
+    assert_int_equal(rename(path, png), 0);
+    assert_int_equal(img_read(png, &im, 0, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "no file extension"));
+}
+
 static void test_half_color(void **st)
 {
     (void)st;
@@ -240,6 +282,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_exr_window_refused_early),
         cmocka_unit_test(test_half_color),
+        cmocka_unit_test(test_read_only_regular_named_format),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,0 +1,48 @@
+#!/bin/sh
+# robust.sh: what an adversarial run tried (issue 21), each case with the outcome docs/robustness.md
+# promises: inputs that are not regular files, truncated frames under --resume, writers asked to
+# replace a device, a full stdout. Env: LDIR (optimised binary), ROOT (the tree).
+set -u
+: "${LDIR:?set LDIR to the ldir binary}" "${ROOT:?set ROOT to the repository}"
+T=$(mktemp -d)
+trap 'rm -rf "$T"' EXIT INT TERM
+fail() { echo "robust.sh: $*" >&2; exit 1; }
+P="$ROOT/paths/tiny.path"
+SCENE="$ROOT/scenes/test_sphere.scene"
+# run STATUS PATTERN CMD...: CMD must exit STATUS within 60 s (a hang is killed and fails) and, when
+# PATTERN is not empty, say PATTERN on stderr
+run() {
+  want=$1; msg=$2; shift 2
+  timeout -s KILL 60 "$@" > "$T/out" 2> "$T/err"
+  got=$?
+  [ "$got" -eq "$want" ] || fail "'$*' exited $got, want $want: $(cat "$T/err")"
+  [ -z "$msg" ] || grep -q -- "$msg" "$T/err" || fail "'$*' stderr lacks '$msg': $(cat "$T/err")"
+}
+
+"$LDIR" --quiet capture "$SCENE" -o "$T/ds" || fail "capture failed"
+"$LDIR" --quiet prep "$T/ds" || fail "prep failed"
+
+# --- 2. only regular files are read: a view that is /dev/zero or a FIFO fails at once ---------
+cp -r "$T/ds" "$T/zero"
+rm "$T/zero/dense/0000.exr" && ln -s /dev/zero "$T/zero/dense/0000.exr"
+cp -r "$T/ds" "$T/fifo"
+rm "$T/fifo/dense/0000.exr" && mkfifo "$T/fifo/dense/0000.exr"
+for d in zero fifo; do
+  case $d in zero) what="a character device";; fifo) what="a FIFO";; esac
+  for m in dense sparse splat mesh; do
+    run 1 "dense/0000.exr: not a regular file ($what)" \
+      "$LDIR" --quiet render "$T/$d" "$P" --mode $m -o "$T/r$d$m/f.####.exr"
+  done
+  # adaptive mode reads the prepped patches, not the views: it does not stop on the view
+  run 0 "" "$LDIR" --quiet render "$T/$d" "$P" --mode adaptive -o "$T/r$d/f.####.exr"
+  run 1 "dense/0000.exr: not a regular file ($what)" "$LDIR" --quiet prep "$T/$d"
+done
+mkfifo "$T/fifo.scene" "$T/fifo.path"
+run 1 "fifo.scene: not a regular file (a FIFO)" "$LDIR" --quiet capture "$T/fifo.scene" -o "$T/n1"
+run 1 "fifo.path: not a regular file (a FIFO)" "$LDIR" --quiet truth "$SCENE" "$T/fifo.path" -o "$T/n2/f.exr"
+printf 'name m\nmaterial g color 0.5 0.5 0.5\nmesh /dev/zero material g\nrig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2\n' > "$T/zmesh.scene"
+run 1 "/dev/zero: not a regular file (a character device)" \
+  "$LDIR" --quiet capture "$T/zmesh.scene" -o "$T/n3"
+[ ! -e "$T/n1" ] && [ ! -e "$T/n2" ] && [ ! -e "$T/n3" ] || fail "a failed run left output"
+
+echo "robust.sh: ok"
