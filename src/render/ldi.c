@@ -527,10 +527,13 @@ static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
         if (v->src_id > top) top = v->src_id;
     }
     if (!top) return 0;
+    const size_t cap0 = L->cap_srcmap;
     if (ldi_grow(&L->srcmap, &L->cap_srcmap, (size_t)top + 1, sizeof(ldi_src_slot)))
         return err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %u source images", top);
     ldi_src_slot *map = L->srcmap;
-    if (L->src_stamp == 0) memset(map, 0, L->cap_srcmap * sizeof *map); /* fresh: no stamp matches */
+    /* fresh memory (the first build, or a grown map: ldi_grow does not keep the contents) holds
+     * no stamp: clear it, so that no slot matches a build's stamp by chance */
+    if (L->src_stamp == 0 || L->cap_srcmap != cap0) memset(map, 0, L->cap_srcmap * sizeof *map);
     const uint64_t stamp = ++L->src_stamp;
     size_t words = 0;
     for (int vi = 0; vi < n; vi++) {

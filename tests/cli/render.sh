@@ -56,6 +56,11 @@ grep -q '"patches":0,' "$T/adaptive.jsonl" && fail "adaptive: a frame without pa
 [ "$(ls "$T/fr" | wc -l)" -eq 2 ] && [ -f "$T/fr/f.0002.exr" ] && [ -f "$T/fr/f.0003.exr" ] ||
   fail "--frames 2-3 wrote the wrong files"
 idiff -q -fail 0 "$T/adaptive/f.0003.exr" "$T/fr/f.0003.exr" >/dev/null || fail "--frames pixels differ"
+# dense mode from frame 1: its second LDI has more source images than its first (the map grows)
+"$LDIR" --quiet render "$D" "$P" --mode dense -o "$T/frd/f.####.exr" --frames 1-2 || fail "dense --frames 1-2"
+for k in 0001 0002; do
+  idiff -q -fail 0 "$T/dense/f.$k.exr" "$T/frd/f.$k.exr" >/dev/null || fail "dense --frames 1-2: frame $k differs"
+done
 
 # --threads 2 and a 1 MiB cache: the same pixels as one thread with the default cache
 for m in adaptive sparse; do
