@@ -51,7 +51,7 @@ static void render_usage(FILE *f)
             "      --stats FILE      one JSON object per rendered frame (JSON lines)\n"
             "      --frames A-B      only frames A..B (inclusive, the path's frame numbers)\n"
             "      --chunk I/N       the I-th of N contiguous parts (I = 0..N-1) of the frames\n"
-            "      --resume          skip frames whose output file exists and reads\n"
+            "      --resume          skip frames whose output file reads back whole\n"
             "      --res WxH         output resolution (default: the path's)\n"
             "      --window DEG      reference window round the camera azimuth (default 30)\n"
             "      --recon MODE      points (the point warp), foot (crack-free footprints) or\n"
@@ -95,15 +95,23 @@ static int render_ext(const char *pattern)
     return -1;
 }
 
-/* A file is done if it exists and its header reads with the expected size (writes are atomic:
- * a file under its final name is complete). */
-static int render_done(const char *file, int w, int h)
+/* A frame is done if every pixel of it reads back, at the expected size and with the channels
+ * render_write gives it. ldir's own writes are atomic, but a file under the final name may have
+ * been cut short by something else (a copy, a full disk of an older version, a user): its header
+ * alone still reads, so the whole image is read, and one that does not is rendered again. */
+static int render_done(const char *file, int png, int w, int h)
 {
     if (!fs_exists(file)) return 0;
     img im = {0};
     ldir_err e = {0};
-    if (img_probe(file, &im, &e)) return 0;
-    int ok = im.w == w && im.h == h;
+    if (img_read(file, &im, (size_t)w * (size_t)h, &e)) {
+        log_warn("render: %s is not a whole frame (%s): rendering it again", file, e.msg);
+        return 0;
+    }
+    int ok = im.w == w && im.h == h && im.nch == (png ? 3 : 5);
+    static const char *const exr_ch[] = {"R", "G", "B", "A", "Z"};
+    for (int c = 0; ok && !png && c < 5; c++) ok = img_channel(&im, exr_ch[c]) >= 0;
+    if (!ok) log_warn("render: %s is not a frame of this render: rendering it again", file);
     img_free(&im);
     return ok;
 }
@@ -200,7 +208,7 @@ static int render_job_run(render_job *j)
         char file[DATASET_PATH_MAX];
         if (g->out) {
             if ((rc = fs_frame_name(g->out, k, file, sizeof file, e))) break;
-            if (g->resume && render_done(file, r.w, r.h)) {
+            if (g->resume && render_done(file, g->png, r.w, r.h)) {
                 q->state = 2;
                 atomic_fetch_add(&g->done, 1);
                 if (j->pb) progress_step(j->pb, 1);

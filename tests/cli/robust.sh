@@ -45,4 +45,27 @@ run 1 "/dev/zero: not a regular file (a character device)" \
   "$LDIR" --quiet capture "$T/zmesh.scene" -o "$T/n3"
 [ ! -e "$T/n1" ] && [ ! -e "$T/n2" ] && [ ! -e "$T/n3" ] || fail "a failed run left output"
 
+# --- 4. --resume renders a frame again unless it reads back whole ------------------------------
+for ext in exr png; do
+  R="$T/res$ext"
+  "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$R/clean/f.####.$ext" || fail "render $ext"
+  cp -r "$R/clean" "$R/cut"
+  half=$(( $(wc -c < "$R/clean/f.0001.$ext") / 2 ))
+  head -c $half "$R/clean/f.0001.$ext" > "$R/cut/f.0001.$ext"     # cut short: the header still reads
+  head -c 100 "$R/clean/f.0002.$ext" > "$R/cut/f.0002.$ext"
+  run 0 "f.0001.$ext is not a whole frame" "$LDIR" render "$T/ds" "$P" --mode dense \
+    -o "$R/cut/f.####.$ext" --resume --stats "$R/stats.jsonl"
+  [ "$(wc -l < "$R/stats.jsonl")" -eq 2 ] && grep -q '"frame":1' "$R/stats.jsonl" &&
+    grep -q '"frame":2' "$R/stats.jsonl" || fail "$ext: --resume did not render exactly frames 1 and 2"
+  for k in 0000 0001 0002 0003; do
+    idiff -q -fail 0 "$R/clean/f.$k.$ext" "$R/cut/f.$k.$ext" >/dev/null || fail "$ext: frame $k differs"
+  done
+done
+# a frame of another size is not this render's: rendered again
+"$LDIR" --quiet render "$T/ds" "$P" --mode dense --res 32x24 -o "$T/ressize/f.####.exr" --frames 0-0 ||
+  fail "render 32x24"
+run 0 "not a frame of this render" "$LDIR" render "$T/ds" "$P" --mode dense -o "$T/ressize/f.####.exr" \
+  --resume --frames 0-0
+idiff -q -fail 0 "$T/resexr/clean/f.0000.exr" "$T/ressize/f.0000.exr" >/dev/null || fail "resized frame kept"
+
 echo "robust.sh: ok"
