@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/fsutil.h"
 #include "core/log.h"
 #include "eval/eval.h"
 
@@ -21,7 +22,8 @@ static const char eval_usage_text[] =
     "  --frames A-B    only frames A..B (or one frame A); each must exist in both sequences\n"
     "                  (default: every frame of RENDER_PATTERN on disk, each needing its truth)\n"
     "  --json FILE     also write the report as JSON (atomic); undefined or infinite values are\n"
-    "                  null, identical frames are flagged with \"identical_*\": true\n"
+    "                  null, identical frames are flagged with \"identical_*\": true; FILE - writes\n"
+    "                  the JSON to stdout in place of the table\n"
     "  --dataset DIR   data completeness: share of truth-visible surface voxels present in the\n"
     "                  dataset's dense, sparse and adaptive samples (needs truth EXRs with P.*)\n"
     "\n"
@@ -85,14 +87,18 @@ int cmd_eval(int argc, char **argv)
 
     eval_report r;
     ldir_err e = {0};
+    const int json_stdout = json && strcmp(json, "-") == 0;
+    if (json && !json_stdout && fs_check_writable(json, &e)) return cli_fail(&e); /* before any work */
     if (eval_run(&o, &r, &e)) return cli_fail(&e);
     log_info("eval: %ld frame%s compared", r.nframes, r.nframes == 1 ? "" : "s");
     int rc = EXIT_OK;
-    if (eval_write_table(stdout, &r) || fflush(stdout)) {
+    if (json_stdout) {
+        if (eval_write_json_stream(stdout, &r, &e)) rc = cli_fail(&e);
+    } else if (eval_write_table(stdout, &r) || fflush(stdout)) {
         fprintf(stderr, "ldir eval: cannot write the table to stdout\n");
         rc = EXIT_FAIL;
     }
-    if (rc == EXIT_OK && json && eval_write_json(json, &r, &e)) rc = cli_fail(&e);
+    if (rc == EXIT_OK && json && !json_stdout && eval_write_json(json, &r, &e)) rc = cli_fail(&e);
     eval_report_free(&r);
     return rc;
 }

@@ -48,7 +48,7 @@ static void render_usage(FILE *f)
             "  -o, --output PATTERN  output file pattern (.exr or .png)\n"
             "      --discard         render without writing (benchmarks); no -o\n"
             "      --mode MODE       adaptive (default: needs ldir prep), sparse, dense, splat, mesh\n"
-            "      --stats FILE      one JSON object per rendered frame (JSON lines)\n"
+            "      --stats FILE      one JSON object per rendered frame (JSON lines; - for stdout)\n"
             "      --frames A-B      only frames A..B (inclusive, the path's frame numbers)\n"
             "      --chunk I/N       the I-th of N contiguous parts (I = 0..N-1) of the frames\n"
             "      --resume          skip frames whose output file reads back whole\n"
@@ -453,6 +453,8 @@ int cmd_render(int argc, char **argv)
     double *ms = NULL;
     FILE *sf = NULL;
     int rc = EXIT_FAIL, w = 0, h = 0;
+    const int stats_stdout = stats_file && strcmp(stats_file, "-") == 0;
+    if (stats_file && !stats_stdout && fs_check_writable(stats_file, &e)) return cli_fail(&e);
     if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
     if (path_load(pathfile, &path, &e)) goto fail;
     if (have_frames && fb >= path.nframes) {
@@ -509,7 +511,7 @@ int cmd_render(int argc, char **argv)
     /* stats in frame order, for every frame rendered, also after a failure */
     long nms = 0, skipped = 0;
     if (stats_file) {
-        sf = fopen(stats_file, resume ? "a" : "w");
+        sf = stats_stdout ? stdout : fopen(stats_file, resume ? "a" : "w");
         if (!sf && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "cannot open for writing: %s", strerror(errno));
     }
     for (long i = 0; i < nk; i++) {
@@ -520,7 +522,7 @@ int cmd_render(int argc, char **argv)
     }
     if (sf) {
         int bad = ferror(sf) != 0;
-        bad |= fclose(sf) != 0;
+        bad |= (sf == stdout ? fflush(sf) : fclose(sf)) != 0;
         sf = NULL;
         if (bad && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "write failed");
     }

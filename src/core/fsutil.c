@@ -74,6 +74,16 @@ int fs_fopen_regular(const char *path, FILE **f, ldir_err *e)
     return 0;
 }
 
+int fs_check_writable(const char *path, ldir_err *e)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) return 0; /* absent (or unreachable: the write itself says why) */
+    if (!S_ISREG(st.st_mode))
+        return err_set(e, LDIR_EIO, path, 0, "not a regular file (%s): refusing to replace it",
+                       fs_kind(st.st_mode));
+    return 0;
+}
+
 int fs_mkdirs(const char *dir, ldir_err *e)
 {
     char buf[4096];
@@ -122,6 +132,11 @@ int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e)
 
 int fs_commit(const char *tmp, const char *path, ldir_err *e)
 {
+    int rc = fs_check_writable(path, e);
+    if (rc) {
+        unlink(tmp);
+        return rc;
+    }
     if (rename(tmp, path) != 0) {
         int er = errno;
         unlink(tmp);
@@ -133,6 +148,8 @@ int fs_commit(const char *tmp, const char *path, ldir_err *e)
 int fs_write_atomic(const char *path, const void *data, size_t len, ldir_err *e)
 {
     char tmp[4096];
+    int rc = fs_check_writable(path, e);
+    if (rc) return rc;
     if (fs_mkdirs_for(path, e) || fs_tmp_name(path, tmp, sizeof tmp, e)) return e ? e->code : -1;
     FILE *f = fopen(tmp, "wb");
     if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot write: %s", strerror(errno));

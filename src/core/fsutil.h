@@ -15,7 +15,13 @@ int fs_mkdirs_for(const char *path, ldir_err *e);
 int fs_mkdirs(const char *dir, ldir_err *e);
 /* Temporary sibling name of path (see above) into tmp[n]. */
 int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e);
-/* rename(tmp, path), fsync'd folder not required; on failure removes tmp. */
+/* A writer's check of its destination, before it writes: path must be absent or a regular file
+ * (or a symlink to one). Replacing a device, FIFO, socket or folder is refused with LDIR_EIO,
+ * "not a regular file (a character device): refusing to replace it". fs_write_atomic, img_write
+ * and fs_commit call it; so does any writer that opens its file itself. */
+int fs_check_writable(const char *path, ldir_err *e);
+/* rename(tmp, path) after fs_check_writable(path), fsync'd folder not required; on failure
+ * removes tmp. */
 int fs_commit(const char *tmp, const char *path, ldir_err *e);
 int fs_exists(const char *path);
 int fs_is_dir(const char *path);

@@ -3,6 +3,7 @@
 #include "eval/eval.h"
 
 #include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -580,6 +581,17 @@ int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e)
     *text = b.p;
     *len = b.len;
     return 0;
+}
+
+int eval_write_json_stream(FILE *f, const eval_report *r, ldir_err *e)
+{
+    char *text;
+    size_t len;
+    if (eval_json(r, &text, &len, e)) return e ? e->code : LDIR_ENOMEM;
+    int bad = fwrite(text, 1, len, f) != len;
+    bad |= fflush(f) != 0;
+    ldir_free(text);
+    return bad ? err_set(e, LDIR_EIO, "stdout", 0, "cannot write the JSON report: %s", strerror(errno)) : 0;
 }
 
 int eval_write_json(const char *path, const eval_report *r, ldir_err *e)

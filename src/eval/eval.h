@@ -84,6 +84,8 @@ int eval_write_table(FILE *f, const eval_report *r);
 /* The JSON text (NUL-terminated, caller frees with ldir_free). Non-finite numbers are null. */
 int eval_json(const eval_report *r, char **text, size_t *len, ldir_err *e);
 int eval_write_json(const char *path, const eval_report *r, ldir_err *e);
+/* The same JSON to an open stream (`ldir eval --json -`: stdout), flushed; LDIR_EIO if it fails. */
+int eval_write_json_stream(FILE *f, const eval_report *r, ldir_err *e);
 void eval_report_free(eval_report *r);
 
 #endif

@@ -121,6 +121,7 @@ static void disk_reason(ldir_err *e)
 extern "C" int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
 {
     char tmp[4096];
+    if (int bad = fs_check_writable(path, e)) return bad;
     if (fs_mkdirs_for(path, e) || fs_tmp_name(path, tmp, sizeof tmp, e)) return e ? e->code : -1;
     int rc;
     errno = 0;

@@ -438,6 +438,10 @@ static void prep_svg_band(const prep_ctx *c, int circle, size_t b, const contour
     ldir_err e2 = {0};
     snprintf(name, sizeof name, "band_c%d_%04zu.svg", circle, b);
     if (fs_join(path, sizeof path, c->debug, name, &e2)) return;
+    if (fs_check_writable(path, &e2)) {
+        log_warn("prep: %s", e2.msg);
+        return;
+    }
     FILE *f = fopen(path, "w");
     if (!f) {
         log_warn("prep: cannot write %s", path);

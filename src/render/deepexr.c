@@ -137,7 +137,9 @@ int deepexr_write_ldi(const char *path, const ldi *L, ldir_err *e)
         rc = err_set(e, LDIR_ENOMEM, path, 0, "out of memory for a deep scanline");
         goto done;
     }
-    if ((rc = fs_mkdirs_for(path, e)) || (rc = fs_tmp_name(path, tmp, sizeof tmp, e))) goto done;
+    if ((rc = fs_check_writable(path, e)) || (rc = fs_mkdirs_for(path, e)) ||
+        (rc = fs_tmp_name(path, tmp, sizeof tmp, e)))
+        goto done;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = deepexr_on_error;
     init.user_data = &msg;

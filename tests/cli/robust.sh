@@ -68,4 +68,30 @@ run 0 "not a frame of this render" "$LDIR" render "$T/ds" "$P" --mode dense -o "
   --resume --frames 0-0
 idiff -q -fail 0 "$T/resexr/clean/f.0000.exr" "$T/ressize/f.0000.exr" >/dev/null || fail "resized frame kept"
 
+# --- 5. writers replace only regular files; '-' is stdout --------------------------------------
+# (symlinks to /dev/null and FIFOs inside $T: a writer that wrongly replaces them harms nothing)
+W="$T/w"
+mkdir -p "$W"
+mkfifo "$W/fifo.json"
+ln -s /dev/null "$W/null.json"
+ln -s /dev/null "$W/f.0001.exr"
+E="$T/resexr/clean/f.####.exr"
+run 1 "fifo.json: not a regular file (a FIFO): refusing to replace it" \
+  "$LDIR" --quiet eval "$E" "$E" --json "$W/fifo.json"
+[ -s "$T/out" ] && fail "eval wrote its table before refusing --json"
+run 1 "null.json: not a regular file (a character device)" "$LDIR" --quiet eval "$E" "$E" --json "$W/null.json"
+run 1 "f.0001.exr: not a regular file (a character device)" \
+  "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/f.####.exr" --frames 1-1
+run 1 "f.0001.exr: not a regular file (a character device)" \
+  "$LDIR" --quiet truth "$SCENE" "$P" -o "$W/f.####.exr" --frames 1-1
+run 1 "fifo.json: not a regular file (a FIFO)" \
+  "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/g.####.exr" --stats "$W/fifo.json"
+[ ! -e "$W/g.0000.exr" ] || fail "render wrote frames before refusing --stats"
+[ -p "$W/fifo.json" ] && [ -L "$W/null.json" ] && [ -L "$W/f.0001.exr" ] || fail "a writer replaced a non-file"
+[ "$(ls -A "$W" | wc -l)" -eq 3 ] || fail "writers left files: $(ls -A "$W")"
+run 0 "" "$LDIR" --quiet eval "$E" "$E" --json -
+grep -q '^{"render":' "$T/out" && ! grep -q "^summary" "$T/out" || fail "eval --json - is not the JSON alone"
+run 0 "" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/s.####.exr" --frames 2-3 --stats -
+[ "$(grep -c '^{"frame":' "$T/out")" -eq 2 ] || fail "render --stats - did not print two lines"
+
 echo "robust.sh: ok"

@@ -109,6 +109,42 @@ static void test_readers_refuse_non_regular(void **st)
     fs_remove_tree(dir);
 }
 
+/* Writers replace only regular files: a FIFO, a symlink to a device and a folder are refused
+ * before anything is written, and fs_commit refuses them too (removing its temporary file). */
+static void test_writers_refuse_non_regular(void **st)
+{
+    (void)st;
+    char dir[] = "/tmp/ldir_test_core_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char fifo[256], link[256], tmp[256], sub[256];
+    snprintf(fifo, sizeof fifo, "%s/out.json", dir);
+    snprintf(link, sizeof link, "%s/null.json", dir);
+    snprintf(sub, sizeof sub, "%s/sub", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(symlink("/dev/null", link), 0);
+    ldir_err e = {0};
+    assert_int_equal(fs_mkdirs(sub, &e), 0);
+    assert_int_equal(fs_write_atomic(fifo, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "out.json: not a regular file (a FIFO): refusing to replace it"));
+    assert_int_equal(fs_write_atomic(link, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "(a character device)"));
+    assert_int_equal(fs_write_atomic(sub, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "(a folder)"));
+    snprintf(tmp, sizeof tmp, "%s/.out.tmp1.json", dir);
+    assert_int_equal(fs_write_atomic(tmp, "x", 1, &e), 0);
+    assert_int_equal(fs_commit(tmp, fifo, &e), LDIR_EIO);
+    assert_false(fs_exists(tmp));
+    struct stat sb;
+    assert_int_equal(stat(fifo, &sb), 0);
+    assert_true(S_ISFIFO(sb.st_mode));
+    assert_int_equal(lstat(link, &sb), 0);
+    assert_true(S_ISLNK(sb.st_mode));
+    assert_int_equal(fs_check_writable(fifo, &e), LDIR_EIO);
+    snprintf(tmp, sizeof tmp, "%s/new.json", dir);
+    assert_int_equal(fs_check_writable(tmp, &e), 0); /* absent: fine */
+    fs_remove_tree(dir);
+}
+
 static void test_lex_too_many_tokens(void **st)
 {
     (void)st;
@@ -222,6 +258,7 @@ int main(void)
         cmocka_unit_test(test_lex_rejects_binary_and_missing),
         cmocka_unit_test(test_lex_too_many_tokens),
         cmocka_unit_test(test_readers_refuse_non_regular),
+        cmocka_unit_test(test_writers_refuse_non_regular),
         cmocka_unit_test(test_alloc_sizes_and_faults),
         cmocka_unit_test(test_frame_names),
         cmocka_unit_test(test_atomic_write),
