@@ -1,4 +1,5 @@
 /* main.c: the `ldir` binary: git-style subcommands (src/cli/cmd_*.c). Only main decides exit codes. */
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
@@ -33,7 +34,23 @@ static void usage(FILE *f)
     fprintf(f, "\n'ldir COMMAND --help' describes one command.\n");
 }
 
-int main(int argc, char **argv)
+/* Like GNU's close_stdout: output to stdout is buffered, so a write that fails (a full disk,
+ * /dev/full, a quota) may show only when the stream is closed. Exit 0 would claim the report,
+ * the table or the help text reached its reader; they did not, so the status becomes
+ * EXIT_FAIL (a failure already reported keeps its own status). A closed stdout that nothing
+ * was written to (EBADF, no error flag) is not a failure. */
+static int main_close_stdout(int rc)
+{
+    const int had_error = ferror(stdout) != 0;
+    errno = 0;
+    const int close_failed = fclose(stdout) != 0;
+    const int er = errno;
+    if (!had_error && (!close_failed || er == EBADF)) return rc;
+    fprintf(stderr, "ldir: cannot write to stdout: %s\n", er ? strerror(er) : "write error");
+    return rc == EXIT_OK ? EXIT_FAIL : rc;
+}
+
+static int main_run(int argc, char **argv)
 {
     /* Global flags may stand anywhere; strip them so subcommands never see them. */
     int n = 0;
@@ -65,4 +82,9 @@ int main(int argc, char **argv)
     fprintf(stderr, "ldir: unknown command '%s'\n", argv[1]);
     usage(stderr);
     return EXIT_USAGE;
+}
+
+int main(int argc, char **argv)
+{
+    return main_close_stdout(main_run(argc, argv));
 }

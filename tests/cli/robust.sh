@@ -94,4 +94,20 @@ grep -q '^{"render":' "$T/out" && ! grep -q "^summary" "$T/out" || fail "eval --
 run 0 "" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/s.####.exr" --frames 2-3 --stats -
 [ "$(grep -c '^{"frame":' "$T/out")" -eq 2 ] || fail "render --stats - did not print two lines"
 
+# --- 11. a failed write to stdout is a failure (GNU close_stdout) -------------------------------
+[ -c /dev/full ] || fail "no /dev/full on this machine"
+full() { # PATTERN CMD...: CMD with stdout on /dev/full must exit 1 and say why
+  msg=$1; shift
+  "$@" > /dev/full 2> "$T/err"; got=$?
+  [ "$got" -eq 1 ] || fail "'$*' > /dev/full exited $got, want 1"
+  grep -q "$msg" "$T/err" || fail "'$*' > /dev/full: stderr lacks '$msg': $(cat "$T/err")"
+}
+nospace="cannot write to stdout: No space left on device"
+full "$nospace" "$LDIR" --help
+full "$nospace" "$LDIR" render --help
+full "$nospace" "$LDIR" arc --radius 3 --focal 1 --edge 0,0,1,1 --json
+full "$nospace" "$LDIR" render "$T/ds" "$P" --mode dense --discard
+full "No space left on device" "$LDIR" --quiet eval "$E" "$E" --json -
+"$LDIR" --help > /dev/null || fail "--help to /dev/null failed"
+
 echo "robust.sh: ok"
