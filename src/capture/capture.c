@@ -237,6 +237,11 @@ int capture_run(const char *scene_file, const char *out_dir, const capture_opts 
     for (int i = 0; i < ds.nviews; i++) st->nsparse += ds.views[i].sparse;
     st->bytes_dense = dataset_bytes(&ds, 0);
     st->bytes_sparse = dataset_bytes(&ds, 1);
+    /* the commit point: a signal during the last view or the index stops here, before the swap */
+    if ((o->cancel && *o->cancel) || interrupt_pending()) {
+        rc = err_set(e, LDIR_EINTERRUPTED, NULL, 0, "capture interrupted");
+        goto cleanup;
+    }
     if ((rc = dataset_commit(tmp, out_dir, o->force, e))) goto cleanup;
     tmp[0] = 0;
 cleanup:

@@ -70,6 +70,9 @@ int cmd_capture(int argc, char **argv)
     capture_stats st;
     ldir_err e = {0};
     int rc = capture_run(argv[optind], out, &o, &st, &e);
+    if (!rc && interrupt_pending()) /* after the commit point: the dataset is whole, the run was not */
+        rc = err_set(&e, LDIR_EINTERRUPTED, out, 0, "interrupted after the dataset was put in place "
+                     "(it is complete)");
     if (rc) return cli_fail(&e);
     log_verbose("capture: render %.2f s, effects %.2f s, write %.2f s", st.t_render, st.t_effects,
                 st.t_write);

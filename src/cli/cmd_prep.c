@@ -79,8 +79,15 @@ int cmd_prep(int argc, char **argv)
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
 #endif
-    interrupt_install(); /* SIGINT/SIGTERM: stop between views, remove the temporary folder */
+    interrupt_install(); /* SIGINT/SIGTERM: stop between views and stages, remove the temporary folder */
     if (prep_run_ex(dir, &p, debug, &o, &r, &e)) return cli_fail(&e);
+    if (interrupt_pending()) {
+        /* the signal came after the last checkpoint: the new adaptive/ is in place and whole, but
+         * the run was interrupted and its status says so */
+        err_set(&e, LDIR_EINTERRUPTED, dir, 0, "interrupted after the new %s/ was put in place (it is complete)",
+                PREP_DIR);
+        return cli_fail(&e);
+    }
     log_info("prep: %d views -> %ld patches (%ld from the coverage pass), store %.2f MB = %.1f%% of "
              "dense, completeness %.3f%% (thesis pipeline %.3f%%), %.2f s -> %s/%s\n",
              r.views, r.final_patches, r.coverage_patches, r.bytes_store / 1e6,

@@ -11,6 +11,7 @@
 #include "capture/dataset.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "core/interrupt.h"
 #include "core/log.h"
 #include "image/image.h"
 #include "prep/arc.h"
@@ -1083,6 +1084,16 @@ int prep_run(const char *dataset_dir, const prep_params *p, const char *debug_di
     return prep_run_ex(dataset_dir, p, debug_dir, NULL, r, e);
 }
 
+/* Between two stages: a signal stops the run here, so the temporary folder is removed and the
+ * old adaptive/ stays; "commit" is the last chance, just before the swap (prep_opts). */
+static int prep_checkpoint(const prep_opts *o, const char *name, const char *dataset_dir, ldir_err *e)
+{
+    if (o->on_checkpoint) o->on_checkpoint(name, o->checkpoint_arg);
+    if (!interrupt_pending()) return 0;
+    return err_set(e, LDIR_EINTERRUPTED, dataset_dir, 0, "interrupted before %s: adaptive/ is unchanged",
+                   name);
+}
+
 int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug_dir,
                 const prep_opts *o, prep_report *r, ldir_err *e)
 {
@@ -1151,10 +1162,12 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     r->cache_views = c.vc.kept;
     r->cache_bytes = (int64_t)c.vc.bytes;
     r->dense_voxels = (long)c.dense.n;
+    if ((rc = prep_checkpoint(o, "graph", dataset_dir, e))) goto done;
     for (int k = 0; k < c.ds.ncircles && !rc; k++) rc = prep_graph_circle(&c, k, e);
     if (rc) goto done;
     for (size_t k = 0; k < c.nkp; k++) r->empty_arcs += !c.kp[k].has_arc;
 
+    if ((rc = prep_checkpoint(o, "select", dataset_dir, e))) goto done;
     if ((rc = fs_join(path, sizeof path, tmp, STORE_FILE, e)) ||
         (rc = store_writer_open(&c.sw, path, (uint32_t)c.ds.nviews, vw, vh, e)))
         goto done;
@@ -1166,10 +1179,12 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     if (p->coverage_pass && (rc = prep_coverage(&c, e))) goto done;
     r->completeness = prep_completeness(&c);
     r->final_patches = (long)c.nstored;
+    if ((rc = prep_checkpoint(o, "write", dataset_dir, e))) goto done;
     double t = now_seconds();
     c.sw_open = 0;
     if ((rc = store_writer_close(&c.sw, e))) goto done;
     r->t_write += now_seconds() - t;
+    if ((rc = prep_checkpoint(o, "lookup", dataset_dir, e))) goto done;
     t = now_seconds();
     if ((rc = fs_join(path, sizeof path, tmp, PREP_LOOKUP, e)) || (rc = prep_lookup(&c, path, e)))
         goto done;
@@ -1187,7 +1202,7 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     if ((rc = fs_join(path, sizeof path, tmp, PREP_REPORT, e)) ||
         (rc = fs_write_atomic(path, json, strlen(json), e)))
         goto done;
-    if ((rc = prep_swap(tmp, dst, e))) goto done;
+    if ((rc = prep_checkpoint(o, "commit", dataset_dir, e)) || (rc = prep_swap(tmp, dst, e))) goto done;
     tmp[0] = 0;
 done:
     if (c.sw_open) store_writer_abort(&c.sw);

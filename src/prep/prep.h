@@ -62,6 +62,11 @@
 typedef struct prep_opts {
     int threads;            /* 0 = 1; at most PREP_MAX_THREADS */
     int cache_mb;           /* view cache budget: 0 = PREP_CACHE_MB, < 0 = none */
+    /* Called at each checkpoint after the per-view pass, with its name ("graph", "select",
+     * "write", "lookup", "commit": the last one comes just before adaptive/ is replaced), then
+     * SIGINT/SIGTERM are checked (core/interrupt.h). NULL = none; tests interrupt at a stage. */
+    void (*on_checkpoint)(const char *name, void *arg);
+    void *checkpoint_arg;
 } prep_opts;
 
 /* Seconds per stage, in report order. */

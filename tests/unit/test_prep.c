@@ -12,6 +12,7 @@
 #include <string.h>
 #include <dirent.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "capture/dataset.h"
@@ -159,6 +160,12 @@ static long count_str(const char *hay, const char *needle)
     return n;
 }
 
+/* prep_opts.on_checkpoint: raise SIGINT's flag at the checkpoint named by arg. */
+static void raise_at_checkpoint(const char *name, void *arg)
+{
+    if (strcmp(name, (const char *)arg) == 0) interrupt_raise_for_test(SIGINT);
+}
+
 static void test_prep_end_to_end(void **st)
 {
     (void)st;
@@ -269,6 +276,28 @@ static void test_prep_end_to_end(void **st)
     assert_true(fs_exists(path));
     snprintf(path, sizeof path, "%s/band_c0_0000.svg", dbg);
     assert_true(fs_exists(path));
+
+    /* a signal after the per-view pass, at each later checkpoint (the last one just before the
+     * swap), still stops the run before adaptive/ is replaced: the old store is the same file */
+    struct stat st0, st1;
+    snprintf(path, sizeof path, "%s/%s", dir, STORE_FILE);
+    assert_int_equal(stat(path, &st0), 0);
+    static const char *const late[] = {"graph", "select", "write", "lookup", "commit"};
+    for (size_t k = 0; k < sizeof late / sizeof late[0]; k++) {
+        const prep_opts lo = {.on_checkpoint = raise_at_checkpoint, .checkpoint_arg = (void *)late[k]};
+        memset(&e, 0, sizeof e);
+        assert_int_equal(prep_run_ex(dsdir, &p, NULL, &lo, &r, &e), LDIR_EINTERRUPTED);
+        interrupt_reset();
+        char want[64];
+        snprintf(want, sizeof want, "interrupted before %s", late[k]);
+        assert_non_null(strstr(e.msg, want));
+        assert_int_equal(stat(path, &st1), 0);
+        assert_true(st1.st_ino == st0.st_ino && st1.st_mtime == st0.st_mtime);
+    }
+    DIR *dl = opendir(dsdir);
+    assert_non_null(dl);
+    for (struct dirent *de; (de = readdir(dl));) assert_null(strstr(de->d_name, ".tmp"));
+    closedir(dl);
 
     /* a broken view file: prep fails with the file's name and the earlier adaptive/ survives */
     snprintf(path, sizeof path, "%s/dense/0000.exr", dsdir);
