@@ -366,8 +366,9 @@ int cmd_render(int argc, char **argv)
         case OPT_RES: {
             long w, h;
             if (render_parse_long(optarg, 'x', &w, &q) || render_parse_long(q + 1, '\0', &h, NULL) ||
-                w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES)
-                return cli_usage_error("render", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
+                w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES || !CAM_PIXELS_OK(w, h))
+                return cli_usage_error("render", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
+                                       CAM_MAX_RES, CAM_MAX_PIXELS, optarg);
             fo.w = (int)w;
             fo.h = (int)h;
             break;

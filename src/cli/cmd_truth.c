@@ -58,7 +58,7 @@ static int truth_parse_res(const char *s, int *w, int *h)
     if (!x) return -1;
     *x = 0;
     if (parse_long(buf, &lw) || parse_long(x + 1, &lh) || lw < 1 || lh < 1 || lw > CAM_MAX_RES ||
-        lh > CAM_MAX_RES)
+        lh > CAM_MAX_RES || !CAM_PIXELS_OK(lw, lh))
         return -1;
     *w = (int)lw;
     *h = (int)lh;
@@ -101,7 +101,8 @@ int cmd_truth(int argc, char **argv)
             break;
         case OPT_RES:
             if (truth_parse_res(optarg, &o.w, &o.h))
-                return cli_usage_error("truth", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
+                return cli_usage_error("truth", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
+                                       CAM_MAX_RES, CAM_MAX_PIXELS, optarg);
             break;
         case ':': return cli_usage_error("truth", "%s needs a value", argv[optind - 1]);
         default: return cli_usage_error("truth", "unknown option '%s'", argv[optind - 1]);

@@ -26,6 +26,9 @@ int cam_look_at(cam *c, v3 eye, v3 target, double fov_h_deg, int w, int h, ldir_
     if (w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES)
         return err_set(e, LDIR_ERANGE, NULL, 0, "resolution %dx%d is not in 1..%d", w, h,
                        CAM_MAX_RES);
+    if (!CAM_PIXELS_OK(w, h))
+        return err_set(e, LDIR_ERANGE, NULL, 0, "resolution %dx%d is more than %ld pixels", w, h,
+                       CAM_MAX_PIXELS);
     v3 fwd = v3_sub(target, eye);
     double len = v3_len(fwd);
     if (!(len > 0))

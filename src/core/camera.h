@@ -23,6 +23,14 @@ typedef struct cam {
 
 /* A camera limit that no scene or path may exceed (also the parsers' bound on `res`). */
 #define CAM_MAX_RES 16384
+/* ...and its pixel count: 2^26 (8192 x 8192, or 16384 x 4096). Why, docs/scene-format.md: the
+ * capture reads its id buffer back in one glReadPixels of 8 bytes a pixel, and OSMesa crashes on
+ * a read of 2 GiB (2^28 pixels) or more; a capture view also holds 61 bytes a pixel or more in
+ * the G-buffer, the ids, OSMesa's buffers and the EXR writer's (6 GB here, 24 GB at 2^28); and
+ * img_read's default budget, which eval and the bench read frames with, is 2^26 pixels too. */
+#define CAM_MAX_PIXELS (1L << 26)
+/* 1 if a w x h image (each side in 1..CAM_MAX_RES) is within CAM_MAX_PIXELS. */
+#define CAM_PIXELS_OK(w, h) ((long)(w) * (long)(h) <= CAM_MAX_PIXELS)
 /* Looking within this angle of straight up or down has no defined image "up": an error. */
 #define CAM_MIN_UP_ANGLE_DEG 1e-3
 

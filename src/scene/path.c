@@ -296,6 +296,9 @@ static int path_directive(path_parser *P, ldir_err *e)
             if (lex_int(L, 1, "width", 1, CAM_MAX_RES, &w, e) ||
                 lex_int(L, 2, "height", 1, CAM_MAX_RES, &h, e) || lex_want(L, 3, "res", e))
                 return e->code;
+            if (!CAM_PIXELS_OK(w, h))
+                return lex_err(L, e, LDIR_ERANGE, "res %ldx%ld is more than %ld pixels (8192x8192)", w,
+                               h, CAM_MAX_PIXELS);
             p->w = (int)w;
             p->h = (int)h;
             return 0;

@@ -322,6 +322,9 @@ static int scene_dir_rig(scene_parser *P, ldir_err *e)
         scene_kw(L, 13, "sparse_every", e) ||
         lex_int(L, 14, "sparse_every", 1, dense, &sparse, e) || lex_want(L, 15, "rig", e))
         return e->code;
+    if (!CAM_PIXELS_OK(w, h))
+        return lex_err(L, e, LDIR_ERANGE, "rig res %ldx%ld is more than %ld pixels (8192x8192)", w, h,
+                       CAM_MAX_PIXELS);
     if (s->nrigs >= SCENE_MAX_RIGS)
         return lex_err(L, e, LDIR_ERANGE, "more than %d rigs", SCENE_MAX_RIGS);
     r.w = (int)w;

@@ -224,6 +224,8 @@ static void test_rejections(void **st)
         {HDR "line from 0 0 4 to 0 0 3 frames 2 zoom 3\n", LDIR_ESYNTAX, 3},
         {"res 0 48\nfov 40\n", LDIR_ERANGE, 1},
         {"res 64 16385\nfov 40\n", LDIR_ERANGE, 1},
+        {"res 16384 16384\nfov 40\n", LDIR_ERANGE, 1}, /* more than CAM_MAX_PIXELS */
+        {"res 8192 8193\nfov 40\n", LDIR_ERANGE, 1},
         {"res 64\nfov 40\n", LDIR_ESYNTAX, 1},
         {"res 64 48\nfov 0\n", LDIR_ERANGE, 2},
         {"res 64 48\nfov 40 50\n", LDIR_ESYNTAX, 2},
@@ -261,9 +263,15 @@ static void test_camera_override(void **st)
     (void)st;
     campath p;
     ldir_err e;
-    assert_int_equal(parse("res 200 100\nfov 50\norbit radius 3 height 1 from 45 step 0 frames 2\n",
+    /* the largest frame: 2^26 pixels; a size derived from one side must stay within it too */
+    assert_int_equal(parse("res 16384 4096\nfov 50\norbit radius 3 height 1 from 45 step 0 frames 2\n",
                            &p, &e), 0);
     cam a, b;
+    assert_int_equal(path_camera(&p, 1, 0, 0, &a, &e), 0);
+    assert_int_equal(path_camera(&p, 1, 0, 8192, &a, &e), LDIR_ERANGE); /* 32768 wide */
+    path_free(&p);
+    assert_int_equal(parse("res 200 100\nfov 50\norbit radius 3 height 1 from 45 step 0 frames 2\n",
+                           &p, &e), 0);
     assert_int_equal(path_camera(&p, 1, 0, 0, &a, &e), 0);
     assert_int_equal(a.w, 200);
     assert_int_equal(a.h, 100);

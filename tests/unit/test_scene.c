@@ -153,6 +153,13 @@ static void test_defaults(void **st)
     assert_true(s.fx.depth_noise == 0 && s.fx.turntable_jitter == 0 && s.fx.lift_jitter == 0 &&
                 s.fx.grazing_dropout == 0);
     scene_free(&s);
+    /* the largest images a rig may have: 2^26 pixels, any side up to 16384 */
+    const char *t1 = MAT SPH "rig circle radius 3 height 0.5 fov 30 res 16384 4096 dense 1 sparse_every 1\n"
+                             "rig circle radius 3 height 0.5 fov 30 res 8192 8192 dense 1 sparse_every 1\n";
+    assert_int_equal(parse(t1, &s, &e), 0);
+    assert_int_equal(s.rigs[0].w, 16384);
+    assert_int_equal(s.rigs[1].h, 8192);
+    scene_free(&s);
     /* walk without heights */
     const char *t2 = MAT SPH RIG "walk inner 1 outer 2\n";
     assert_int_equal(parse(t2, &s, &e), 0);
@@ -204,6 +211,11 @@ static void test_rejections(void **st)
         {MAT SPH "rig circle radius 3 height 0.5 fov 30 res 64 16385 dense 16 sparse_every 4\n",
          LDIR_ERANGE, 3},
         {MAT SPH "rig circle radius 3 height 0.5 fov 30 res 64 48 dense 0 sparse_every 1\n",
+         LDIR_ERANGE, 3},
+        /* more than CAM_MAX_PIXELS = 2^26: 16384x16384 crashed OSMesa's readback */
+        {MAT SPH "rig circle radius 3 height 0.5 fov 30 res 16384 16384 dense 16 sparse_every 4\n",
+         LDIR_ERANGE, 3},
+        {MAT SPH "rig circle radius 3 height 0.5 fov 30 res 16384 4097 dense 16 sparse_every 4\n",
          LDIR_ERANGE, 3},
         {MAT SPH "rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4097 sparse_every 4\n",
          LDIR_ERANGE, 3},
