@@ -132,10 +132,12 @@ static int capture_total_views(const scene *s, ldir_err *e)
 }
 
 /* The view loop: render, effects, write; fills ds->views. */
+/* Every view of every rig into tmp; *seen counts the surface pixels of all of them. */
 static int capture_views(const scene *s, raster *r, const char *tmp, const capture_opts *o,
-                         dataset *ds, capture_stats *st, ldir_err *e)
+                         dataset *ds, capture_stats *st, long *seen, ldir_err *e)
 {
     int rc = 0, id = 0;
+    *seen = 0;
     progress pg;
     progress_begin(&pg, "capture", ds->nviews);
     for (int c = 0; c < s->nrigs && !rc; c++) {
@@ -160,6 +162,7 @@ static int capture_views(const scene *s, raster *r, const char *tmp, const captu
             if ((rc = raster_render(r, &actual, &g, e))) break;
             double t1 = now_seconds();
             capture_effects(&s->fx, s->seed, id, &v->cam, &actual, &g);
+            for (size_t k = 0, np = (size_t)g.w * (size_t)g.h; k < np; k++) *seen += g.mask[k] != 0;
             double t2 = now_seconds();
             snprintf(v->file, sizeof v->file, "dense/%04d.exr", id);
             if ((rc = fs_join(v->path, sizeof v->path, tmp, v->file, e))) break;
@@ -209,7 +212,16 @@ int capture_run(const char *scene_file, const char *out_dir, const capture_opts 
     }
     if (o->export_rangemap && (rc = fs_mkdirs(o->export_rangemap, e))) goto cleanup;
     if ((rc = raster_create(&r, &s, e))) goto cleanup;
-    if ((rc = capture_views(&s, r, tmp, o, &ds, st, e))) goto cleanup;
+    long seen;
+    if ((rc = capture_views(&s, r, tmp, o, &ds, st, &seen, e))) goto cleanup;
+    if (seen == 0) {
+        /* a scene outside every rig's view (too small, too far, too large to fit in float) would
+         * make a dataset of empty views and a prep of 0 patches */
+        rc = err_set(e, LDIR_EDEGENERATE, scene_file, 0,
+                     "no view sees anything: every pixel of all %d views is background (is the scene "
+                     "inside the rigs' field of view?)", ds.nviews);
+        goto cleanup;
+    }
     if ((rc = fs_join(file, sizeof file, tmp, DATASET_SCENE, e)) ||
         (rc = dataset_copy_file(scene_file, file, e)))
         goto cleanup;

@@ -21,8 +21,9 @@ void cam_set_pose(cam *c, m4 w2c)
 
 int cam_look_at(cam *c, v3 eye, v3 target, double fov_h_deg, int w, int h, ldir_err *e)
 {
-    if (!(fov_h_deg > 0 && fov_h_deg < 180))
-        return err_set(e, LDIR_ERANGE, NULL, 0, "fov %g is not in (0, 180) degrees", fov_h_deg);
+    if (!(fov_h_deg >= CAM_MIN_FOV_DEG && fov_h_deg < 180))
+        return err_set(e, LDIR_ERANGE, NULL, 0, "fov %g is not in [%g, 180) degrees", fov_h_deg,
+                       CAM_MIN_FOV_DEG);
     if (w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES)
         return err_set(e, LDIR_ERANGE, NULL, 0, "resolution %dx%d is not in 1..%d", w, h,
                        CAM_MAX_RES);

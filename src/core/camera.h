@@ -31,6 +31,9 @@ typedef struct cam {
 #define CAM_MAX_PIXELS (1L << 26)
 /* 1 if a w x h image (each side in 1..CAM_MAX_RES) is within CAM_MAX_PIXELS. */
 #define CAM_PIXELS_OK(w, h) ((long)(w) * (long)(h) <= CAM_MAX_PIXELS)
+/* The narrowest horizontal fov, degrees: fx = (w/2) / tan(fov/2) stays within float's range
+ * (the capture's shaders) at any width (fov 1e-300 gave an infinite focal length). */
+#define CAM_MIN_FOV_DEG 1e-3
 /* Looking within this angle of straight up or down has no defined image "up": an error. */
 #define CAM_MIN_UP_ANGLE_DEG 1e-3
 

@@ -38,12 +38,51 @@ int parse_long(const char *s, long *out)
     return 0;
 }
 
+/* Length of the well-formed UTF-8 sequence at s (n bytes left), or 0 if it is not one
+ * (RFC 3629: the lead byte's range bounds the second byte, so overlongs and surrogates fail). */
+static size_t lex_utf8_len(const unsigned char *s, size_t n)
+{
+    const unsigned c = s[0];
+    if (c < 0x80) return 1;
+    size_t k;
+    unsigned lo = 0x80, hi = 0xbf;
+    if (c >= 0xc2 && c <= 0xdf) k = 2;
+    else if (c >= 0xe0 && c <= 0xef) {
+        k = 3;
+        if (c == 0xe0) lo = 0xa0;      /* overlong below U+0800 */
+        else if (c == 0xed) hi = 0x9f; /* U+D800..U+DFFF: surrogates */
+    } else if (c >= 0xf0 && c <= 0xf4) {
+        k = 4;
+        if (c == 0xf0) lo = 0x90;      /* overlong below U+10000 */
+        else if (c == 0xf4) hi = 0x8f; /* above U+10FFFF */
+    } else
+        return 0;
+    if (n < k || s[1] < lo || s[1] > hi) return 0;
+    for (size_t i = 2; i < k; i++)
+        if (s[i] < 0x80 || s[i] > 0xbf) return 0;
+    return k;
+}
+
+int lex_check_text(const char *path, const char *text, size_t len, ldir_err *e)
+{
+    const unsigned char *s = (const unsigned char *)text;
+    int line = 1;
+    for (size_t i = 0; i < len;) {
+        if (s[i] == 0) return err_set(e, LDIR_EFORMAT, path, line, "not a text file (NUL byte)");
+        size_t k = lex_utf8_len(s + i, len - i);
+        if (!k) return err_set(e, LDIR_EFORMAT, path, line, "not UTF-8 text (byte 0x%02x)", s[i]);
+        line += s[i] == '\n';
+        i += k;
+    }
+    return 0;
+}
+
 int lex_open_mem(lex *L, const char *path, const char *text, size_t len, ldir_err *e)
 {
     memset(L, 0, sizeof *L);
     L->path = path;
-    if (memchr(text, '\0', len))
-        return err_set(e, LDIR_EFORMAT, path, 0, "not a text file (contains NUL bytes)");
+    int rc = lex_check_text(path, text, len, e);
+    if (rc) return rc;
     L->buf = ldir_malloc(len + 1);
     if (!L->buf) return err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading %zu bytes", len);
     memcpy(L->buf, text, len);
@@ -85,10 +124,7 @@ int lex_open(lex *L, const char *path, size_t max_bytes, ldir_err *e)
         rc = err_set(e, LDIR_EIO, path, 0, "read error");
         goto cleanup;
     }
-    if (buf && memchr(buf, '\0', len)) {
-        rc = err_set(e, LDIR_EFORMAT, path, 0, "not a text file (contains NUL bytes)");
-        goto cleanup;
-    }
+    if (buf && (rc = lex_check_text(path, buf, len, e))) goto cleanup;
     if (!buf) {
         buf = ldir_malloc(1);
         if (!buf) {
@@ -162,6 +198,15 @@ int lex_num(const lex *L, int i, const char *what, double *out, ldir_err *e)
     if (parse_double(L->tok[i], out))
         return lex_err(L, e, LDIR_ESYNTAX, "expected a finite number for %s, got '%s'", what,
                        L->tok[i]);
+    return 0;
+}
+
+int lex_num_in(const lex *L, int i, const char *what, double lo, double hi, double *out, ldir_err *e)
+{
+    int rc = lex_num(L, i, what, out, e);
+    if (rc) return rc;
+    if (!(*out >= lo && *out <= hi))
+        return lex_err(L, e, LDIR_ERANGE, "%s %g is not in %g..%g", what, *out, lo, hi);
     return 0;
 }
 

@@ -28,7 +28,11 @@ typedef struct lex {
     char *tok[LEX_MAX_TOKENS];
 } lex;
 
-/* Read the file (at most max_bytes), reject NUL bytes. */
+/* LDIR_EFORMAT unless text[0..len) is text: no NUL byte and well-formed UTF-8 (no overlong form,
+ * no surrogate, nothing above U+10FFFF); the message names path and the line of the first bad
+ * byte ("FILE:LINE: not UTF-8 text (byte 0xff)"). */
+int lex_check_text(const char *path, const char *text, size_t len, ldir_err *e);
+/* Read the file (at most max_bytes) and lex_check_text it. */
 int lex_open(lex *L, const char *path, size_t max_bytes, ldir_err *e);
 /* Lex from memory (copied); path is used in messages. */
 int lex_open_mem(lex *L, const char *path, const char *text, size_t len, ldir_err *e);
@@ -40,6 +44,8 @@ int lex_is(const lex *L, int i, const char *word);
 /* Token i as a finite double / an int in [lo, hi]; what names the value in the message. */
 int lex_num(const lex *L, int i, const char *what, double *out, ldir_err *e);
 int lex_int(const lex *L, int i, const char *what, long lo, long hi, long *out, ldir_err *e);
+/* Token i as a finite double in [lo, hi] (LDIR_ERANGE outside, "what 1e+308 is not in lo..hi"). */
+int lex_num_in(const lex *L, int i, const char *what, double lo, double hi, double *out, ldir_err *e);
 /* Error at the current line. */
 int lex_err(const lex *L, ldir_err *e, int code, const char *fmt, ...)
     __attribute__((format(printf, 4, 5)));

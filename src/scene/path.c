@@ -7,6 +7,7 @@
 
 #include "core/alloc.h"
 #include "core/lex.h"
+#include "scene/scene.h"
 
 #define PATH_MAX_KEYS 100000 /* spline keys per spline: far more than any hand-written path */
 
@@ -50,7 +51,7 @@ static int path_v3(const lex *L, int i, const char *what, v3 *out, ldir_err *e)
     double c[3];
     for (int k = 0; k < 3; k++) {
         snprintf(w, sizeof w, "%s %c", what, "xyz"[k]);
-        if (lex_num(L, i + k, w, &c[k], e)) return e->code;
+        if (lex_num_in(L, i + k, w, -SCENE_MAX_LEN, SCENE_MAX_LEN, &c[k], e)) return e->code;
     }
     *out = v3_make(c[0], c[1], c[2]);
     return 0;
@@ -59,8 +60,8 @@ static int path_v3(const lex *L, int i, const char *what, v3 *out, ldir_err *e)
 static int path_fov(const lex *L, int i, const char *what, double *out, ldir_err *e)
 {
     if (lex_num(L, i, what, out, e)) return e->code;
-    if (!(*out > 0 && *out < 180))
-        return lex_err(L, e, LDIR_ERANGE, "%s %g is not in (0, 180) degrees", what, *out);
+    if (!(*out >= CAM_MIN_FOV_DEG && *out < 180))
+        return lex_err(L, e, LDIR_ERANGE, "%s %g is not in [%g, 180) degrees", what, *out, CAM_MIN_FOV_DEG);
     return 0;
 }
 
@@ -153,7 +154,9 @@ static int path_dir_orbit(path_parser *P, ldir_err *e)
     if (path_need_header(P, e) || path_kw(L, 1, "radius", e) || lex_num(L, 2, "orbit radius", &r, e))
         return e->code;
     if (!(r > 0)) return lex_err(L, e, LDIR_ERANGE, "orbit radius %g must be > 0", r);
-    if (path_kw(L, 3, "height", e) || lex_num(L, 4, "orbit height", &h, e) ||
+    if (r > SCENE_MAX_LEN)
+        return lex_err(L, e, LDIR_ERANGE, "orbit radius %g is more than %g metres", r, SCENE_MAX_LEN);
+    if (path_kw(L, 3, "height", e) || lex_num_in(L, 4, "orbit height", -SCENE_MAX_LEN, SCENE_MAX_LEN, &h, e) ||
         path_kw(L, 5, "from", e) || lex_num(L, 6, "orbit from", &a0, e) ||
         path_kw(L, 7, "step", e) || lex_num(L, 8, "orbit step", &step, e) ||
         path_kw(L, 9, "frames", e) || lex_int(L, 10, "frames", 1, PATH_MAX_FRAMES, &n, e) ||

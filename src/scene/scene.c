@@ -30,17 +30,6 @@ typedef struct scene_parser {
     int seen_fx[4];
 } scene_parser;
 
-/* The line of the first NUL byte (1-based), or 0 if there is none. lex rejects NUL too, but
- * without a line; binary garbage is reported where it starts. */
-static int scene_nul_line(const char *text, size_t len)
-{
-    const char *nul = memchr(text, '\0', len);
-    if (!nul) return 0;
-    int line = 1;
-    for (const char *p = text; p < nul; p++) line += (*p == '\n');
-    return line;
-}
-
 /* Token i must be the keyword word. */
 static int scene_kw(const lex *L, int i, const char *word, ldir_err *e)
 {
@@ -56,7 +45,7 @@ static int scene_v3(const lex *L, int i, const char *what, v3 *out, ldir_err *e)
     double c[3];
     for (int k = 0; k < 3; k++) {
         snprintf(w, sizeof w, "%s %c", what, "xyz"[k]);
-        if (lex_num(L, i + k, w, &c[k], e)) return e->code;
+        if (lex_num_in(L, i + k, w, -SCENE_MAX_LEN, SCENE_MAX_LEN, &c[k], e)) return e->code;
     }
     *out = v3_make(c[0], c[1], c[2]);
     return 0;
@@ -66,7 +55,7 @@ static int scene_positive(const lex *L, int i, const char *what, double *out, ld
 {
     if (lex_num(L, i, what, out, e)) return e->code;
     if (!(*out > 0)) return lex_err(L, e, LDIR_ERANGE, "%s %g must be > 0", what, *out);
-    return 0;
+    return lex_num_in(L, i, what, SCENE_MIN_LEN, SCENE_MAX_LEN, out, e);
 }
 
 /* R G B, each in [0, 1]. */
@@ -311,11 +300,11 @@ static int scene_dir_rig(scene_parser *P, ldir_err *e)
     long w, h, dense, sparse;
     if (scene_kw(L, 1, "circle", e) || scene_kw(L, 2, "radius", e) ||
         scene_positive(L, 3, "rig radius", &r.radius, e) || scene_kw(L, 4, "height", e) ||
-        lex_num(L, 5, "rig height", &r.height, e) || scene_kw(L, 6, "fov", e) ||
-        lex_num(L, 7, "rig fov", &r.fov, e))
+        lex_num_in(L, 5, "rig height", -SCENE_MAX_LEN, SCENE_MAX_LEN, &r.height, e) ||
+        scene_kw(L, 6, "fov", e) || lex_num(L, 7, "rig fov", &r.fov, e))
         return e->code;
-    if (!(r.fov > 0 && r.fov < 180))
-        return lex_err(L, e, LDIR_ERANGE, "rig fov %g is not in (0, 180) degrees", r.fov);
+    if (!(r.fov >= CAM_MIN_FOV_DEG && r.fov < 180))
+        return lex_err(L, e, LDIR_ERANGE, "rig fov %g is not in [%g, 180) degrees", r.fov, CAM_MIN_FOV_DEG);
     if (scene_kw(L, 8, "res", e) || lex_int(L, 9, "rig width", 1, CAM_MAX_RES, &w, e) ||
         lex_int(L, 10, "rig height in pixels", 1, CAM_MAX_RES, &h, e) || scene_kw(L, 11, "dense", e) ||
         lex_int(L, 12, "dense views", 1, SCENE_MAX_DENSE, &dense, e) ||
@@ -342,13 +331,13 @@ static int scene_dir_walk(scene_parser *P, ldir_err *e)
     scene_walk *w = &P->s->walk;
     if (w->set) return lex_err(L, e, LDIR_ESYNTAX, "walk is given twice");
     if (scene_kw(L, 1, "inner", e) || scene_positive(L, 2, "walk inner", &w->inner, e) ||
-        scene_kw(L, 3, "outer", e) || lex_num(L, 4, "walk outer", &w->outer, e))
+        scene_kw(L, 3, "outer", e) || lex_num_in(L, 4, "walk outer", -SCENE_MAX_LEN, SCENE_MAX_LEN, &w->outer, e))
         return e->code;
     if (!(w->inner < w->outer))
         return lex_err(L, e, LDIR_ERANGE, "walk: inner %g must be < outer %g", w->inner, w->outer);
     if (L->ntok > 5) {
-        if (scene_kw(L, 5, "ymin", e) || lex_num(L, 6, "walk ymin", &w->ymin, e) ||
-            scene_kw(L, 7, "ymax", e) || lex_num(L, 8, "walk ymax", &w->ymax, e) ||
+        if (scene_kw(L, 5, "ymin", e) || lex_num_in(L, 6, "walk ymin", -SCENE_MAX_LEN, SCENE_MAX_LEN, &w->ymin, e) ||
+            scene_kw(L, 7, "ymax", e) || lex_num_in(L, 8, "walk ymax", -SCENE_MAX_LEN, SCENE_MAX_LEN, &w->ymax, e) ||
             lex_want(L, 9, "walk", e))
             return e->code;
         if (!(w->ymin < w->ymax))
@@ -465,8 +454,6 @@ int scene_parse(const char *path, const char *text, size_t len, scene *s, ldir_e
     if (plen >= SCENE_PATH_MAX)
         return err_set(e, LDIR_ERANGE, NULL, 0, "scene path is longer than %d characters",
                        SCENE_PATH_MAX - 1);
-    int nul = scene_nul_line(text, len);
-    if (nul) return err_set(e, LDIR_EFORMAT, path, nul, "not a text file (NUL byte)");
 
     scene_parser P;
     memset(&P, 0, sizeof P);

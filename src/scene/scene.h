@@ -24,6 +24,12 @@
 #define SCENE_MAX_MATERIALS 256
 #define SCENE_MAX_RIGS 8
 #define SCENE_MAX_DENSE 4096 /* views per circle */
+/* Physical ranges of scene and path numbers (docs/scene-format.md): a coordinate, a distance
+ * or a size lies within SCENE_MAX_LEN metres, a size (radius, fit, checker cell) is at least
+ * SCENE_MIN_LEN. The capture's shaders work in float: beyond them nothing renders (a radius of
+ * 1e308 gave all-zero views). Scale factors and angles in degrees share the same bounds. */
+#define SCENE_MAX_LEN 1e4
+#define SCENE_MIN_LEN 1e-6
 
 typedef enum { TEX_NONE, TEX_CHECKER, TEX_STRIPES, TEX_NOISE, TEX_IMAGE } scene_tex_kind;
 

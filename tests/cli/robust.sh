@@ -94,6 +94,21 @@ grep -q '^{"render":' "$T/out" && ! grep -q "^summary" "$T/out" || fail "eval --
 run 0 "" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/s.####.exr" --frames 2-3 --stats -
 [ "$(grep -c '^{"frame":' "$T/out")" -eq 2 ] || fail "render --stats - did not print two lines"
 
+# --- 8. numbers outside physical ranges, non-UTF-8 text, a capture that sees nothing -----------
+rig='rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2'
+bad8() { # SCENE-TEXT PATTERN: capture must exit 1, say PATTERN, leave no dataset
+  printf '%b' "$1" > "$T/b8.scene"
+  run 1 "$2" "$LDIR" --quiet capture "$T/b8.scene" -o "$T/b8"
+  [ ! -e "$T/b8" ] && [ -z "$(ls -A "$T" | grep '^\.b8\.tmp')" ] || fail "a refused capture left a dataset"
+}
+mat='material m color 0.9 0.9 0.9\n'
+bad8 "${mat}sphere center 0 0.5 0 radius 1e308 material m\n$rig\n" "b8.scene:2: sphere radius 1e+308 is not in"
+bad8 "${mat}sphere center 0 0.5 0 radius 0.5 material m\n${rig%% fov*} fov 1e-300 res 64 48 dense 4 sparse_every 2\n" \
+  "b8.scene:3: rig fov 1e-300 is not in"
+bad8 "name caf\0351\n${mat}sphere center 0 0.5 0 radius 0.5 material m\n$rig\n" "b8.scene:1: not UTF-8 text (byte 0xe9)"
+bad8 "${mat}sphere center 0 0.5 0 radius 0.001 material m\n$rig\n" "b8.scene: no view sees anything"
+bad8 "${mat}sphere center 0 900 0 radius 0.5 material m\n$rig\n" "b8.scene: no view sees anything"
+
 # --- 11. a failed write to stdout is a failure (GNU close_stdout) -------------------------------
 [ -c /dev/full ] || fail "no /dev/full on this machine"
 full() { # PATTERN CMD...: CMD with stdout on /dev/full must exit 1 and say why

@@ -69,6 +69,26 @@ static void test_lex_rejects_binary_and_missing(void **st)
     assert_int_equal(lex_open_mem(&L, "bin.scene", text, sizeof text, &e), LDIR_EFORMAT);
     assert_int_equal(lex_open(&L, "/nonexistent/x.scene", LEX_MAX_FILE, &e), LDIR_EMISSING);
     assert_non_null(strstr(e.msg, "/nonexistent/x.scene: "));
+    /* UTF-8 only: well-formed multi-byte text passes; a bad byte fails at its line */
+    const char good[] = "name caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82\n";
+    assert_int_equal(lex_open_mem(&L, "ok.scene", good, sizeof good - 1, &e), 0);
+    lex_close(&L);
+    static const char *const bad[] = {
+        "a\nb \xe9\n",            /* Latin-1 */
+        "a\nb \xc0\xaf\n",        /* overlong '/' */
+        "a\nb \xed\xa0\x80\n",    /* a surrogate */
+        "a\nb \xf4\x90\x80\x80\n", /* above U+10FFFF */
+        "a\nb \xe2\x82\n",        /* cut short */
+        "a\nb \x80\n",            /* a lone continuation byte */
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        memset(&e, 0, sizeof e);
+        assert_int_equal(lex_open_mem(&L, "u.scene", bad[k], strlen(bad[k]), &e), LDIR_EFORMAT);
+        assert_non_null(strstr(e.msg, "u.scene:2: not UTF-8 text (byte 0x"));
+    }
+    memset(&e, 0, sizeof e);
+    assert_int_equal(lex_open_mem(&L, "n.scene", "a\n\nb\0c", 6, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "n.scene:3: not a text file (NUL byte)"));
 }
 
 /* Readers open only regular files: a FIFO (open() would block until a writer came) and a device

@@ -225,6 +225,11 @@ static void test_rejections(void **st)
         {"res 0 48\nfov 40\n", LDIR_ERANGE, 1},
         {"res 64 16385\nfov 40\n", LDIR_ERANGE, 1},
         {"res 16384 16384\nfov 40\n", LDIR_ERANGE, 1}, /* more than CAM_MAX_PIXELS */
+        {"res 64 48\nfov 1e-300\n", LDIR_ERANGE, 2},   /* below CAM_MIN_FOV_DEG */
+        {HDR "orbit radius 1e300 height 1 from 0 step 1 frames 2\n", LDIR_ERANGE, 3},
+        {HDR "orbit radius 3 height 1e300 from 0 step 1 frames 2\n", LDIR_ERANGE, 3},
+        {HDR "line from 0 0 4 to 0 0 1e300 frames 2\n", LDIR_ERANGE, 3},
+        {"res 64 48\n# \xff\nfov 40\n", LDIR_EFORMAT, 2}, /* not UTF-8 */
         {"res 8192 8193\nfov 40\n", LDIR_ERANGE, 1},
         {"res 64\nfov 40\n", LDIR_ESYNTAX, 1},
         {"res 64 48\nfov 0\n", LDIR_ERANGE, 2},

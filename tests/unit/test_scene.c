@@ -188,6 +188,22 @@ static void test_rejections(void **st)
         {MAT "sphere center 0 0 0 radius 0x1p3 material m\n" RIG, LDIR_ESYNTAX, 2},
         {MAT "sphere center 0 0 0 radius -0.5 material m\n" RIG, LDIR_ERANGE, 2},
         {MAT "sphere center 0 0 0 radius 0 material m\n" RIG, LDIR_ERANGE, 2},
+        /* physical ranges (SCENE_MAX_LEN, SCENE_MIN_LEN, CAM_MIN_FOV_DEG): all-zero views before */
+        {MAT "sphere center 0 0 0 radius 1e308 material m\n" RIG, LDIR_ERANGE, 2},
+        {MAT "sphere center 0 0 0 radius 1e-300 material m\n" RIG, LDIR_ERANGE, 2},
+        {MAT "sphere center 0 1e300 0 radius 1 material m\n" RIG, LDIR_ERANGE, 2},
+        {MAT "box min 0 0 0 max 1 1 2e4 material m\n" RIG, LDIR_ERANGE, 2},
+        {MAT SPH "rig circle radius 3 height 0.5 fov 1e-300 res 64 48 dense 16 sparse_every 4\n",
+         LDIR_ERANGE, 3},
+        {MAT SPH "rig circle radius 1e300 height 0.5 fov 30 res 64 48 dense 16 sparse_every 4\n",
+         LDIR_ERANGE, 3},
+        {MAT SPH "rig circle radius 3 height -1e300 fov 30 res 64 48 dense 16 sparse_every 4\n",
+         LDIR_ERANGE, 3},
+        {MAT SPH RIG "walk inner 3 outer 1e300\n", LDIR_ERANGE, 4},
+        /* UTF-8 text only, reported at the line of the first bad byte */
+        {"name caf\xe9\n" MAT SPH RIG, LDIR_EFORMAT, 1},
+        {MAT "# \xed\xa0\x80 a surrogate\n" SPH RIG, LDIR_EFORMAT, 2},
+        {MAT SPH "# overlong \xc0\xaf\n" RIG, LDIR_EFORMAT, 3},
         {MAT "ellipsoid center 0 0 0 radii 1 -1 1 material m\n" RIG, LDIR_ERANGE, 2},
         {MAT "ellipsoid center 0 0 0 radii 1 1 material m\n" RIG, LDIR_ESYNTAX, 2},
         {MAT "capsule from 0 0 0 to 0 0 0 radius 1 material m\n" RIG, LDIR_EDEGENERATE, 2},
@@ -365,10 +381,12 @@ static void test_mesh_and_image_paths(void **st)
                                 "mesh models/thing.obj spin 3\n" RIG,
                                 "mesh models/thing.obj at 1 2\n" RIG,
                                 "mesh models/thing.obj scale 0\n" RIG,
-                                "mesh models/thing.obj material nope\n" RIG};
-    static const int codes[] = {LDIR_EMISSING, LDIR_ESYNTAX, LDIR_ESYNTAX,
-                                LDIR_ESYNTAX, LDIR_ERANGE, LDIR_EMISSING};
-    for (int i = 0; i < 6; i++) {
+                                "mesh models/thing.obj material nope\n" RIG,
+                                "mesh models/thing.obj fit 1e300\n" RIG,
+                                "mesh models/thing.obj at 0 1e5 0\n" RIG};
+    static const int codes[] = {LDIR_EMISSING, LDIR_ESYNTAX, LDIR_ESYNTAX, LDIR_ESYNTAX,
+                                LDIR_ERANGE,   LDIR_EMISSING, LDIR_ERANGE,  LDIR_ERANGE};
+    for (int i = 0; i < 8; i++) {
         memset(&e, 0, sizeof e);
         assert_int_equal(scene_parse(fake, bad[i], strlen(bad[i]), &s, &e), codes[i]);
         char want[400];
