@@ -212,7 +212,10 @@ int raster_create(raster **out, const scene *s, ldir_err *e)
         if ((rc = raster_check_prim(s, p, e))) goto fail;
         if (p->kind == PRIM_MESH) {
             raster_mesh *rm = &r->meshes[k];
-            if ((rc = mesh_load(p, &rm->m, e))) goto fail;
+            if ((rc = mesh_load(p, &rm->m, e))) { /* the scene's line first, then the mesh's own */
+                err_prefix(e, s->path, p->line, "mesh");
+                goto fail;
+            }
             rm->mats = ldir_calloc((size_t)rm->m.nmats, sizeof *rm->mats);
             if (!rm->mats) {
                 rc = err_set(e, LDIR_ENOMEM, p->file, 0, "out of memory for materials");

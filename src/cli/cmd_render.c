@@ -188,6 +188,18 @@ typedef struct render_job {
     int rc;
 } render_job;
 
+/* A failure that comes from the path's geometry (a size, a camera the warp cannot use) names
+ * the path's line: that of frame k's segment, or (k < 0, setting up) that of `res` (or --res).
+ * File errors
+ * already name their file and stay as they are. */
+static int render_place(const render_cfg *g, long k, ldir_err *e)
+{
+    if (e->code != LDIR_ERANGE && e->code != LDIR_EDEGENERATE) return e->code;
+    if (k < 0 && (g->fo.w || g->fo.h)) return err_prefix(e, "--res", 0, NULL);
+    if (k < 0) return err_prefix(e, g->path->path, g->path->res_line, NULL);
+    return err_prefix(e, g->path->path, g->path->frames[k].line, "frame %ld", k);
+}
+
 static int render_job_run(render_job *j)
 {
     render_cfg *g = j->cfg;
@@ -195,7 +207,7 @@ static int render_job_run(render_job *j)
     frame_renderer r;
     warp_out f = {0};
     int rc = frame_init(&r, g->ds, g->path, &g->fo, e);
-    if (rc) return rc;
+    if (rc) return render_place(g, -1, e);
     if ((rc = warp_out_init(&f, r.w, r.h, e))) goto done;
     for (long k = j->a; k <= j->b; k++) {
         if (interrupt_pending()) {
@@ -215,7 +227,10 @@ static int render_job_run(render_job *j)
                 continue;
             }
         }
-        if ((rc = frame_render(&r, k, &f, &q->st, e))) break;
+        if ((rc = frame_render(&r, k, &f, &q->st, e))) {
+            render_place(g, k, e);
+            break;
+        }
         if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
             char df[DATASET_PATH_MAX];
             if (g->dump_all ? (rc = fs_frame_name(g->dump, q->st.key, df, sizeof df, e))
@@ -257,10 +272,12 @@ static void render_run_jobs(render_job *jobs, int n, render_cfg *g, progress *pb
     pthread_t tid[RENDER_MAX_THREADS];
     int started[RENDER_MAX_THREADS] = {0}, nstarted = 0;
     for (int t = 0; t < n; t++) {
-        started[t] = pthread_create(&tid[t], NULL, render_job_main, &jobs[t]) == 0;
+        const int prc = pthread_create(&tid[t], NULL, render_job_main, &jobs[t]);
+        started[t] = prc == 0;
         nstarted += started[t];
         if (!started[t]) {
-            jobs[t].rc = err_set(&jobs[t].e, LDIR_ENOMEM, NULL, 0, "cannot start render thread %d", t);
+            jobs[t].rc = err_set(&jobs[t].e, LDIR_ENOMEM, NULL, 0, "cannot start render thread %d: %s", t,
+                                 err_thread_why(prc));
             atomic_store(&g->stop, 1);
         }
     }

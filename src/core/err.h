@@ -48,7 +48,18 @@ typedef struct ldir_err {
 int err_set(ldir_err *e, int code, const char *file, int line, const char *fmt, ...)
     __attribute__((format(printf, 5, 6)));
 int err_setv(ldir_err *e, int code, const char *file, int line, const char *fmt, va_list ap);
+/* Put the input's place in front of an error that came back from deeper down, keeping its code:
+ * "FILE[:LINE]: WHAT: " + the old message (WHAT may be NULL). Returns e->code.
+ *     if (mesh_load(p, &m, e)) return err_prefix(e, scene_path, p->line, "mesh");
+ * In every message a FILE longer than ERR_NAME_MAX characters keeps its start and its end with
+ * "..." between, so that what is wrong always fits after it. */
+int err_prefix(ldir_err *e, const char *file, int line, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+#define ERR_NAME_MAX 240
 const char *err_name(int code);
+/* Why pthread_create failed (its return value), for a message: EAGAIN means memory or the
+ * process's thread limit ran out, which strerror's "Resource temporarily unavailable" hides. */
+const char *err_thread_why(int pthread_rc);
 
 /* Bugs: print the expression, file and line, then abort (Redis serverAssert). Always on. */
 #define LDIR_ASSERT(x) \

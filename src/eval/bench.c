@@ -879,8 +879,11 @@ static int bench_render_threads(const dataset *ds, const campath *path, const fr
         jobs[0].rc = bench_job_run(&jobs[0]);
     } else {
         for (int t = 0; t < nt && !rc; t++) {
-            started[t] = pthread_create(&tid[t], NULL, bench_job_main, &jobs[t]) == 0;
-            if (!started[t]) rc = err_set(e, LDIR_ENOMEM, NULL, 0, "cannot start bench render thread %d", t);
+            const int prc = pthread_create(&tid[t], NULL, bench_job_main, &jobs[t]);
+            started[t] = prc == 0;
+            if (!started[t])
+                rc = err_set(e, LDIR_ENOMEM, NULL, 0, "cannot start bench render thread %d: %s", t,
+                             err_thread_why(prc));
         }
         for (int t = 0; t < nt; t++)
             if (started[t]) pthread_join(tid[t], NULL);

@@ -89,9 +89,12 @@ int truth_run(const char *scene_file, const char *path_file, const char *pattern
             gbuf_free(&g);
             if ((rc = gbuf_alloc(&g, c.w, c.h, e))) break;
         }
-        if ((rc = raster_render(r, &c, &g, e)) ||
-            (rc = (exr ? truth_image_world : truth_image)(&g, &im, e)))
+        if ((rc = raster_render(r, &c, &g, e))) {
+            if (rc == LDIR_ERANGE || rc == LDIR_EDEGENERATE) /* the path's camera: name its line */
+                err_prefix(e, p.path, p.frames[k].line, "frame %ld", k);
             break;
+        }
+        if ((rc = (exr ? truth_image_world : truth_image)(&g, &im, e))) break;
         if (!(rc = fs_frame_name(pattern, k, name, sizeof name, e)))
             rc = img_write(name, &im, &o->exr, e);
         img_free(&im);

@@ -102,7 +102,12 @@ static int write_exr(const char *tmp, const char *path, const img *im, const img
     int comp = o ? o->compression : 0;
     spec.attribute("compression", comp == 1 ? "none" : comp == 2 ? "piz" : "zip");
     auto out = ImageOutput::create("openexr");
-    if (!out) return err_set(e, LDIR_EIO, path, 0, "no OpenEXR writer: %s", OIIO::geterror().c_str());
+    if (!out) {
+        // the plugin is built in: failing to create it means memory ran out (OIIO says nothing)
+        std::string m = OIIO::geterror();
+        return err_set(e, LDIR_ENOMEM, path, 0, "cannot create the OpenEXR writer: %s",
+                       m.empty() ? "out of memory" : m.c_str());
+    }
     if (!out->open(tmp, spec) || !out->write_image(TypeDesc::FLOAT, im->px) || !out->close())
         return err_set(e, LDIR_EIO, path, 0, "cannot write EXR: %s", out->geterror().c_str());
     return 0;
@@ -297,6 +302,8 @@ extern "C" int img_probe(const char *path, img *out, ldir_err *e)
         rc = fill_header(path, in->spec(), out, e);
         in->close();
         return rc;
+    } catch (const std::bad_alloc &) {
+        return err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
     } catch (const std::exception &ex) {
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());
     }
@@ -334,6 +341,9 @@ extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err 
         }
         in->close();
         return 0;
+    } catch (const std::bad_alloc &) {
+        img_free(out);
+        return err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
     } catch (const std::exception &ex) {
         img_free(out);
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());

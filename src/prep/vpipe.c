@@ -114,12 +114,13 @@ int vpipe_run(int n, size_t slot_size, vpipe_work_fn work, vpipe_done_fn done, v
         rc = err_set(e, LDIR_EIO, NULL, 0, "vpipe: cannot make a condition variable");
         goto free_take;
     }
+    int prc = 0;
     for (int k = 0; k < o->threads; k++) {
-        if (pthread_create(&th[nth], NULL, vpipe_worker, &p)) break;
+        if ((prc = pthread_create(&th[nth], NULL, vpipe_worker, &p))) break;
         nth++;
     }
     if (nth == 0) {
-        rc = err_set(e, LDIR_EIO, NULL, 0, "vpipe: cannot start a thread");
+        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "vpipe: cannot start a thread: %s", err_thread_why(prc));
         goto free_cond;
     }
     for (int i = 0; i < n && !rc; i++) {

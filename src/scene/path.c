@@ -304,6 +304,7 @@ static int path_directive(path_parser *P, ldir_err *e)
                                h, CAM_MAX_PIXELS);
             p->w = (int)w;
             p->h = (int)h;
+            p->res_line = L->line;
             return 0;
         }
         return path_fov(L, 1, "fov", &p->fov, e) || lex_want(L, 2, "fov", e) ? e->code : 0;

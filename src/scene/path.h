@@ -27,6 +27,7 @@ typedef struct path_frame {
 typedef struct campath {
     char path[1024];
     int w, h;          /* `res W H` */
+    int res_line;      /* its line, for messages about sizes derived from it */
     double fov;        /* header `fov DEG` */
     int nsegments;
     long nframes;

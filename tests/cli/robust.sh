@@ -109,6 +109,15 @@ bad8 "name caf\0351\n${mat}sphere center 0 0.5 0 radius 0.5 material m\n$rig\n" 
 bad8 "${mat}sphere center 0 0.5 0 radius 0.001 material m\n$rig\n" "b8.scene: no view sees anything"
 bad8 "${mat}sphere center 0 900 0 radius 0.5 material m\n$rig\n" "b8.scene: no view sees anything"
 
+# --- 9. messages keep the input's place --------------------------------------------------------
+printf 'name m\nmaterial g color 0.5 0.5 0.5\nmesh /etc/passwd material g\n%s\n' "$rig" > "$T/m9.scene"
+run 1 "m9.scene:3: mesh: /etc/passwd: cannot import mesh" "$LDIR" --quiet capture "$T/m9.scene" -o "$T/n9"
+printf 'res 16384 4096\nfov 30\norbit radius 3 height 0.5 from 0 step 90 frames 2\n' > "$T/big.path"
+run 1 "big.path:3: frame 0: ldi_cam_guard: guard band" \
+  "$LDIR" --quiet render "$T/ds" "$T/big.path" --mode dense --discard
+hashes=$(printf '%05000d' 0 | tr 0 '#')
+run 1 "\.\.\..*#\.exr: path too long" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$T/p9/$hashes.exr"
+
 # --- 11. a failed write to stdout is a failure (GNU close_stdout) -------------------------------
 [ -c /dev/full ] || fail "no /dev/full on this machine"
 full() { # PATTERN CMD...: CMD with stdout on /dev/full must exit 1 and say why

@@ -1,4 +1,5 @@
 /* test_core.c: lexer, checked sizes, fault-injecting allocator, file helpers. */
+#include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -165,6 +166,32 @@ static void test_writers_refuse_non_regular(void **st)
     fs_remove_tree(dir);
 }
 
+/* err_prefix puts the input's place in front and keeps the code; a long name is elided in its
+ * middle, so the reason always fits (a 5000-'#' pattern used to push it out of the message). */
+static void test_err_place(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    err_set(&e, LDIR_EDEGENERATE, NULL, 0, "warp: singular LDI camera");
+    assert_int_equal(err_prefix(&e, "walk.path", 7, "frame %d", 12), LDIR_EDEGENERATE);
+    assert_string_equal(e.msg, "walk.path:7: frame 12: warp: singular LDI camera");
+    assert_int_equal(e.code, LDIR_EDEGENERATE);
+    err_set(&e, LDIR_EFORMAT, "m.obj", 0, "cannot import mesh");
+    err_prefix(&e, "a.scene", 3, NULL);
+    assert_string_equal(e.msg, "a.scene:3: m.obj: cannot import mesh");
+    char name[5100];
+    memset(name, '#', 5000);
+    strcpy(name + 5000, "END.exr");
+    err_set(&e, LDIR_ERANGE, name, 0, "path too long");
+    assert_true(strlen(e.msg) < sizeof e.msg - 1);
+    assert_non_null(strstr(e.msg, "##...###"));
+    assert_non_null(strstr(e.msg, "END.exr: path too long"));
+    err_prefix(&e, name, 2, "frame %d", 1); /* twice elided: both names, and still the reason */
+    assert_non_null(strstr(e.msg, "END.exr:2: frame 1: "));
+    assert_non_null(strstr(e.msg, "path too long"));
+    assert_string_equal(err_thread_why(EAGAIN), "out of memory or over the limit on threads");
+}
+
 static void test_lex_too_many_tokens(void **st)
 {
     (void)st;
@@ -279,6 +306,7 @@ int main(void)
         cmocka_unit_test(test_lex_too_many_tokens),
         cmocka_unit_test(test_readers_refuse_non_regular),
         cmocka_unit_test(test_writers_refuse_non_regular),
+        cmocka_unit_test(test_err_place),
         cmocka_unit_test(test_alloc_sizes_and_faults),
         cmocka_unit_test(test_frame_names),
         cmocka_unit_test(test_atomic_write),
