@@ -1,6 +1,6 @@
 #!/bin/sh
 # Runs every unit test (sanitized build, $1) and every CLI test (tests/cli/*.sh with $2/ldir),
-# then prints one closing line "N passed, N failed".
+# then prints "N passed, N failed" and, last, where a CI log's tail shows it, "failed: NAMES".
 SANBUILD=${1:-build/asan}
 BUILD=${2:-build}
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -23,6 +23,6 @@ for t in "$ROOT"/tests/cli/*.sh; do
     echo "[ cli ] $name: FAILED"; fail=$((fail+1)); failed="$failed $name"
   fi
 done
-[ -n "$failed" ] && echo "failed:$failed"
 echo "$pass passed, $fail failed"
+[ -n "$failed" ] && echo "failed:$failed"
 [ "$fail" -eq 0 ]

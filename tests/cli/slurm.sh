@@ -1,6 +1,7 @@
 #!/bin/sh
 # slurm.sh: scripts/ldir-slurm.sh on a real single-node Slurm cluster started here (munged,
-# slurmctld, slurmd as root, private state dir and ports, torn down on exit): a 4-task job array
+# slurmctld, slurmd as root, private state dir, cluster name and free ports, torn down on exit;
+# two copies of the test run side by side without meeting): a 4-task job array
 # renders a 10-frame orbit, the dependent gather job checks every frame, and the frames equal a
 # single-process render pixel for pixel. Needs root and the Debian packages slurmctld slurmd
 # slurm-client munge (scripts/install-deps.sh). Setup takes about 5 s, the jobs about 10 s
@@ -43,11 +44,19 @@ cp /etc/munge/munge.key "$S/munge/munge.key" && chmod 600 "$S/munge/munge.key" |
 munged --force -S "$S/munge/sock" --key-file="$S/munge/munge.key" --pid-file="$S/munge/munged.pid" \
   --log-file="$S/munge/munged.log" --seed-file="$S/munge/seed" || fail "munged did not start"
 
-# ports from the pid, so that two test runs on one machine do not meet
-port=$((20000 + ($$ % 20000) * 2))
+# Two ports the kernel says are free (bound to port 0, then released), so that two test runs on
+# one machine, or anything else listening, do not meet. Between the probe and slurmctld's bind
+# another process could take one: then the start is tried again with fresh ports (3 times).
+free_ports() {
+  python3 -c 'import socket
+s = [socket.socket() for _ in range(2)]
+for x in s: x.bind(("", 0))
+print(*[x.getsockname()[1] for x in s])'
+}
 host=$(hostname -s)
+write_conf() { # CTLD_PORT SLURMD_PORT
 cat > "$S/slurm.conf" << EOF
-ClusterName=ldirtest
+ClusterName=ldirtest$$
 SlurmctldHost=$host
 SlurmUser=root
 SlurmdUser=root
@@ -60,8 +69,8 @@ SlurmctldPidFile=$S/slurmctld.pid
 SlurmdPidFile=$S/slurmd.pid
 SlurmctldLogFile=$S/log/slurmctld.log
 SlurmdLogFile=$S/log/slurmd.log
-SlurmctldPort=$port
-SlurmdPort=$((port + 1))
+SlurmctldPort=$1
+SlurmdPort=$2
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 JobAcctGatherType=jobacct_gather/none
@@ -79,15 +88,33 @@ MinJobAge=30
 NodeName=$host CPUs=$(nproc) State=UNKNOWN
 PartitionName=ldirtest Nodes=ALL Default=YES MaxTime=10 State=UP
 EOF
+}
 export SLURM_CONF="$S/slurm.conf"
-slurmctld -c -i || fail "slurmctld did not start: $(tail -n 5 "$S/log/slurmctld.log")"
-slurmd || fail "slurmd did not start: $(tail -n 5 "$S/log/slurmd.log")"
-i=0
-until sinfo -h -o %t 2> /dev/null | grep -q idle; do
-  i=$((i + 1))
-  [ $i -lt 300 ] || fail "the node did not come up in 30 s: $(sinfo 2>&1; tail -n 5 "$S/log/slurmd.log")"
-  sleep 0.1
+# the daemons of a failed attempt: stopped, their pid files removed, before the next one
+stop_daemons() {
+  for f in "$S/slurmd.pid" "$S/slurmctld.pid"; do
+    [ -s "$f" ] && kill "$(cat "$f")" 2> /dev/null
+  done
+  sleep 1
+  rm -f "$S/slurmd.pid" "$S/slurmctld.pid"
+}
+up=0
+for attempt in 1 2 3; do
+  ports=$(free_ports) || fail "python3 could not find free ports"
+  write_conf $ports
+  if slurmctld -c -i && slurmd; then
+    i=0
+    until sinfo -h -o %t 2> /dev/null | grep -q idle; do
+      i=$((i + 1))
+      [ $i -lt 300 ] || break
+      sleep 0.1
+    done
+    [ $i -lt 300 ] && { up=1; break; }
+  fi
+  echo "slurm.sh: attempt $attempt on ports $ports failed: $(tail -n 2 "$S/log/slurmctld.log" "$S/log/slurmd.log" 2> /dev/null)" >&2
+  stop_daemons
 done
+[ $up -eq 1 ] || fail "the one-node cluster did not come up in 3 attempts"
 
 # data: a 64x48 mannequin capture and a 10-frame orbit (LDI runs cross the 4 chunks' boundaries)
 sed 's/^rig circle \(.*\) res [0-9]* [0-9]* /rig circle \1 res 64 48 /' "$ROOT/scenes/mannequin_rods.scene" > "$T/m.scene"
