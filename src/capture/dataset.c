@@ -234,13 +234,45 @@ cleanup:
     return rc;
 }
 
+static int dataset_ident_read(const char *dir, const char *index, dataset_ident *id)
+{
+    struct stat sd, si;
+    if (stat(dir, &sd) != 0 || stat(index, &si) != 0) return -1;
+    *id = (dataset_ident){.set = 1, .dir_dev = (uint64_t)sd.st_dev, .dir_ino = (uint64_t)sd.st_ino,
+                          .index_ino = (uint64_t)si.st_ino, .index_size = (int64_t)si.st_size,
+                          .index_mtime_s = (int64_t)si.st_mtim.tv_sec,
+                          .index_mtime_ns = (int64_t)si.st_mtim.tv_nsec};
+    return 0;
+}
+
+int dataset_unchanged(const dataset *ds, ldir_err *e)
+{
+    if (!ds->ident.set) return 0;
+    char index[DATASET_PATH_MAX];
+    dataset_ident now;
+    if (fs_join(index, sizeof index, ds->dir, DATASET_INDEX, e)) return e->code;
+    const dataset_ident *was = &ds->ident;
+    if (dataset_ident_read(ds->dir, index, &now) != 0 || now.dir_dev != was->dir_dev ||
+        now.dir_ino != was->dir_ino || now.index_ino != was->index_ino ||
+        now.index_size != was->index_size || now.index_mtime_s != was->index_mtime_s ||
+        now.index_mtime_ns != was->index_mtime_ns)
+        return err_set(e, LDIR_EIO, ds->dir, 0,
+                       "changed while in use (the folder or its %s was replaced after it was opened): "
+                       "views of two datasets would mix; run again", DATASET_INDEX);
+    return 0;
+}
+
 int dataset_open(const char *dir, dataset *ds, ldir_err *e)
 {
     char file[DATASET_PATH_MAX];
     if (fs_join(file, sizeof file, dir, DATASET_INDEX, e)) return e->code;
     if (!fs_is_dir(dir)) return err_set(e, LDIR_EMISSING, dir, 0, "no such dataset folder");
+    dataset_ident id;
+    if (dataset_ident_read(dir, file, &id) != 0) /* before the read: a change during it shows too */
+        return err_set(e, LDIR_EMISSING, file, 0, "cannot stat: %s", strerror(errno));
     if (dataset_read_index(file, DATASET_MAGIC, ds, e)) return e->code;
     snprintf(ds->dir, sizeof ds->dir, "%s", dir);
+    ds->ident = id;
     for (int i = 0; i < ds->nviews; i++)
         if (fs_join(ds->views[i].path, sizeof ds->views[i].path, dir, ds->views[i].file, e)) {
             dataset_close(ds);
@@ -364,6 +396,7 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
                            hdr.h, DATASET_INDEX, v->cam.w, v->cam.h);
     }
     if (rc) return rc;
+    if ((rc = dataset_unchanged(ds, e))) goto cleanup;
     int ch[DATASET_ALL_CH];
     int nfound_n = 0;
     if (im.w != v->cam.w || im.h != v->cam.h) {

@@ -61,12 +61,21 @@ typedef struct dataset_view {
     char path[DATASET_PATH_MAX]; /* folder/file */
 } dataset_view;
 
+/* What the folder and its index were when dataset_open read them: a dataset replaced while in
+ * use (`capture --force` swaps in a new folder; a new views.txt) no longer matches. */
+typedef struct dataset_ident {
+    int set;               /* 0: made in memory, nothing to compare */
+    uint64_t dir_dev, dir_ino, index_ino;
+    int64_t index_size, index_mtime_s, index_mtime_ns;
+} dataset_ident;
+
 typedef struct dataset {
     char dir[DATASET_PATH_MAX];
     int ncircles;
     dataset_circle circles[SCENE_MAX_RIGS];
     int nviews, nsparse;
     dataset_view *views;   /* nviews entries */
+    dataset_ident ident;   /* dataset_open's */
 } dataset;
 
 /* One view's pixels in memory (row 0 at the top, pixel (i, j) at index j * w + i). Where valid is
@@ -80,8 +89,14 @@ typedef struct dataset_pixels {
     float *nrm;            /* 3 per pixel world unit normal (N.*), NULL when the file has none */
 } dataset_pixels;
 
-/* Read and validate DIR/views.txt; every view file must exist. */
+/* Read and validate DIR/views.txt; every view file must exist. Records the folder's and the
+ * index's identity (dataset_ident). */
 int dataset_open(const char *dir, dataset *ds, ldir_err *e);
+/* LDIR_EIO "DATASET: changed while in use ..." if the folder or its views.txt is no longer the
+ * one dataset_open read (another capture, import or edit replaced it); 0 if it is, or if ds was
+ * not opened from disk. dataset_load_view calls it after every read, so a render or a prep never
+ * mixes views of two datasets: it stops at the first view read after the change. */
+int dataset_unchanged(const dataset *ds, ldir_err *e);
 /* Parse an index file (views.txt or poses.txt: magic says which) without checking files.
  * view paths are made relative to the folder of file. */
 int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_err *e);
@@ -96,7 +111,8 @@ void dataset_pixels_free(dataset_pixels *p);
 /* Load view i, validating: resolution equals the index, channels present by name, A in {0, 1},
  * finite values and depth > 0 where valid. Messages name the EXR file. The file is opened once
  * (img_read, capped at the index's resolution before any pixel is allocated); only a file larger
- * than the index says is probed again, to name its size. Several threads may load at once. */
+ * than the index says is probed again, to name its size. Several threads may load at once.
+ * Then dataset_unchanged: a view read after the dataset was replaced is an error, not data. */
 int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e);
 /* Write one view EXR atomically (N.* only if p->nrm). opts as img_write (NULL = float, zip). */
 int dataset_write_view(const char *path, const dataset_pixels *p, const img_write_opts *opts,

@@ -370,6 +370,46 @@ static void test_commit_protocol(void **st)
     assert_true(fs_exists(out));
 }
 
+/* A dataset replaced while it is open (capture --force swaps a new folder in with
+ * dataset_commit; or views.txt is rewritten) is noticed at the next view read: LDIR_EIO, and the
+ * view's pixels are not handed out. Views of two datasets never mix. */
+static void test_changed_under_reader(void **st)
+{
+    (void)st;
+    char a[1024], tmp[1024];
+    snprintf(a, sizeof a, "%s/live", tmpdir);
+    fs_remove_tree(a);
+    make_dataset(a, 0);
+    dataset ds;
+    dataset_pixels px;
+    ldir_err e = {0};
+    assert_int_equal(dataset_open(a, &ds, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 0, &px, &e), 0);
+    dataset_pixels_free(&px);
+    assert_int_equal(dataset_unchanged(&ds, &e), 0);
+    /* another capture of the same place, committed with --force */
+    assert_int_equal(dataset_begin(a, 1, tmp, sizeof tmp, &e), 0);
+    fs_remove_tree(tmp);
+    make_dataset(tmp, 0);
+    assert_int_equal(dataset_commit(tmp, a, 1, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "changed while in use"));
+    assert_null(px.rgb);
+    dataset_close(&ds);
+    /* opened again: the new one reads; then only its views.txt is rewritten */
+    assert_int_equal(dataset_open(a, &ds, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), 0);
+    dataset_pixels_free(&px);
+    char index[1200];
+    snprintf(index, sizeof index, "%s/views.txt", a);
+    char *text = read_text(index);
+    assert_int_equal(fs_write_atomic(index, text, strlen(text), &e), 0); /* same bytes, new file */
+    free(text);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), LDIR_EIO);
+    assert_int_equal(dataset_unchanged(&ds, &e), LDIR_EIO);
+    dataset_close(&ds);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -381,6 +421,7 @@ int main(void)
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_bad_view_exr),
         cmocka_unit_test(test_commit_protocol),
+        cmocka_unit_test(test_changed_under_reader),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
