@@ -154,12 +154,51 @@ static int dataset_parse_view(lex *L, int idx, const dataset *ds, const char *di
         return lex_err(L, e, LDIR_EDEGENERATE,
                        "world-to-camera matrix is not rigid (rotation + translation)");
     cam_set_pose(&v->cam, m);
+    /* the redundant fields agree: intrinsics with the conventions, the pose with the circle and
+     * the azimuth (an edited focal length or azimuth would otherwise go unnoticed) */
+    const double fw = v->cam.fx * DATASET_INTR_EPS;
+    if (fabs(v->cam.fy - v->cam.fx) > fw || fabs(v->cam.cx - 0.5 * (double)w) > fw ||
+        fabs(v->cam.cy - 0.5 * (double)h) > fw)
+        return lex_err(L, e, LDIR_ERANGE,
+                       "intrinsics %.17g %.17g %.17g %.17g: want fy = fx and the centre (%g, %g)",
+                       v->cam.fx, v->cam.fy, v->cam.cx, v->cam.cy, 0.5 * (double)w, 0.5 * (double)h);
+    const dataset_circle *ci = &ds->circles[v->circle];
+    const double az = DEG2RAD(v->azimuth);
+    const v3 want = v3_make(ci->radius * sin(az), ci->height, ci->radius * cos(az));
+    const v3 at = cam_center(&v->cam);
+    if (v3_len(v3_sub(at, want)) > DATASET_POSE_EPS * fmax(1.0, ci->radius))
+        return lex_err(L, e, LDIR_ERANGE,
+                       "the camera is at (%g, %g, %g), but circle %d at azimuth %g puts it at (%g, %g, %g)",
+                       at.x, at.y, at.z, v->circle, v->azimuth, want.x, want.y, want.z);
     const char *file = L->tok[27];
     if (!dataset_safe_relpath(file))
         return lex_err(L, e, LDIR_ERANGE, "file '%s' must be a relative path inside the folder", file);
     snprintf(v->file, sizeof v->file, "%s", file);
     if (fs_join(v->path, sizeof v->path, dir, file, e)) return lex_err(L, e, LDIR_ERANGE, "path too long");
     return 0;
+}
+
+static int dataset_cmp_file(const void *a, const void *b)
+{
+    const dataset_view *x = *(const dataset_view *const *)a, *y = *(const dataset_view *const *)b;
+    int c = strcmp(x->file, y->file);
+    return c ? c : (x->id > y->id) - (x->id < y->id);
+}
+
+/* No two views name one file (sorted by name: n log n for the largest index). */
+static int dataset_unique_files(const dataset *ds, const char *file, ldir_err *e)
+{
+    const dataset_view **by = ldir_malloc((size_t)ds->nviews * sizeof *by);
+    if (!by) return err_set(e, LDIR_ENOMEM, file, 0, "out of memory for %d views", ds->nviews);
+    for (int i = 0; i < ds->nviews; i++) by[i] = &ds->views[i];
+    qsort(by, (size_t)ds->nviews, sizeof *by, dataset_cmp_file);
+    int rc = 0;
+    for (int i = 1; i < ds->nviews && !rc; i++)
+        if (strcmp(by[i - 1]->file, by[i]->file) == 0)
+            rc = err_set(e, LDIR_ERANGE, file, by[i]->line, "view %d names %s, as view %d does",
+                         by[i]->id, by[i]->file, by[i - 1]->id);
+    ldir_free(by);
+    return rc;
 }
 
 int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_err *e)
@@ -215,8 +254,14 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
             goto cleanup;
         }
         if ((rc = dataset_parse_view(&L, i, ds, ds->dir, &ds->views[i], e))) goto cleanup;
-        per_circle[ds->views[i].circle]++;
-        ds->nsparse += ds->views[i].sparse;
+        const dataset_view *v = &ds->views[i];
+        const int k = per_circle[v->circle]++, every = ds->circles[v->circle].sparse_every;
+        if (v->sparse != (k % every == 0)) { /* the set is every K-th view of its circle */
+            rc = lex_err(&L, e, LDIR_ERANGE, "view %d is %s, but it is view %d of circle %d (sparse_every %d)",
+                         i, v->sparse ? "sparse" : "dense", k, v->circle, every);
+            goto cleanup;
+        }
+        ds->nsparse += v->sparse;
     }
     if (lex_next(&L)) {
         rc = lex_err(&L, e, LDIR_EFORMAT, "more view lines than 'views %d' says", ds->nviews);
@@ -228,6 +273,7 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
                          c, per_circle[c], ds->circles[c].dense);
             goto cleanup;
         }
+    rc = dataset_unique_files(ds, file, e);
 cleanup:
     lex_close(&L);
     if (rc) dataset_close(ds);
@@ -438,10 +484,24 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
                                  dataset_channels[c]);
                     goto cleanup;
                 }
-            if (!(s[ch[4]] > 0)) {
-                rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): depth %g is not > 0", x, y,
-                             (double)s[ch[4]]);
+            if (!(s[ch[4]] > 0 && s[ch[4]] <= 2 * DATASET_MAX_COORD)) {
+                rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): depth %g is not in (0, %g]", x, y,
+                             (double)s[ch[4]], 2 * DATASET_MAX_COORD);
                 goto cleanup;
+            }
+            /* physical ranges: a flipped bit in a float (R = 2.9e38) must not reach a frame */
+            for (int c = 0; c < 3; c++) {
+                const double col = s[ch[c]], p = s[ch[5 + c]];
+                if (!(col >= -DATASET_COLOR_EPS && col <= 1 + DATASET_COLOR_EPS)) {
+                    rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): %s = %g is not in [0, 1]", x, y,
+                                 dataset_channels[c], col);
+                    goto cleanup;
+                }
+                if (!(fabs(p) <= DATASET_MAX_COORD)) {
+                    rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): %s = %g is more than %g metres out",
+                                 x, y, dataset_channels[5 + c], p, DATASET_MAX_COORD);
+                    goto cleanup;
+                }
             }
             out->valid[k] = 1;
             out->depth[k] = s[ch[4]];

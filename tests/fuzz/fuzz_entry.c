@@ -380,7 +380,7 @@ int fuzz_ppm(const uint8_t *data, size_t len)
     return 0;
 }
 
-/* views.txt of the EXR harness: one circle, one FUZZ_EXR_W x FUZZ_EXR_H view at the identity pose. */
+/* views.txt of the EXR harness: one circle, one FUZZ_EXR_W x FUZZ_EXR_H view at azimuth 0. */
 static void fuzz_exr_setup(void)
 {
     if (fuzz_exr_ready) return;
@@ -392,7 +392,7 @@ static void fuzz_exr_setup(void)
     char text[1024];
     snprintf(text, sizeof text,
              "%s %d\ncircles 1\ncircle 0 2 0 1 1\nviews 1\n"
-             "view 0 sparse 0 0 %d %d 10 10 %g %g 1 0 0 0 0 1 0 0 0 0 1 2 0 0 0 1 dense/0000.exr\n",
+             "view 0 sparse 0 0 %d %d 10 10 %g %g 1 0 0 0 0 -1 0 0 0 0 -1 2 0 0 0 1 dense/0000.exr\n",
              DATASET_MAGIC, DATASET_VERSION, FUZZ_EXR_W, FUZZ_EXR_H, FUZZ_EXR_W / 2.0,
              FUZZ_EXR_H / 2.0);
     LDIR_ASSERT(fs_write_atomic(path, text, strlen(text), &e) == 0);

@@ -336,6 +336,84 @@ static void test_bad_view_exr(void **st)
     assert_int_equal(img_write(exr, &im, NULL, &e), 0);
     img_free(&im);
     expect_view_error(LDIR_ERANGE, "(3, 2)");
+    /* outside the physical ranges: a flipped exponent bit in R, a point 1e6 m out, a depth of 1e30 */
+    static const struct { const char *ch; float v; const char *what; } out[] = {
+        {"R", 2.9e38f, "R = 2.9e+38 is not in [0, 1]"},
+        {"B", -0.5f, "B = -0.5 is not in [0, 1]"},
+        {"P.X", 1e6f, "P.X = 1e+06 is more than"},
+        {"Z", 1e30f, "depth 1e+30 is not in"},
+    };
+    for (size_t k = 0; k < sizeof out / sizeof out[0]; k++) {
+        write_img(exr, W, H, all, 8, 1.0f);
+        assert_int_equal(img_read(exr, &im, 0, &e), 0);
+        im.px[(1 * W + 2) * 8 + img_channel(&im, out[k].ch)] = out[k].v;
+        assert_int_equal(img_write(exr, &im, NULL, &e), 0);
+        img_free(&im);
+        expect_view_error(LDIR_ERANGE, out[k].what);
+    }
+}
+
+/* Token k (0-based) of the line that starts with prefix in views.txt, as from/to strings for
+ * expect_index_error: the line up to and including the token, and the same with it replaced. */
+static void edit_token(const char *prefix, int k, const char *(*edit)(const char *tok), char *from,
+                       char *to, size_t n)
+{
+    make_dataset(dsdir, 0);
+    char path[1024];
+    snprintf(path, sizeof path, "%s/views.txt", dsdir);
+    char *text = read_text(path);
+    char *line = strstr(text, prefix);
+    assert_non_null(line);
+    char *t = line;
+    for (int i = 0; i < k; i++) t = strchr(t, ' ') + 1;
+    char *end = strpbrk(t, " \n");
+    char tok[256];
+    snprintf(tok, sizeof tok, "%.*s", (int)(end - t), t);
+    snprintf(from, n, "%.*s", (int)(end - line), line);
+    snprintf(to, n, "%.*s%s", (int)(t - line), line, edit(tok));
+    free(text);
+}
+
+static const char *edit_bigger(const char *tok)
+{
+    static char b[64];
+    snprintf(b, sizeof b, "%.17g", atof(tok) * 1.01);
+    return b;
+}
+
+static const char *edit_plus10(const char *tok)
+{
+    static char b[64];
+    snprintf(b, sizeof b, "%.17g", atof(tok) + 10);
+    return b;
+}
+
+static const char *edit_file1(const char *tok)
+{
+    (void)tok;
+    return "dense/0001.exr";
+}
+
+/* Every redundant field of a view line is cross-checked (issue 21 item 7): an edited focal
+ * length, an azimuth that disagrees with the matrix, a set flag against sparse_every, two views
+ * naming one EXR. Each is refused at its line. */
+static void test_redundant_fields(void **st)
+{
+    (void)st;
+    char from[2048], to[2048];
+    edit_token("\nview 1 ", 7, edit_bigger, from, to, sizeof from); /* fx */
+    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
+    edit_token("\nview 1 ", 9, edit_bigger, from, to, sizeof from); /* cx */
+    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
+    edit_token("\nview 1 ", 4, edit_plus10, from, to, sizeof from); /* azimuth */
+    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
+    expect_index_error("view 1 dense", "view 1 sparse", LDIR_ERANGE, "view 1 ");
+    expect_index_error("view 2 sparse", "view 2 dense", LDIR_ERANGE, "view 2 ");
+    edit_token("\nview 2 ", 27, edit_file1, from, to, sizeof from); /* its file */
+    expect_index_error(from, to, LDIR_ERANGE, "view 2 ");
+    /* the circle's height against its cameras' (make_dataset's height, as %.17g writes it) */
+    expect_index_error("circle 0 2.7182818284590451 0.12345678901234568 ",
+                       "circle 0 2.7182818284590451 0.2 ", LDIR_ERANGE, "view 0 ");
 }
 
 static void test_commit_protocol(void **st)
@@ -422,6 +500,7 @@ int main(void)
         cmocka_unit_test(test_bad_view_exr),
         cmocka_unit_test(test_commit_protocol),
         cmocka_unit_test(test_changed_under_reader),
+        cmocka_unit_test(test_redundant_fields),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

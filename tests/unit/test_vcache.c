@@ -28,7 +28,7 @@ static void fill(dataset_pixels *px, float salt)
             px->valid[k] = 1;
             px->depth[k] = 1.0f + i + 10.0f * j + salt;
             for (int c = 0; c < 3; c++) {
-                px->rgb[3 * k + c] = 0.01f * (float)(i + W * j) + 0.1f * c + salt;
+                px->rgb[3 * k + c] = 0.01f * (float)(i + W * j) + 0.1f * c + 0.25f * salt; /* <= 1 */
                 px->pos[3 * k + c] = -0.5f * i + 0.25f * j + (float)c + salt;
             }
         }
