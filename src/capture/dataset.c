@@ -517,6 +517,24 @@ cleanup:
     return rc;
 }
 
+int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e)
+{
+    for (int i = 0; i < ds->nviews; i++) {
+        const dataset_view *v = &ds->views[i];
+        if (sparse_only && !v->sparse) continue;
+        img hdr = {0};
+        int rc = img_probe(v->path, &hdr, e);
+        if (rc) return rc;
+        if (hdr.w != v->cam.w || hdr.h != v->cam.h)
+            return err_set(e, LDIR_EFORMAT, v->path, 0, "resolution %dx%d, %s says %dx%d", hdr.w, hdr.h,
+                           DATASET_INDEX, v->cam.w, v->cam.h);
+        for (int c = 0; c < DATASET_BASE_CH; c++)
+            if (img_channel(&hdr, dataset_channels[c]) < 0)
+                return err_set(e, LDIR_EFORMAT, v->path, 0, "channel %s is missing", dataset_channels[c]);
+    }
+    return 0;
+}
+
 int64_t dataset_bytes(const dataset *ds, int sparse_only)
 {
     int64_t sum = 0;

@@ -124,6 +124,11 @@ void dataset_pixels_free(dataset_pixels *p);
  * than the index says is probed again, to name its size. Several threads may load at once.
  * Then dataset_unchanged: a view read after the dataset was replaced is an error, not data. */
 int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e);
+/* Before a job that will read them: every view file (sparse_only: of the sparse set) opens as an
+ * image with the index's resolution and the channels a view needs, R G B A Z P.X P.Y P.Z
+ * (headers only, no pixel is read). The first that does not fails, named; so a render stops
+ * before its first frame instead of after the frames whose views happened to be good. */
+int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e);
 /* Write one view EXR atomically (N.* only if p->nrm). opts as img_write (NULL = float, zip). */
 int dataset_write_view(const char *path, const dataset_pixels *p, const img_write_opts *opts,
                        ldir_err *e);

@@ -474,6 +474,8 @@ int cmd_render(int argc, char **argv)
     const int stats_stdout = stats_file && strcmp(stats_file, "-") == 0;
     if (stats_file && !stats_stdout && fs_check_writable(stats_file, &e)) return cli_fail(&e);
     if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
+    /* the views this mode reads (adaptive mode reads the patch store), checked before frame one */
+    if (fo.mode != FRAME_ADAPTIVE && dataset_check_views(&ds, fo.mode != FRAME_DENSE, &e)) goto fail;
     if (path_load(pathfile, &path, &e)) goto fail;
     if (have_frames && fb >= path.nframes) {
         fprintf(stderr, "ldir render: %s: --frames %ld-%ld outside the path's frames 0-%ld\n", pathfile,

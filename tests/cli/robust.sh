@@ -94,6 +94,14 @@ grep -q '^{"render":' "$T/out" && ! grep -q "^summary" "$T/out" || fail "eval --
 run 0 "" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/s.####.exr" --frames 2-3 --stats -
 [ "$(grep -c '^{"frame":' "$T/out")" -eq 2 ] || fail "render --stats - did not print two lines"
 
+# --- 7. a render checks the views its mode reads before its first frame ------------------------
+cp -r "$T/ds" "$T/bad7"
+echo "not an image" > "$T/bad7/dense/0004.exr"   # azimuth 90: frame 0 does not need it
+for m in dense sparse; do
+  run 1 "dense/0004.exr: cannot read as openexr" "$LDIR" --quiet render "$T/bad7" "$P" --mode $m -o "$T/r7$m/f.####.exr"
+  [ ! -e "$T/r7$m" ] || fail "$m: frames written before the bad view was found: $(ls "$T/r7$m")"
+done
+
 # --- 8. numbers outside physical ranges, non-UTF-8 text, a capture that sees nothing -----------
 rig='rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2'
 bad8() { # SCENE-TEXT PATTERN: capture must exit 1, say PATTERN, leave no dataset
