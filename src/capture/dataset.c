@@ -517,6 +517,59 @@ cleanup:
     return rc;
 }
 
+#define DATASET_FNV_OFFSET 14695981039346656037ULL
+#define DATASET_FNV_PRIME 1099511628211ULL
+
+static uint64_t dataset_fnv(uint64_t h, const unsigned char *b, size_t n)
+{
+    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * DATASET_FNV_PRIME;
+    return h;
+}
+
+/* h over the file's bytes (a missing file: if optional, its absence is hashed as one 0 byte). */
+static int dataset_fnv_file(const char *path, int optional, uint64_t *h, ldir_err *e)
+{
+    if (optional && !fs_exists(path)) {
+        const unsigned char none = 0;
+        *h = dataset_fnv(*h, &none, 1);
+        return 0;
+    }
+    FILE *f;
+    int rc = fs_fopen_regular(path, &f, e);
+    if (rc) return rc;
+    unsigned char buf[16384];
+    size_t n, total = 0;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0 && total <= LEX_MAX_FILE) {
+        *h = dataset_fnv(*h, buf, n);
+        total += n;
+    }
+    const int bad = ferror(f) != 0;
+    fclose(f);
+    if (bad) return err_set(e, LDIR_EIO, path, 0, "read error");
+    if (total > LEX_MAX_FILE) return err_set(e, LDIR_ERANGE, path, 0, "file is larger than %zu bytes", LEX_MAX_FILE);
+    return 0;
+}
+
+int dataset_fingerprint(const dataset *ds, uint64_t *out, ldir_err *e)
+{
+    char path[DATASET_PATH_MAX];
+    uint64_t h = DATASET_FNV_OFFSET;
+    int rc;
+    if ((rc = fs_join(path, sizeof path, ds->dir, DATASET_INDEX, e)) || (rc = dataset_fnv_file(path, 0, &h, e)) ||
+        (rc = fs_join(path, sizeof path, ds->dir, DATASET_SCENE, e)) || (rc = dataset_fnv_file(path, 1, &h, e)))
+        return rc;
+    for (int i = 0; i < ds->nviews; i++) {
+        struct stat st;
+        if (stat(ds->views[i].path, &st) != 0)
+            return err_set(e, LDIR_EMISSING, ds->views[i].path, 0, "cannot stat: %s", strerror(errno));
+        unsigned char b[8];
+        for (int k = 0; k < 8; k++) b[k] = (unsigned char)((uint64_t)st.st_size >> (8 * k));
+        h = dataset_fnv(h, b, 8);
+    }
+    *out = h;
+    return 0;
+}
+
 int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e)
 {
     for (int i = 0; i < ds->nviews; i++) {

@@ -124,6 +124,11 @@ void dataset_pixels_free(dataset_pixels *p);
  * than the index says is probed again, to name its size. Several threads may load at once.
  * Then dataset_unchanged: a view read after the dataset was replaced is an error, not data. */
 int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e);
+/* A fingerprint of the dataset's contents, for what was made from it (prep's adaptive/): FNV-1a
+ * (64 bits) over the bytes of views.txt and scene.scene (if present) and each view file's size.
+ * A copy of the folder keeps it; another scene on the same rig, a re-import or an edited index
+ * changes it. Reads the two text files (at most LEX_MAX_FILE each), stats the views. */
+int dataset_fingerprint(const dataset *ds, uint64_t *out, ldir_err *e);
 /* Before a job that will read them: every view file (sparse_only: of the sparse set) opens as an
  * image with the index's resolution and the channels a view needs, R G B A Z P.X P.Y P.Z
  * (headers only, no pixel is read). The first that does not fails, named; so a render stops

@@ -1202,6 +1202,15 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     if ((rc = fs_join(path, sizeof path, tmp, PREP_REPORT, e)) ||
         (rc = fs_write_atomic(path, json, strlen(json), e)))
         goto done;
+    {
+        uint64_t fp;
+        char src[64];
+        if ((rc = dataset_fingerprint(&c.ds, &fp, e))) goto done;
+        const int ns = snprintf(src, sizeof src, "%s 1 %016llx\n", PREP_SOURCE_MAGIC, (unsigned long long)fp);
+        if ((rc = fs_join(path, sizeof path, tmp, PREP_SOURCE, e)) ||
+            (rc = fs_write_atomic(path, src, (size_t)ns, e)))
+            goto done;
+    }
     if ((rc = prep_checkpoint(o, "commit", dataset_dir, e)) || (rc = prep_swap(tmp, dst, e))) goto done;
     tmp[0] = 0;
 done:

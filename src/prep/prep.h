@@ -49,6 +49,10 @@
 #define PREP_DIR "adaptive"
 #define PREP_REPORT "report.json"
 #define PREP_LOOKUP "lookup.bin"
+/* "ldir-source 1 HEX": dataset_fingerprint of the dataset adaptive/ was made from; the renderer
+ * refuses an adaptive/ whose fingerprint is not its dataset's (one prepped from another scene). */
+#define PREP_SOURCE "source.txt"
+#define PREP_SOURCE_MAGIC "ldir-source"
 /* At most this many sample points per axis represent a kept patch (re-finding, visibility). */
 #define PREP_PATCH_GRID 12
 /* Default view cache budget: 128 mannequin_rods views at 296x222 take about 40 MB. */

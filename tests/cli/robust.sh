@@ -33,8 +33,10 @@ for d in zero fifo; do
     run 1 "dense/0000.exr: not a regular file ($what)" \
       "$LDIR" --quiet render "$T/$d" "$P" --mode $m -o "$T/r$d$m/f.####.exr"
   done
-  # adaptive mode reads the prepped patches, not the views: it does not stop on the view
-  run 0 "" "$LDIR" --quiet render "$T/$d" "$P" --mode adaptive -o "$T/r$d/f.####.exr"
+  # adaptive mode reads the prepped patches, not the views; but its adaptive/ was made from
+  # other views (the fingerprint holds each view's size), so it stops at once too
+  run 1 "adaptive: was prepped from other data" "$LDIR" --quiet render "$T/$d" "$P" --mode adaptive \
+    -o "$T/r$d/f.####.exr"
   run 1 "dense/0000.exr: not a regular file ($what)" "$LDIR" --quiet prep "$T/$d"
 done
 mkfifo "$T/fifo.scene" "$T/fifo.path"
@@ -101,6 +103,15 @@ for m in dense sparse; do
   run 1 "dense/0004.exr: cannot read as openexr" "$LDIR" --quiet render "$T/bad7" "$P" --mode $m -o "$T/r7$m/f.####.exr"
   [ ! -e "$T/r7$m" ] || fail "$m: frames written before the bad view was found: $(ls "$T/r7$m")"
 done
+
+# adaptive/ is bound to the dataset it was prepped from: another scene on the same rig is refused
+sed 's/radius 0.5 material check/radius 0.3 material check/' "$SCENE" > "$T/other.scene"
+"$LDIR" --quiet capture "$T/other.scene" -o "$T/other" || fail "capture other"
+cp -r "$T/ds/adaptive" "$T/other/adaptive"
+run 1 "other/adaptive: was prepped from other data" "$LDIR" --quiet render "$T/other" "$P" -o "$T/r7o/f.####.exr"
+[ ! -e "$T/r7o" ] || fail "frames of another scene's adaptive/ were written"
+cp -r "$T/ds" "$T/dscopy"                       # a copy of the folder keeps its binding
+run 0 "" "$LDIR" --quiet render "$T/dscopy" "$P" -o "$T/r7c/f.####.exr"
 
 # --- 8. numbers outside physical ranges, non-UTF-8 text, a capture that sees nothing -----------
 rig='rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2'
