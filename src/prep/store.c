@@ -99,6 +99,22 @@ void store_normal_decode(const int16_t q[2], float n[3])
 
 /* ---- reading ---- */
 
+#define STORE_FNV_OFFSET 14695981039346656037ULL
+#define STORE_FNV_PRIME 1099511628211ULL
+
+static uint64_t store_fnv(uint64_t h, const uint8_t *b, size_t n)
+{
+    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * STORE_FNV_PRIME;
+    return h;
+}
+
+/* The writer's fwrite, adding the bytes to the checksum. */
+static int store_put(store_writer *w, const void *b, size_t n)
+{
+    w->sum = store_fnv(w->sum, b, n);
+    return fwrite(b, 1, n, w->f) == n ? 0 : -1;
+}
+
 static int store_pread(int fd, void *buf, size_t n, uint64_t off, const char *path, ldir_err *e)
 {
     uint8_t *p = buf;
@@ -167,8 +183,8 @@ int store_open_file(const char *path, store *s, ldir_err *e)
         rc = err_set(e, LDIR_EFORMAT, path, 0, "version %u, expected %u", version, STORE_VERSION);
         goto fail;
     }
-    if ((flags & ~STORE_FLAG_NORMALS) != 0 || store_get64(h + 56) != 0) {
-        rc = err_set(e, LDIR_EFORMAT, path, 0, "unknown flags 0x%x or reserved field set", flags);
+    if ((flags & ~STORE_FLAG_NORMALS) != 0) {
+        rc = err_set(e, LDIR_EFORMAT, path, 0, "unknown flags 0x%x", flags);
         goto fail;
     }
     /* bytes per pixel: RGB 3 + depth 4 + valid 1 (+ normal 4) */
@@ -191,6 +207,24 @@ int store_open_file(const char *path, store *s, ldir_err *e)
                      (unsigned long long)off_views, (unsigned long long)off_index,
                      (unsigned long long)real);
         goto fail;
+    }
+    /* every byte after the header against the checksum (0: a file from before it, not checked):
+     * a patch with flipped bytes would otherwise render a different picture */
+    const uint64_t want_sum = store_get64(h + 56);
+    if (want_sum) {
+        uint8_t chunk[16384];
+        uint64_t sum = STORE_FNV_OFFSET;
+        for (uint64_t off = STORE_HEADER_BYTES; off < real;) {
+            const size_t n = real - off < sizeof chunk ? (size_t)(real - off) : sizeof chunk;
+            if ((rc = store_pread(fd, chunk, n, off, path, e))) goto fail;
+            sum = store_fnv(sum, chunk, n);
+            off += n;
+        }
+        if (sum != want_sum && !(sum == 0 && want_sum == 1)) { /* the writer stores a 0 sum as 1 */
+            rc = err_set(e, LDIR_EFORMAT, path, 0, "checksum %016llx, the header says %016llx: the file is "
+                         "damaged (run ldir prep again)", (unsigned long long)sum, (unsigned long long)want_sum);
+            goto fail;
+        }
     }
     /* the tables are now known to fit in the file: allocation is bounded by its size */
     const size_t tab_bytes = (size_t)(real - off_views);
@@ -377,6 +411,7 @@ int store_writer_open(store_writer *w, const char *path, uint32_t nview, const i
         return rc;
     }
     w->pos = STORE_HEADER_BYTES;
+    w->sum = STORE_FNV_OFFSET;
     return 0;
 }
 
@@ -442,7 +477,7 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
             q[4 * k + 2 * t + 1] = (uint8_t)((uint16_t)code[t] >> 8);
         }
     }
-    if (fwrite(w->buf, 1, bytes, w->f) != bytes)
+    if (store_put(w, w->buf, bytes))
         return err_set(e, LDIR_EIO, w->path, 0, "write failed: %s", strerror(errno));
     store_entry *en = &w->index[w->npatch];
     en->id = w->npatch;
@@ -473,7 +508,7 @@ int store_writer_close(store_writer *w, ldir_err *e)
     for (uint32_t v = 0; v < w->nview && !rc; v++) {
         store_put32(b, w->view_w[v]);
         store_put32(b + 4, w->view_h[v]);
-        if (fwrite(b, 1, 8, w->f) != 8) rc = 1;
+        if (store_put(w, b, 8)) rc = 1;
     }
     for (uint32_t i = 0; i < w->npatch && !rc; i++) {
         const store_entry *en = &w->index[i];
@@ -489,7 +524,7 @@ int store_writer_close(store_writer *w, ldir_err *e)
         store_putf64(b + 40, en->y_max);
         store_put64(b + 48, en->offset);
         store_put64(b + 56, en->size);
-        if (fwrite(b, 1, STORE_RECORD_BYTES, w->f) != STORE_RECORD_BYTES) rc = 1;
+        if (store_put(w, b, STORE_RECORD_BYTES)) rc = 1;
     }
     uint8_t h[STORE_HEADER_BYTES] = {0};
     memcpy(h, STORE_MAGIC, 8);
@@ -501,6 +536,7 @@ int store_writer_close(store_writer *w, ldir_err *e)
     store_put64(h + 32, STORE_HEADER_BYTES);
     store_put64(h + 40, off_views);
     store_put64(h + 48, off_index);
+    store_put64(h + 56, w->sum ? w->sum : 1); /* 0 would mean "no checksum" */
     if (!rc && (fseek(w->f, 0, SEEK_SET) != 0 || fwrite(h, 1, sizeof h, w->f) != sizeof h)) rc = 1;
     if (fclose(w->f) != 0) rc = 1;
     w->f = NULL;

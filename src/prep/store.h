@@ -26,7 +26,8 @@
  * File format, version 1 (integers little-endian, doubles IEEE-754 binary64 little-endian):
  *   header, 64 bytes: magic "LDIRPST\0" (8) | u32 version = 1 | u32 flags | u32 nview |
  *       u32 npatch | u64 file size | u64 off_data (= 64) | u64 off_views | u64 off_index |
- *       u64 reserved = 0
+ *       u64 checksum: FNV-1a (64 bits) of every byte after the header (data, views, index),
+ *       verified by store_open; 0 = none (files written before it existed; still read)
  *       flags: 0 = colour RGB 8-bit, no normals (files written before normals were stored; still
  *       read) or STORE_FLAG_NORMALS (every file the writer makes); any other bit is refused.
  *   data: the patches' bytes, from off_data up to off_views; patch i at its record's offset:
@@ -134,6 +135,7 @@ typedef struct store_writer {
     uint32_t *view_w, *view_h;
     store_entry *index;
     uint64_t pos;
+    uint64_t sum;            /* FNV-1a of the bytes written after the header */
     uint8_t *buf;
     size_t buf_cap;
 } store_writer;

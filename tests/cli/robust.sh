@@ -113,6 +113,15 @@ run 1 "other/adaptive: was prepped from other data" "$LDIR" --quiet render "$T/o
 cp -r "$T/ds" "$T/dscopy"                       # a copy of the folder keeps its binding
 run 0 "" "$LDIR" --quiet render "$T/dscopy" "$P" -o "$T/r7c/f.####.exr"
 
+# a patch store with 48 inverted bytes in its pixels: refused by its checksum, no frame
+cp -r "$T/ds" "$T/flip"
+python3 -c 'import sys
+p = sys.argv[1]; b = bytearray(open(p, "rb").read())
+for k in range(100, 148): b[k] ^= 0xff
+open(p, "wb").write(b)' "$T/flip/adaptive/patches.bin" || fail "could not flip bytes"
+run 1 "patches.bin: checksum .* the file is damaged" "$LDIR" --quiet render "$T/flip" "$P" -o "$T/r7f/f.####.exr"
+[ ! -e "$T/r7f" ] || fail "frames rendered from a damaged patch store"
+
 # --- 8. numbers outside physical ranges, non-UTF-8 text, a capture that sees nothing -----------
 rig='rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2'
 bad8() { # SCENE-TEXT PATTERN: capture must exit 1, say PATTERN, leave no dataset

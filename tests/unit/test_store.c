@@ -156,10 +156,25 @@ static uint64_t get64(const uint8_t *b)
     return v;
 }
 
-/* Open a corrupted copy; returns the error code and checks the message names the file. */
+/* The header's checksum made right for the bytes after it (FNV-1a 64, store.h), so that a test
+ * of one field's check reaches that check instead of stopping at the checksum. */
+static void restamp(uint8_t *b, long n)
+{
+    if (n < 64) return;
+    uint64_t h = 14695981039346656037ULL;
+    for (long i = 64; i < n; i++) h = (h ^ b[i]) * 1099511628211ULL;
+    put64(b + 56, h ? h : 1);
+}
+
+/* Open a corrupted copy (checksum restamped); returns the error code and checks the message
+ * names the file. */
 static int open_bad(const uint8_t *buf, long n)
 {
-    file_write(bad, buf, n);
+    uint8_t *c = malloc(n > 0 ? (size_t)n : 1);
+    memcpy(c, buf, (size_t)n);
+    restamp(c, n);
+    file_write(bad, c, n);
+    free(c);
     store s;
     ldir_err e = {0};
     int rc = store_open_file(bad, &s, &e);
@@ -230,6 +245,7 @@ static void test_corrupt(void **st)
     memcpy(b, orig, (size_t)n);
     const uint64_t off0 = get64(b + off_index + 48);
     b[off0 + 7 * 35] = 7;
+    restamp(b, n);
     file_write(bad, b, n);
     store s;
     store_patch p;
@@ -240,6 +256,19 @@ static void test_corrupt(void **st)
     assert_null(p.normal);
     assert_int_equal(store_load_patch(&s, 1, &p, &e), 0);
     store_patch_free(&p);
+    store_close(&s);
+
+    /* 48 inverted bytes in a patch's pixels, the header untouched: the checksum refuses the file
+     * (without it the patch loaded and rendered a different picture) */
+    memcpy(b, orig, (size_t)n);
+    assert_true(get64(orig + 56) != 0); /* the writer always sets it */
+    for (int k = 0; k < 48; k++) b[off0 + k] ^= 0xff;
+    file_write(bad, b, n);
+    assert_int_equal(store_open_file(bad, &s, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "the file is damaged"));
+    put64(b + 56, 0); /* a file from before the checksum: opened, not checked */
+    file_write(bad, b, n);
+    assert_int_equal(store_open_file(bad, &s, &e), 0);
     store_close(&s);
 
     /* random bit flips: rejected or loadable, never a crash (ASan build) */
@@ -411,6 +440,7 @@ static void test_normals_round_trip(void **st)
     int inv = 0;
     while (valid[inv]) inv++;
     put32(buf + off0 + 8 * N + 4 * inv, 0x12340567u);
+    restamp(buf, n);
     file_write(bad, buf, n);
     assert_int_equal(store_open_file(bad, &s, &e), 0);
     assert_int_equal(store_load_patch(&s, 0, &p, &e), 0);
