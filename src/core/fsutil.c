@@ -36,7 +36,7 @@ static const char *fs_kind(mode_t m)
 int fs_open_regular(const char *path, int *fd, ldir_err *e)
 {
     *fd = -1;
-    int d = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    int d = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC); /* a tty must not become ours */
     if (d < 0 && errno == ENOENT) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
     if (d < 0) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(errno));
     struct stat st;
