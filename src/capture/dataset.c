@@ -154,22 +154,6 @@ static int dataset_parse_view(lex *L, int idx, const dataset *ds, const char *di
         return lex_err(L, e, LDIR_EDEGENERATE,
                        "world-to-camera matrix is not rigid (rotation + translation)");
     cam_set_pose(&v->cam, m);
-    /* the redundant fields agree: intrinsics with the conventions, the pose with the circle and
-     * the azimuth (an edited focal length or azimuth would otherwise go unnoticed) */
-    const double fw = v->cam.fx * DATASET_INTR_EPS;
-    if (fabs(v->cam.fy - v->cam.fx) > fw || fabs(v->cam.cx - 0.5 * (double)w) > fw ||
-        fabs(v->cam.cy - 0.5 * (double)h) > fw)
-        return lex_err(L, e, LDIR_ERANGE,
-                       "intrinsics %.17g %.17g %.17g %.17g: want fy = fx and the centre (%g, %g)",
-                       v->cam.fx, v->cam.fy, v->cam.cx, v->cam.cy, 0.5 * (double)w, 0.5 * (double)h);
-    const dataset_circle *ci = &ds->circles[v->circle];
-    const double az = DEG2RAD(v->azimuth);
-    const v3 want = v3_make(ci->radius * sin(az), ci->height, ci->radius * cos(az));
-    const v3 at = cam_center(&v->cam);
-    if (v3_len(v3_sub(at, want)) > DATASET_POSE_EPS * fmax(1.0, ci->radius))
-        return lex_err(L, e, LDIR_ERANGE,
-                       "the camera is at (%g, %g, %g), but circle %d at azimuth %g puts it at (%g, %g, %g)",
-                       at.x, at.y, at.z, v->circle, v->azimuth, want.x, want.y, want.z);
     const char *file = L->tok[27];
     if (!dataset_safe_relpath(file))
         return lex_err(L, e, LDIR_ERANGE, "file '%s' must be a relative path inside the folder", file);

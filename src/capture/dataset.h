@@ -43,12 +43,6 @@
 /* Orthonormality tolerance of a stored rotation: %.17g text round-trips exactly, so only the
  * rounding of whoever made the matrix matters (a real scanner's poses: about 1e-9). */
 #define DATASET_RIGID_EPS 1e-6
-/* The redundant fields of a view line must agree (docs/dataset-format.md): square pixels and the
- * principal point at the centre (relative 1e-9), the camera's centre on its circle at its
- * azimuth (DATASET_POSE_EPS times the circle's radius: rounding only, the stored camera is the
- * nominal one). */
-#define DATASET_INTR_EPS 1e-9
-#define DATASET_POSE_EPS 1e-6
 /* Physical ranges of a view's valid pixels: colour in [0, 1] (up to DATASET_COLOR_EPS over, for
  * a half-float's rounding), positions within DATASET_MAX_COORD metres of the origin. */
 #define DATASET_COLOR_EPS 1e-3

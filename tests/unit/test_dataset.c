@@ -374,46 +374,22 @@ static void edit_token(const char *prefix, int k, const char *(*edit)(const char
     free(text);
 }
 
-static const char *edit_bigger(const char *tok)
-{
-    static char b[64];
-    snprintf(b, sizeof b, "%.17g", atof(tok) * 1.01);
-    return b;
-}
-
-static const char *edit_plus10(const char *tok)
-{
-    static char b[64];
-    snprintf(b, sizeof b, "%.17g", atof(tok) + 10);
-    return b;
-}
-
 static const char *edit_file1(const char *tok)
 {
     (void)tok;
     return "dense/0001.exr";
 }
 
-/* Every redundant field of a view line is cross-checked (issue 21 item 7): an edited focal
- * length, an azimuth that disagrees with the matrix, a set flag against sparse_every, two views
- * naming one EXR. Each is refused at its line. */
+/* The index's redundant fields that hold for every dataset are cross-checked (issue 21 item 7):
+ * a set flag against sparse_every, two views naming one EXR. Each is refused at its line. */
 static void test_redundant_fields(void **st)
 {
     (void)st;
     char from[2048], to[2048];
-    edit_token("\nview 1 ", 7, edit_bigger, from, to, sizeof from); /* fx */
-    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
-    edit_token("\nview 1 ", 9, edit_bigger, from, to, sizeof from); /* cx */
-    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
-    edit_token("\nview 1 ", 4, edit_plus10, from, to, sizeof from); /* azimuth */
-    expect_index_error(from, to, LDIR_ERANGE, "view 1 ");
     expect_index_error("view 1 dense", "view 1 sparse", LDIR_ERANGE, "view 1 ");
     expect_index_error("view 2 sparse", "view 2 dense", LDIR_ERANGE, "view 2 ");
     edit_token("\nview 2 ", 27, edit_file1, from, to, sizeof from); /* its file */
     expect_index_error(from, to, LDIR_ERANGE, "view 2 ");
-    /* the circle's height against its cameras' (make_dataset's height, as %.17g writes it) */
-    expect_index_error("circle 0 2.7182818284590451 0.12345678901234568 ",
-                       "circle 0 2.7182818284590451 0.2 ", LDIR_ERANGE, "view 0 ");
 }
 
 static void test_commit_protocol(void **st)
