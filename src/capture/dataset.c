@@ -162,6 +162,29 @@ static int dataset_parse_view(lex *L, int idx, const dataset *ds, const char *di
     return 0;
 }
 
+static int dataset_cmp_file(const void *a, const void *b)
+{
+    const dataset_view *x = *(const dataset_view *const *)a, *y = *(const dataset_view *const *)b;
+    int c = strcmp(x->file, y->file);
+    return c ? c : (x->id > y->id) - (x->id < y->id);
+}
+
+/* No two views name one file (sorted by name: n log n for the largest index). */
+static int dataset_unique_files(const dataset *ds, const char *file, ldir_err *e)
+{
+    const dataset_view **by = ldir_malloc((size_t)ds->nviews * sizeof *by);
+    if (!by) return err_set(e, LDIR_ENOMEM, file, 0, "out of memory for %d views", ds->nviews);
+    for (int i = 0; i < ds->nviews; i++) by[i] = &ds->views[i];
+    qsort(by, (size_t)ds->nviews, sizeof *by, dataset_cmp_file);
+    int rc = 0;
+    for (int i = 1; i < ds->nviews && !rc; i++)
+        if (strcmp(by[i - 1]->file, by[i]->file) == 0)
+            rc = err_set(e, LDIR_ERANGE, file, by[i]->line, "view %d names %s, as view %d does",
+                         by[i]->id, by[i]->file, by[i - 1]->id);
+    ldir_free(by);
+    return rc;
+}
+
 int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_err *e)
 {
     memset(ds, 0, sizeof *ds);
@@ -233,8 +256,14 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
             goto cleanup;
         }
         if ((rc = dataset_parse_view(&L, i, ds, ds->dir, &ds->views[i], e))) goto cleanup;
-        per_circle[ds->views[i].circle]++;
-        ds->nsparse += ds->views[i].sparse;
+        const dataset_view *v = &ds->views[i];
+        const int k = per_circle[v->circle]++, every = ds->circles[v->circle].sparse_every;
+        if (v->sparse != (k % every == 0)) { /* the set is every K-th view of its circle */
+            rc = lex_err(&L, e, LDIR_ERANGE, "view %d is %s, but it is view %d of circle %d (sparse_every %d)",
+                         i, v->sparse ? "sparse" : "dense", k, v->circle, every);
+            goto cleanup;
+        }
+        ds->nsparse += v->sparse;
     }
     if (lex_next(&L)) {
         rc = lex_err(&L, e, LDIR_EFORMAT, "more view lines than 'views %d' says", ds->nviews);
@@ -246,10 +275,39 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
                          c, per_circle[c], ds->circles[c].dense);
             goto cleanup;
         }
+    rc = dataset_unique_files(ds, file, e);
 cleanup:
     lex_close(&L);
     if (rc) dataset_close(ds);
     return rc;
+}
+
+static int dataset_ident_read(const char *dir, const char *index, dataset_ident *id)
+{
+    struct stat sd, si;
+    if (stat(dir, &sd) != 0 || stat(index, &si) != 0) return -1;
+    *id = (dataset_ident){.set = 1, .dir_dev = (uint64_t)sd.st_dev, .dir_ino = (uint64_t)sd.st_ino,
+                          .index_ino = (uint64_t)si.st_ino, .index_size = (int64_t)si.st_size,
+                          .index_mtime_s = (int64_t)si.st_mtim.tv_sec,
+                          .index_mtime_ns = (int64_t)si.st_mtim.tv_nsec};
+    return 0;
+}
+
+int dataset_unchanged(const dataset *ds, ldir_err *e)
+{
+    if (!ds->ident.set) return 0;
+    char index[DATASET_PATH_MAX];
+    dataset_ident now;
+    if (fs_join(index, sizeof index, ds->dir, DATASET_INDEX, e)) return e->code;
+    const dataset_ident *was = &ds->ident;
+    if (dataset_ident_read(ds->dir, index, &now) != 0 || now.dir_dev != was->dir_dev ||
+        now.dir_ino != was->dir_ino || now.index_ino != was->index_ino ||
+        now.index_size != was->index_size || now.index_mtime_s != was->index_mtime_s ||
+        now.index_mtime_ns != was->index_mtime_ns)
+        return err_set(e, LDIR_EIO, ds->dir, 0,
+                       "changed while in use (the folder or its %s was replaced after it was opened): "
+                       "views of two datasets would mix; run again", DATASET_INDEX);
+    return 0;
 }
 
 int dataset_open(const char *dir, dataset *ds, ldir_err *e)
@@ -257,8 +315,12 @@ int dataset_open(const char *dir, dataset *ds, ldir_err *e)
     char file[DATASET_PATH_MAX];
     if (fs_join(file, sizeof file, dir, DATASET_INDEX, e)) return e->code;
     if (!fs_is_dir(dir)) return err_set(e, LDIR_EMISSING, dir, 0, "no such dataset folder");
+    dataset_ident id;
+    if (dataset_ident_read(dir, file, &id) != 0) /* before the read: a change during it shows too */
+        return err_set(e, LDIR_EMISSING, file, 0, "cannot stat: %s", strerror(errno));
     if (dataset_read_index(file, DATASET_MAGIC, ds, e)) return e->code;
     snprintf(ds->dir, sizeof ds->dir, "%s", dir);
+    ds->ident = id;
     for (int i = 0; i < ds->nviews; i++)
         if (fs_join(ds->views[i].path, sizeof ds->views[i].path, dir, ds->views[i].file, e)) {
             dataset_close(ds);
@@ -390,6 +452,7 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
                            hdr.h, DATASET_INDEX, v->cam.w, v->cam.h);
     }
     if (rc) return rc;
+    if ((rc = dataset_unchanged(ds, e))) goto cleanup;
     int ch[DATASET_ALL_CH];
     int nfound_n = 0;
     if (im.w != v->cam.w || im.h != v->cam.h) {
@@ -431,10 +494,24 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
                                  dataset_channels[c]);
                     goto cleanup;
                 }
-            if (!(s[ch[4]] > 0)) {
-                rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): depth %g is not > 0", x, y,
-                             (double)s[ch[4]]);
+            if (!(s[ch[4]] > 0 && s[ch[4]] <= 2 * DATASET_MAX_COORD)) {
+                rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): depth %g is not in (0, %g]", x, y,
+                             (double)s[ch[4]], 2 * DATASET_MAX_COORD);
                 goto cleanup;
+            }
+            /* physical ranges: a flipped bit in a float (R = 2.9e38) must not reach a frame */
+            for (int c = 0; c < 3; c++) {
+                const double col = s[ch[c]], p = s[ch[5 + c]];
+                if (!(col >= -DATASET_COLOR_EPS && col <= 1 + DATASET_COLOR_EPS)) {
+                    rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): %s = %g is not in [0, 1]", x, y,
+                                 dataset_channels[c], col);
+                    goto cleanup;
+                }
+                if (!(fabs(p) <= DATASET_MAX_COORD)) {
+                    rc = err_set(e, LDIR_ERANGE, path, 0, "pixel (%d, %d): %s = %g is more than %g metres out",
+                                 x, y, dataset_channels[5 + c], p, DATASET_MAX_COORD);
+                    goto cleanup;
+                }
             }
             out->valid[k] = 1;
             out->depth[k] = s[ch[4]];
@@ -448,6 +525,77 @@ cleanup:
     img_free(&im);
     if (rc) dataset_pixels_free(out);
     return rc;
+}
+
+#define DATASET_FNV_OFFSET 14695981039346656037ULL
+#define DATASET_FNV_PRIME 1099511628211ULL
+
+static uint64_t dataset_fnv(uint64_t h, const unsigned char *b, size_t n)
+{
+    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * DATASET_FNV_PRIME;
+    return h;
+}
+
+/* h over the file's bytes (a missing file: if optional, its absence is hashed as one 0 byte). */
+static int dataset_fnv_file(const char *path, int optional, uint64_t *h, ldir_err *e)
+{
+    if (optional && !fs_exists(path)) {
+        const unsigned char none = 0;
+        *h = dataset_fnv(*h, &none, 1);
+        return 0;
+    }
+    FILE *f;
+    int rc = fs_fopen_regular(path, &f, e);
+    if (rc) return rc;
+    unsigned char buf[16384];
+    size_t n, total = 0;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0 && total <= LEX_MAX_FILE) {
+        *h = dataset_fnv(*h, buf, n);
+        total += n;
+    }
+    const int bad = ferror(f) != 0;
+    fclose(f);
+    if (bad) return err_set(e, LDIR_EIO, path, 0, "read error");
+    if (total > LEX_MAX_FILE) return err_set(e, LDIR_ERANGE, path, 0, "file is larger than %zu bytes", LEX_MAX_FILE);
+    return 0;
+}
+
+int dataset_fingerprint(const dataset *ds, uint64_t *out, ldir_err *e)
+{
+    char path[DATASET_PATH_MAX];
+    uint64_t h = DATASET_FNV_OFFSET;
+    int rc;
+    if ((rc = fs_join(path, sizeof path, ds->dir, DATASET_INDEX, e)) || (rc = dataset_fnv_file(path, 0, &h, e)) ||
+        (rc = fs_join(path, sizeof path, ds->dir, DATASET_SCENE, e)) || (rc = dataset_fnv_file(path, 1, &h, e)))
+        return rc;
+    for (int i = 0; i < ds->nviews; i++) {
+        struct stat st;
+        if (stat(ds->views[i].path, &st) != 0)
+            return err_set(e, LDIR_EMISSING, ds->views[i].path, 0, "cannot stat: %s", strerror(errno));
+        unsigned char b[8];
+        for (int k = 0; k < 8; k++) b[k] = (unsigned char)((uint64_t)st.st_size >> (8 * k));
+        h = dataset_fnv(h, b, 8);
+    }
+    *out = h;
+    return 0;
+}
+
+int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e)
+{
+    for (int i = 0; i < ds->nviews; i++) {
+        const dataset_view *v = &ds->views[i];
+        if (sparse_only && !v->sparse) continue;
+        img hdr = {0};
+        int rc = img_probe(v->path, &hdr, e);
+        if (rc) return rc;
+        if (hdr.w != v->cam.w || hdr.h != v->cam.h)
+            return err_set(e, LDIR_EFORMAT, v->path, 0, "resolution %dx%d, %s says %dx%d", hdr.w, hdr.h,
+                           DATASET_INDEX, v->cam.w, v->cam.h);
+        for (int c = 0; c < DATASET_BASE_CH; c++)
+            if (img_channel(&hdr, dataset_channels[c]) < 0)
+                return err_set(e, LDIR_EFORMAT, v->path, 0, "channel %s is missing", dataset_channels[c]);
+    }
+    return 0;
 }
 
 int64_t dataset_bytes(const dataset *ds, int sparse_only)
@@ -501,11 +649,11 @@ void dataset_abort(const char *tmp)
 
 int dataset_copy_file(const char *from, const char *to, ldir_err *e)
 {
-    FILE *f = fopen(from, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, from, 0, "cannot open: %s", strerror(errno));
+    FILE *f;
+    int rc = fs_fopen_regular(from, &f, e);
+    if (rc) return rc;
     char *buf = NULL;
     size_t len = 0, cap = 0;
-    int rc = 0;
     for (;;) {
         if (len == cap) {
             if (cap >= LEX_MAX_FILE) {

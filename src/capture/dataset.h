@@ -43,6 +43,10 @@
 /* Orthonormality tolerance of a stored rotation: %.17g text round-trips exactly, so only the
  * rounding of whoever made the matrix matters (a real scanner's poses: about 1e-9). */
 #define DATASET_RIGID_EPS 1e-6
+/* Physical ranges of a view's valid pixels: colour in [0, 1] (up to DATASET_COLOR_EPS over, for
+ * a half-float's rounding), positions within DATASET_MAX_COORD metres of the origin. */
+#define DATASET_COLOR_EPS 1e-3
+#define DATASET_MAX_COORD 1e5
 
 typedef struct dataset_circle {
     double radius, height; /* metres */
@@ -61,6 +65,14 @@ typedef struct dataset_view {
     char path[DATASET_PATH_MAX]; /* folder/file */
 } dataset_view;
 
+/* What the folder and its index were when dataset_open read them: a dataset replaced while in
+ * use (`capture --force` swaps in a new folder; a new views.txt) no longer matches. */
+typedef struct dataset_ident {
+    int set;               /* 0: made in memory, nothing to compare */
+    uint64_t dir_dev, dir_ino, index_ino;
+    int64_t index_size, index_mtime_s, index_mtime_ns;
+} dataset_ident;
+
 typedef struct dataset {
     char dir[DATASET_PATH_MAX];
     /* Imports only: the rigid map from the source's world into ldir's (p_ldir = source * p_src);
@@ -74,6 +86,7 @@ typedef struct dataset {
     dataset_circle circles[SCENE_MAX_RIGS];
     int nviews, nsparse;
     dataset_view *views;   /* nviews entries */
+    dataset_ident ident;   /* dataset_open's */
 } dataset;
 
 /* One view's pixels in memory (row 0 at the top, pixel (i, j) at index j * w + i). Where valid is
@@ -87,8 +100,14 @@ typedef struct dataset_pixels {
     float *nrm;            /* 3 per pixel world unit normal (N.*), NULL when the file has none */
 } dataset_pixels;
 
-/* Read and validate DIR/views.txt; every view file must exist. */
+/* Read and validate DIR/views.txt; every view file must exist. Records the folder's and the
+ * index's identity (dataset_ident). */
 int dataset_open(const char *dir, dataset *ds, ldir_err *e);
+/* LDIR_EIO "DATASET: changed while in use ..." if the folder or its views.txt is no longer the
+ * one dataset_open read (another capture, import or edit replaced it); 0 if it is, or if ds was
+ * not opened from disk. dataset_load_view calls it after every read, so a render or a prep never
+ * mixes views of two datasets: it stops at the first view read after the change. */
+int dataset_unchanged(const dataset *ds, ldir_err *e);
 /* Parse an index file (views.txt or poses.txt: magic says which) without checking files.
  * view paths are made relative to the folder of file. */
 int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_err *e);
@@ -103,8 +122,19 @@ void dataset_pixels_free(dataset_pixels *p);
 /* Load view i, validating: resolution equals the index, channels present by name, A in {0, 1},
  * finite values and depth > 0 where valid. Messages name the EXR file. The file is opened once
  * (img_read, capped at the index's resolution before any pixel is allocated); only a file larger
- * than the index says is probed again, to name its size. Several threads may load at once. */
+ * than the index says is probed again, to name its size. Several threads may load at once.
+ * Then dataset_unchanged: a view read after the dataset was replaced is an error, not data. */
 int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e);
+/* A fingerprint of the dataset's contents, for what was made from it (prep's adaptive/): FNV-1a
+ * (64 bits) over the bytes of views.txt and scene.scene (if present) and each view file's size.
+ * A copy of the folder keeps it; another scene on the same rig, a re-import or an edited index
+ * changes it. Reads the two text files (at most LEX_MAX_FILE each), stats the views. */
+int dataset_fingerprint(const dataset *ds, uint64_t *out, ldir_err *e);
+/* Before a job that will read them: every view file (sparse_only: of the sparse set) opens as an
+ * image with the index's resolution and the channels a view needs, R G B A Z P.X P.Y P.Z
+ * (headers only, no pixel is read). The first that does not fails, named; so a render stops
+ * before its first frame instead of after the frames whose views happened to be good. */
+int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e);
 /* Write one view EXR atomically (N.* only if p->nrm). opts as img_write (NULL = float, zip). */
 int dataset_write_view(const char *path, const dataset_pixels *p, const img_write_opts *opts,
                        ldir_err *e);

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli/cli.h"
+#include "core/fsutil.h"
 #include "core/log.h"
 #include "eval/eval.h"
 
@@ -71,13 +72,18 @@ int cmd_eval(int argc, char **argv)
 
     eval_report r;
     ldir_err e = {0};
+    const int json_stdout = json && strcmp(json, "-") == 0;
+    if (json && !json_stdout && fs_check_writable(json, &e)) { /* before any work */
+        frames_free(&fl);
+        return cli_fail(&e);
+    }
     int rc = eval_run(&o, &r, &e);
     frames_free(&fl);
     if (rc) return cli_fail(&e);
     log_info("eval: %ld frame%s compared", r.nframes, r.nframes == 1 ? "" : "s");
     rc = EXIT_OK;
     /* --json -: the JSON is the standard output, the table goes to stderr */
-    FILE *table = json && strcmp(json, "-") == 0 ? stderr : stdout;
+    FILE *table = json_stdout ? stderr : stdout;
     if (eval_write_table(table, &r) || fflush(table)) {
         fprintf(stderr, "ldir eval: cannot write the table\n");
         rc = EXIT_FAIL;

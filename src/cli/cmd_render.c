@@ -55,7 +55,7 @@ static void render_usage(FILE *f)
             "      --png-bits 8|16   PNG bits a channel (default 8)\n"
             "      --frames SPEC     only these frames of the path: K, A-B, A-BxS, comma lists\n"
             "      --chunk I/N       the I-th of N contiguous parts (I = 0..N-1) of the frames\n"
-            "      --resume          skip frames whose output file exists and reads\n"
+            "      --resume          skip frames whose output file reads back whole\n"
             "      --res WxH         output resolution (default: the path's)\n"
             "      --window DEG      reference window round the camera azimuth (default 30)\n"
             "      --recon MODE      points (the point warp), foot (crack-free footprints) or\n"
@@ -103,15 +103,23 @@ static int render_ext(const char *pattern)
     return -1;
 }
 
-/* A file is done if it exists and its header reads with the expected size (writes are atomic:
- * a file under its final name is complete). */
-static int render_done(const char *file, int w, int h)
+/* A frame is done if every pixel of it reads back, at the expected size and with the channels
+ * render_write gives it. ldir's own writes are atomic, but a file under the final name may have
+ * been cut short by something else (a copy, a full disk of an older version, a user): its header
+ * alone still reads, so the whole image is read, and one that does not is rendered again. */
+static int render_done(const char *file, int png, int w, int h)
 {
     if (!fs_exists(file)) return 0;
     img im = {0};
     ldir_err e = {0};
-    if (img_probe(file, &im, &e)) return 0;
-    int ok = im.w == w && im.h == h;
+    if (img_read(file, &im, (size_t)w * (size_t)h, &e)) {
+        log_warn("render: %s is not a whole frame (%s): rendering it again", file, e.msg);
+        return 0;
+    }
+    int ok = im.w == w && im.h == h && im.nch == (png ? 4 : 5); /* PNG: R G B A (render_write) */
+    static const char *const exr_ch[] = {"R", "G", "B", "A", "Z"};
+    for (int c = 0; ok && !png && c < 5; c++) ok = img_channel(&im, exr_ch[c]) >= 0;
+    if (!ok) log_warn("render: %s is not a frame of this render: rendering it again", file);
     img_free(&im);
     return ok;
 }
@@ -196,6 +204,18 @@ typedef struct render_job {
     int rc;
 } render_job;
 
+/* A failure that comes from the path's geometry (a size, a camera the warp cannot use) names
+ * the path's line: that of frame k's segment, or (k < 0, setting up) that of `res` (or --res).
+ * File errors
+ * already name their file and stay as they are. */
+static int render_place(const render_cfg *g, long k, ldir_err *e)
+{
+    if (e->code != LDIR_ERANGE && e->code != LDIR_EDEGENERATE) return e->code;
+    if (k < 0 && (g->fo.w || g->fo.h)) return err_prefix(e, "--res", 0, NULL);
+    if (k < 0) return err_prefix(e, g->path->path, g->path->res_line, NULL);
+    return err_prefix(e, g->path->path, g->path->frames[k].line, "frame %ld", k);
+}
+
 static int render_job_run(render_job *j)
 {
     render_cfg *g = j->cfg;
@@ -203,7 +223,7 @@ static int render_job_run(render_job *j)
     frame_renderer r;
     warp_out f = {0};
     int rc = frame_init(&r, g->ds, g->path, &g->fo, e);
-    if (rc) return rc;
+    if (rc) return render_place(g, -1, e);
     if ((rc = warp_out_init(&f, r.w, r.h, e))) goto done;
     for (long i = j->a; i <= j->b; i++) {
         long k = g->frames[i];
@@ -217,14 +237,17 @@ static int render_job_run(render_job *j)
         char file[DATASET_PATH_MAX];
         if (g->out) {
             if ((rc = frames_name(g->out, k, file, sizeof file, e))) break;
-            if (g->resume && render_done(file, r.w, r.h)) {
+            if (g->resume && render_done(file, g->png, r.w, r.h)) {
                 q->state = 2;
                 atomic_fetch_add(&g->done, 1);
                 if (j->pb) progress_step(j->pb, 1);
                 continue;
             }
         }
-        if ((rc = frame_render(&r, k, &f, &q->st, e))) break;
+        if ((rc = frame_render(&r, k, &f, &q->st, e))) {
+            render_place(g, k, e);
+            break;
+        }
         if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
             char df[DATASET_PATH_MAX];
             if (g->dump_all ? (rc = frames_name(g->dump, k, df, sizeof df, e))
@@ -273,10 +296,12 @@ static void render_run_jobs(render_job *jobs, int n, render_cfg *g, progress *pb
     pthread_t tid[RENDER_MAX_THREADS];
     int started[RENDER_MAX_THREADS] = {0}, nstarted = 0;
     for (int t = 0; t < n; t++) {
-        started[t] = pthread_create(&tid[t], NULL, render_job_main, &jobs[t]) == 0;
+        const int prc = pthread_create(&tid[t], NULL, render_job_main, &jobs[t]);
+        started[t] = prc == 0;
         nstarted += started[t];
         if (!started[t]) {
-            jobs[t].rc = err_set(&jobs[t].e, LDIR_ENOMEM, NULL, 0, "cannot start render thread %d", t);
+            jobs[t].rc = err_set(&jobs[t].e, LDIR_ENOMEM, NULL, 0, "cannot start render thread %d: %s", t,
+                                 err_thread_why(prc));
             atomic_store(&g->stop, 1);
         }
     }
@@ -399,7 +424,8 @@ int cmd_render(int argc, char **argv)
         case OPT_RESUME: resume = 1; break;
         case OPT_RES:
             if (cli_parse_res(optarg, &fo.w, &fo.h))
-                return cli_usage_error("render", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
+                return cli_usage_error("render", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
+                                       CAM_MAX_RES, CAM_MAX_PIXELS, optarg);
             break;
         case OPT_WINDOW: {
             char *endp;
@@ -486,7 +512,11 @@ int cmd_render(int argc, char **argv)
     double *ms = NULL;
     FILE *sf = NULL;
     int rc = EXIT_FAIL, w = 0, h = 0;
+    const int stats_stdout = stats_file && strcmp(stats_file, "-") == 0;
+    if (stats_file && !stats_stdout && fs_check_writable(stats_file, &e)) return cli_fail(&e);
     if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
+    /* the views this mode reads (adaptive mode reads the patch store), checked before frame one */
+    if (fo.mode != FRAME_ADAPTIVE && dataset_check_views(&ds, fo.mode != FRAME_DENSE, &e)) goto fail;
     if (srcpath_kind(pathfile) == SRCPATH_LDIR ? path_load(pathfile, &path, &e)
                                                : srcpath_load(pathfile, &ds, &path, &e))
         goto fail;
@@ -541,7 +571,6 @@ int cmd_render(int argc, char **argv)
         if (jobs[t].rc > 0) e = jobs[t].e;
     /* stats in frame order, for every frame rendered, also after a failure */
     long nms = 0, skipped = 0;
-    int stats_stdout = stats_file && fs_is_stdout(stats_file);
     if (stats_file) {
         sf = stats_stdout ? stdout : fopen(stats_file, resume ? "a" : "w");
         if (!sf && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "cannot open for writing: %s", strerror(errno));
@@ -554,7 +583,7 @@ int cmd_render(int argc, char **argv)
     }
     if (sf) {
         int bad = ferror(sf) != 0;
-        bad |= (stats_stdout ? fflush(sf) : fclose(sf)) != 0;
+        bad |= (sf == stdout ? fflush(sf) : fclose(sf)) != 0;
         sf = NULL;
         if (bad && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "write failed");
     }

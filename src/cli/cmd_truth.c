@@ -68,7 +68,8 @@ int cmd_truth(int argc, char **argv)
         case OPT_FRAMES: spec = optarg; break;
         case OPT_RES:
             if (cli_parse_res(optarg, &o.w, &o.h))
-                return cli_usage_error("truth", "--res wants WxH in 1..%d, got '%s'", CAM_MAX_RES, optarg);
+                return cli_usage_error("truth", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
+                                       CAM_MAX_RES, CAM_MAX_PIXELS, optarg);
             break;
         case OPT_PNG_BITS:
             if (strcmp(optarg, "8") != 0 && strcmp(optarg, "16") != 0)

@@ -27,6 +27,68 @@ int fs_is_dir(const char *path)
     return stat(path, &st) == 0 && S_ISDIR(st.st_mode);
 }
 
+/* What a non-regular file is, for messages. */
+static const char *fs_kind(mode_t m)
+{
+    if (S_ISDIR(m)) return "a folder";
+    if (S_ISFIFO(m)) return "a FIFO";
+    if (S_ISCHR(m)) return "a character device";
+    if (S_ISBLK(m)) return "a block device";
+    if (S_ISSOCK(m)) return "a socket";
+    return "not a plain file";
+}
+
+int fs_open_regular(const char *path, int *fd, ldir_err *e)
+{
+    *fd = -1;
+    int d = open(path, O_RDONLY | O_NONBLOCK | O_NOCTTY | O_CLOEXEC); /* a tty must not become ours */
+    if (d < 0 && errno == ENOENT) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
+    if (d < 0) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(errno));
+    struct stat st;
+    if (fstat(d, &st) != 0) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot stat: %s", strerror(er));
+    }
+    if (!S_ISREG(st.st_mode)) {
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "not a regular file (%s)", fs_kind(st.st_mode));
+    }
+    int fl = fcntl(d, F_GETFL);
+    if (fl < 0 || fcntl(d, F_SETFL, fl & ~O_NONBLOCK) != 0) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(er));
+    }
+    *fd = d;
+    return 0;
+}
+
+int fs_fopen_regular(const char *path, FILE **f, ldir_err *e)
+{
+    *f = NULL;
+    int d;
+    int rc = fs_open_regular(path, &d, e);
+    if (rc) return rc;
+    *f = fdopen(d, "rb");
+    if (!*f) {
+        int er = errno;
+        close(d);
+        return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", strerror(er));
+    }
+    return 0;
+}
+
+int fs_check_writable(const char *path, ldir_err *e)
+{
+    struct stat st;
+    if (stat(path, &st) != 0) return 0; /* absent (or unreachable: the write itself says why) */
+    if (!S_ISREG(st.st_mode))
+        return err_set(e, LDIR_EIO, path, 0, "not a regular file (%s): refusing to replace it",
+                       fs_kind(st.st_mode));
+    return 0;
+}
+
 int fs_mkdirs(const char *dir, ldir_err *e)
 {
     char buf[4096];
@@ -75,6 +137,11 @@ int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e)
 
 int fs_commit(const char *tmp, const char *path, ldir_err *e)
 {
+    int rc = fs_check_writable(path, e);
+    if (rc) {
+        unlink(tmp);
+        return rc;
+    }
     if (rename(tmp, path) != 0) {
         int er = errno;
         unlink(tmp);
@@ -91,6 +158,8 @@ int fs_write_atomic(const char *path, const void *data, size_t len, ldir_err *e)
         return 0;
     }
     char tmp[4096];
+    int rc = fs_check_writable(path, e);
+    if (rc) return rc;
     if (fs_mkdirs_for(path, e) || fs_tmp_name(path, tmp, sizeof tmp, e)) return e ? e->code : -1;
     FILE *f = fopen(tmp, "wb");
     if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot write: %s", strerror(errno));

@@ -5,6 +5,7 @@
 #define LDIR_FSUTIL_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "core/err.h"
 
@@ -14,10 +15,24 @@ int fs_mkdirs_for(const char *path, ldir_err *e);
 int fs_mkdirs(const char *dir, ldir_err *e);
 /* Temporary sibling name of path (see above) into tmp[n]. */
 int fs_tmp_name(const char *path, char *tmp, size_t n, ldir_err *e);
-/* rename(tmp, path), fsync'd folder not required; on failure removes tmp. */
+/* A writer's check of its destination, before it writes: path must be absent or a regular file
+ * (or a symlink to one). Replacing a device, FIFO, socket or folder is refused with LDIR_EIO,
+ * "not a regular file (a character device): refusing to replace it". fs_write_atomic, img_write
+ * and fs_commit call it; so does any writer that opens its file itself. */
+int fs_check_writable(const char *path, ldir_err *e);
+/* rename(tmp, path) after fs_check_writable(path), fsync'd folder not required; on failure
+ * removes tmp. */
 int fs_commit(const char *tmp, const char *path, ldir_err *e);
 int fs_exists(const char *path);
 int fs_is_dir(const char *path);
+/* Open path for reading only if it is a regular file (or a symlink to one): a FIFO, a device
+ * (/dev/zero never ends, a FIFO blocks in open()), a socket or a folder is refused with
+ * "not a regular file (a FIFO)" and LDIR_EIO; a missing file is LDIR_EMISSING. The open itself
+ * never blocks (O_NONBLOCK, cleared once fstat says the file is regular). *fd gets the
+ * descriptor (close it), or -1 on error. */
+int fs_open_regular(const char *path, int *fd, ldir_err *e);
+/* The same, as a stdio stream opened "rb"; *f is NULL on error. */
+int fs_fopen_regular(const char *path, FILE **f, ldir_err *e);
 /* 1 for "-": the standard output, wherever a file name is asked for (GNU convention). */
 int fs_is_stdout(const char *path);
 /* Write a whole buffer atomically; "-" writes it to stdout (flushed, errors checked). */

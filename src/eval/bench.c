@@ -148,8 +148,9 @@ static int64_t bench_file_bytes(const char *dir, const char *name)
 
 static int bench_read_text(const char *file, char **text, size_t *len, ldir_err *e)
 {
-    FILE *f = fopen(file, "rb");
-    if (!f) return err_set(e, LDIR_EMISSING, file, 0, "cannot open");
+    FILE *f;
+    int rc = fs_fopen_regular(file, &f, e);
+    if (rc) return rc;
     long n = -1;
     if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
     if (n < 0 || n > BENCH_SCENE_MAX_BYTES || fseek(f, 0, SEEK_SET) != 0) {
@@ -894,8 +895,11 @@ static int bench_render_threads(const dataset *ds, const campath *path, const fr
         jobs[0].rc = bench_job_run(&jobs[0]);
     } else {
         for (int t = 0; t < nt && !rc; t++) {
-            started[t] = pthread_create(&tid[t], NULL, bench_job_main, &jobs[t]) == 0;
-            if (!started[t]) rc = err_set(e, LDIR_ENOMEM, NULL, 0, "cannot start bench render thread %d", t);
+            const int prc = pthread_create(&tid[t], NULL, bench_job_main, &jobs[t]);
+            started[t] = prc == 0;
+            if (!started[t])
+                rc = err_set(e, LDIR_ENOMEM, NULL, 0, "cannot start bench render thread %d: %s", t,
+                             err_thread_why(prc));
         }
         for (int t = 0; t < nt; t++)
             if (started[t]) pthread_join(tid[t], NULL);

@@ -3,6 +3,7 @@
 #include "eval/eval.h"
 
 #include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>

@@ -13,6 +13,9 @@
  * no file appears under the final name. The path "-" writes a PNG to the standard output. Anything OpenImageIO reads is accepted by img_read, which
  * returns the stored values (PNG codes / 255: what textures want); img_read_linear undoes the PNG
  * encoding, so frames written by img_write read back as they were (to quantisation).
+ * img_read and img_probe accept any format OpenImageIO has a reader for, but only the one the
+ * extension names (a PNG named .exr fails as "cannot read as openexr"), and only a regular file or
+ * a symlink to one (a FIFO or a device fails with LDIR_EIO, see fs_open_regular).
  */
 #ifndef LDIR_IMAGE_H
 #define LDIR_IMAGE_H

@@ -46,7 +46,11 @@ static int encode_and_write(const char *fmt, const char *path, ImageSpec &spec, 
     Filesystem::IOProxy *proxy = &mem;
     spec.attribute("oiio:ioproxy", TypeDesc::PTR, &proxy);
     auto out = ImageOutput::create(fmt);
-    if (!out) return err_set(e, LDIR_EIO, path, 0, "no %s writer: %s", fmt, OIIO::geterror().c_str());
+    if (!out) { /* the writers are built in: failing to create one means memory ran out (OIIO says nothing) */
+        std::string m = OIIO::geterror();
+        return err_set(e, LDIR_ENOMEM, path, 0, "cannot create the %s writer: %s", fmt,
+                       m.empty() ? "out of memory" : m.c_str());
+    }
     if (!out->supports("ioproxy"))
         return err_set(e, LDIR_EIO, path, 0, "the %s writer cannot write to memory", fmt);
     if (!out->open(path, spec) || !out->write_image(type, data) || !out->close())
@@ -117,8 +121,11 @@ static int write_exr(const char *path, const img *im, const img_write_opts *o, l
     return encode_and_write("openexr", path, spec, TypeDesc::FLOAT, im->px, e);
 }
 
+
 extern "C" int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
 {
+    if (!fs_is_stdout(path))
+        if (int bad = fs_check_writable(path, e)) return bad;
     if (fs_mkdirs_for(path, e)) return e ? e->code : LDIR_EIO;
     try {
         if (ends_with_ci(path, ".png") || fs_is_stdout(path)) return write_png(path, im, opts, e);
@@ -146,10 +153,8 @@ static int32_t exr_i32(const unsigned char *b)
     return (int32_t)((uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24));
 }
 
-static int exr_header_sane(const char *path, size_t max_pixels, ldir_err *e)
+static int exr_header_sane(const char *path, FILE *f, size_t max_pixels, ldir_err *e)
 {
-    FILE *f = std::fopen(path, "rb");
-    if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot open: %s", std::strerror(errno));
     int rc = 0;
     unsigned char hdr[8];
     long size = -1;
@@ -225,23 +230,40 @@ static int exr_header_sane(const char *path, size_t max_pixels, ldir_err *e)
         }
     }
 done:
-    std::fclose(f);
     return rc;
 }
 
-// straight: ask for alpha as stored (OpenImageIO otherwise associates it itself, in code space).
+// Only a regular file reaches OpenImageIO (fs_open_regular: a symlink to /dev/zero made its IFF
+// reader seek forever, a FIFO blocked in open()), and only the reader its extension names: a file
+// that is not what its name says fails with that reader's message instead of being offered to
+// every reader OpenImageIO has. straight: ask for alpha as stored (OpenImageIO otherwise
+// associates it itself, in code space).
 static int open_input(const char *path, std::unique_ptr<ImageInput> &in, size_t max_pixels, bool straight,
                       ldir_err *e)
 {
-    if (!fs_exists(path)) return err_set(e, LDIR_EMISSING, path, 0, "no such file");
-    if (int rc = exr_header_sane(path, max_pixels, e)) return rc;
+    FILE *f;
+    if (int rc = fs_fopen_regular(path, &f, e)) return rc;
+    int rc = exr_header_sane(path, f, max_pixels, e);
+    std::fclose(f);
+    if (rc) return rc;
+    const char *slash = std::strrchr(path, '/');
+    const char *dot = std::strrchr(slash ? slash + 1 : path, '.');
+    if (!dot || !dot[1])
+        return err_set(e, LDIR_EFORMAT, path, 0, "no file extension to name its image format");
     ImageSpec config;
     if (straight) config.attribute("oiio:UnassociatedAlpha", 1);
-    in = ImageInput::open(path, straight ? &config : nullptr);
+    in = ImageInput::create(dot + 1);
     if (!in) {
-        std::string m = OIIO::geterror();
-        return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s",
-                       m.empty() ? "unknown format" : m.c_str());
+        OIIO::geterror(); // clear OpenImageIO's pending message
+        return err_set(e, LDIR_EFORMAT, path, 0, "unknown image format '%s'", dot);
+    }
+    ImageSpec spec;
+    if (!in->open(path, spec, config)) {
+        std::string m = in->geterror();
+        std::string fmt = in->format_name();
+        in.reset();
+        return err_set(e, LDIR_EFORMAT, path, 0, "cannot read as %s: %s", fmt.c_str(),
+                       m.empty() ? "not a valid file" : m.c_str());
     }
     return 0;
 }
@@ -294,6 +316,8 @@ extern "C" int img_probe(const char *path, img *out, ldir_err *e)
         rc = fill_header(path, in->spec(), out, e);
         in->close();
         return rc;
+    } catch (const std::bad_alloc &) {
+        return err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
     } catch (const std::exception &ex) {
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());
     }
@@ -359,6 +383,9 @@ static int read_image(const char *path, img *out, size_t max_pixels, bool linear
         if (linear && codes_are_srgb(spec)) decode_display(out);
         in->close();
         return 0;
+    } catch (const std::bad_alloc &) {
+        img_free(out);
+        return err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
     } catch (const std::exception &ex) {
         img_free(out);
         return err_set(e, LDIR_EFORMAT, path, 0, "cannot read image: %s", ex.what());

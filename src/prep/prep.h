@@ -49,6 +49,10 @@
 #define PREP_DIR "adaptive"
 #define PREP_REPORT "report.json"
 #define PREP_LOOKUP "lookup.bin"
+/* "ldir-source 1 HEX": dataset_fingerprint of the dataset adaptive/ was made from; the renderer
+ * refuses an adaptive/ whose fingerprint is not its dataset's (one prepped from another scene). */
+#define PREP_SOURCE "source.txt"
+#define PREP_SOURCE_MAGIC "ldir-source"
 /* At most this many sample points per axis represent a kept patch (re-finding, visibility). */
 #define PREP_PATCH_GRID 12
 /* Default view cache budget: 128 mannequin_rods views at 296x222 take about 40 MB. */
@@ -62,6 +66,11 @@
 typedef struct prep_opts {
     int threads;            /* 0 = 1; at most PREP_MAX_THREADS */
     int cache_mb;           /* view cache budget: 0 = PREP_CACHE_MB, < 0 = none */
+    /* Called at each checkpoint after the per-view pass, with its name ("graph", "select",
+     * "write", "lookup", "commit": the last one comes just before adaptive/ is replaced), then
+     * SIGINT/SIGTERM are checked (core/interrupt.h). NULL = none; tests interrupt at a stage. */
+    void (*on_checkpoint)(const char *name, void *arg);
+    void *checkpoint_arg;
 } prep_opts;
 
 /* Seconds per stage, in report order. */

@@ -1,4 +1,5 @@
 /* test_core.c: lexer, checked sizes, fault-injecting allocator, file helpers. */
+#include <errno.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -7,6 +8,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
@@ -67,6 +70,126 @@ static void test_lex_rejects_binary_and_missing(void **st)
     assert_int_equal(lex_open_mem(&L, "bin.scene", text, sizeof text, &e), LDIR_EFORMAT);
     assert_int_equal(lex_open(&L, "/nonexistent/x.scene", LEX_MAX_FILE, &e), LDIR_EMISSING);
     assert_non_null(strstr(e.msg, "/nonexistent/x.scene: "));
+    /* UTF-8 only: well-formed multi-byte text passes; a bad byte fails at its line */
+    const char good[] = "name caf\xc3\xa9 \xe2\x82\xac \xf0\x9f\x99\x82\n";
+    assert_int_equal(lex_open_mem(&L, "ok.scene", good, sizeof good - 1, &e), 0);
+    lex_close(&L);
+    static const char *const bad[] = {
+        "a\nb \xe9\n",            /* Latin-1 */
+        "a\nb \xc0\xaf\n",        /* overlong '/' */
+        "a\nb \xed\xa0\x80\n",    /* a surrogate */
+        "a\nb \xf4\x90\x80\x80\n", /* above U+10FFFF */
+        "a\nb \xe2\x82\n",        /* cut short */
+        "a\nb \x80\n",            /* a lone continuation byte */
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        memset(&e, 0, sizeof e);
+        assert_int_equal(lex_open_mem(&L, "u.scene", bad[k], strlen(bad[k]), &e), LDIR_EFORMAT);
+        assert_non_null(strstr(e.msg, "u.scene:2: not UTF-8 text (byte 0x"));
+    }
+    memset(&e, 0, sizeof e);
+    assert_int_equal(lex_open_mem(&L, "n.scene", "a\n\nb\0c", 6, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "n.scene:3: not a text file (NUL byte)"));
+}
+
+/* Readers open only regular files: a FIFO (open() would block until a writer came) and a device
+ * (/dev/zero never ends) are refused at once, with what they are. alarm() turns a hang into a
+ * failure. */
+static void test_readers_refuse_non_regular(void **st)
+{
+    (void)st;
+    char dir[] = "/tmp/ldir_test_core_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char fifo[256], link[256];
+    snprintf(fifo, sizeof fifo, "%s/fifo.scene", dir);
+    snprintf(link, sizeof link, "%s/zero.scene", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(symlink("/dev/zero", link), 0);
+    alarm(20);
+    lex L;
+    ldir_err e = {0};
+    assert_int_equal(lex_open(&L, fifo, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "fifo.scene: not a regular file (a FIFO)"));
+    assert_int_equal(lex_open(&L, link, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "zero.scene: not a regular file (a character device)"));
+    assert_int_equal(lex_open(&L, dir, LEX_MAX_FILE, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "not a regular file (a folder)"));
+    int fd = -2;
+    assert_int_equal(fs_open_regular(fifo, &fd, &e), LDIR_EIO);
+    assert_int_equal(fd, -1);
+    alarm(0);
+    /* a symlink to a regular file is a regular file */
+    char real[256];
+    snprintf(real, sizeof real, "%s/real.scene", dir);
+    assert_int_equal(fs_write_atomic(real, "name x\n", 7, &e), 0);
+    assert_int_equal(unlink(link), 0);
+    assert_int_equal(symlink(real, link), 0);
+    assert_int_equal(lex_open(&L, link, LEX_MAX_FILE, &e), 0);
+    assert_int_equal(L.len, 7);
+    lex_close(&L);
+    fs_remove_tree(dir);
+}
+
+/* Writers replace only regular files: a FIFO, a symlink to a device and a folder are refused
+ * before anything is written, and fs_commit refuses them too (removing its temporary file). */
+static void test_writers_refuse_non_regular(void **st)
+{
+    (void)st;
+    char dir[] = "/tmp/ldir_test_core_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char fifo[256], link[256], tmp[256], sub[256];
+    snprintf(fifo, sizeof fifo, "%s/out.json", dir);
+    snprintf(link, sizeof link, "%s/null.json", dir);
+    snprintf(sub, sizeof sub, "%s/sub", dir);
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    assert_int_equal(symlink("/dev/null", link), 0);
+    ldir_err e = {0};
+    assert_int_equal(fs_mkdirs(sub, &e), 0);
+    assert_int_equal(fs_write_atomic(fifo, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "out.json: not a regular file (a FIFO): refusing to replace it"));
+    assert_int_equal(fs_write_atomic(link, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "(a character device)"));
+    assert_int_equal(fs_write_atomic(sub, "x", 1, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "(a folder)"));
+    snprintf(tmp, sizeof tmp, "%s/.out.tmp1.json", dir);
+    assert_int_equal(fs_write_atomic(tmp, "x", 1, &e), 0);
+    assert_int_equal(fs_commit(tmp, fifo, &e), LDIR_EIO);
+    assert_false(fs_exists(tmp));
+    struct stat sb;
+    assert_int_equal(stat(fifo, &sb), 0);
+    assert_true(S_ISFIFO(sb.st_mode));
+    assert_int_equal(lstat(link, &sb), 0);
+    assert_true(S_ISLNK(sb.st_mode));
+    assert_int_equal(fs_check_writable(fifo, &e), LDIR_EIO);
+    snprintf(tmp, sizeof tmp, "%s/new.json", dir);
+    assert_int_equal(fs_check_writable(tmp, &e), 0); /* absent: fine */
+    fs_remove_tree(dir);
+}
+
+/* err_prefix puts the input's place in front and keeps the code; a long name is elided in its
+ * middle, so the reason always fits (a 5000-'#' pattern used to push it out of the message). */
+static void test_err_place(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    err_set(&e, LDIR_EDEGENERATE, NULL, 0, "warp: singular LDI camera");
+    assert_int_equal(err_prefix(&e, "walk.path", 7, "frame %d", 12), LDIR_EDEGENERATE);
+    assert_string_equal(e.msg, "walk.path:7: frame 12: warp: singular LDI camera");
+    assert_int_equal(e.code, LDIR_EDEGENERATE);
+    err_set(&e, LDIR_EFORMAT, "m.obj", 0, "cannot import mesh");
+    err_prefix(&e, "a.scene", 3, NULL);
+    assert_string_equal(e.msg, "a.scene:3: m.obj: cannot import mesh");
+    char name[5100];
+    memset(name, '#', 5000);
+    strcpy(name + 5000, "END.exr");
+    err_set(&e, LDIR_ERANGE, name, 0, "path too long");
+    assert_true(strlen(e.msg) < sizeof e.msg - 1);
+    assert_non_null(strstr(e.msg, "##...###"));
+    assert_non_null(strstr(e.msg, "END.exr: path too long"));
+    err_prefix(&e, name, 2, "frame %d", 1); /* twice elided: both names, and still the reason */
+    assert_non_null(strstr(e.msg, "END.exr:2: frame 1: "));
+    assert_non_null(strstr(e.msg, "path too long"));
+    assert_string_equal(err_thread_why(EAGAIN), "out of memory or over the limit on threads");
 }
 
 static void test_lex_too_many_tokens(void **st)
@@ -175,6 +298,9 @@ int main(void)
         cmocka_unit_test(test_lex_rejects_bad_numbers),
         cmocka_unit_test(test_lex_rejects_binary_and_missing),
         cmocka_unit_test(test_lex_too_many_tokens),
+        cmocka_unit_test(test_readers_refuse_non_regular),
+        cmocka_unit_test(test_writers_refuse_non_regular),
+        cmocka_unit_test(test_err_place),
         cmocka_unit_test(test_alloc_sizes_and_faults),
         cmocka_unit_test(test_tmp_names),
         cmocka_unit_test(test_atomic_write),

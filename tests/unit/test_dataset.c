@@ -336,6 +336,60 @@ static void test_bad_view_exr(void **st)
     assert_int_equal(img_write(exr, &im, NULL, &e), 0);
     img_free(&im);
     expect_view_error(LDIR_ERANGE, "(3, 2)");
+    /* outside the physical ranges: a flipped exponent bit in R, a point 1e6 m out, a depth of 1e30 */
+    static const struct { const char *ch; float v; const char *what; } out[] = {
+        {"R", 2.9e38f, "R = 2.9e+38 is not in [0, 1]"},
+        {"B", -0.5f, "B = -0.5 is not in [0, 1]"},
+        {"P.X", 1e6f, "P.X = 1e+06 is more than"},
+        {"Z", 1e30f, "depth 1e+30 is not in"},
+    };
+    for (size_t k = 0; k < sizeof out / sizeof out[0]; k++) {
+        write_img(exr, W, H, all, 8, 1.0f);
+        assert_int_equal(img_read(exr, &im, 0, &e), 0);
+        im.px[(1 * W + 2) * 8 + img_channel(&im, out[k].ch)] = out[k].v;
+        assert_int_equal(img_write(exr, &im, NULL, &e), 0);
+        img_free(&im);
+        expect_view_error(LDIR_ERANGE, out[k].what);
+    }
+}
+
+/* Token k (0-based) of the line that starts with prefix in views.txt, as from/to strings for
+ * expect_index_error: the line up to and including the token, and the same with it replaced. */
+static void edit_token(const char *prefix, int k, const char *(*edit)(const char *tok), char *from,
+                       char *to, size_t n)
+{
+    make_dataset(dsdir, 0);
+    char path[1024];
+    snprintf(path, sizeof path, "%s/views.txt", dsdir);
+    char *text = read_text(path);
+    char *line = strstr(text, prefix);
+    assert_non_null(line);
+    char *t = line;
+    for (int i = 0; i < k; i++) t = strchr(t, ' ') + 1;
+    char *end = strpbrk(t, " \n");
+    char tok[256];
+    snprintf(tok, sizeof tok, "%.*s", (int)(end - t), t);
+    snprintf(from, n, "%.*s", (int)(end - line), line);
+    snprintf(to, n, "%.*s%s", (int)(t - line), line, edit(tok));
+    free(text);
+}
+
+static const char *edit_file1(const char *tok)
+{
+    (void)tok;
+    return "dense/0001.exr";
+}
+
+/* The index's redundant fields that hold for every dataset are cross-checked (issue 21 item 7):
+ * a set flag against sparse_every, two views naming one EXR. Each is refused at its line. */
+static void test_redundant_fields(void **st)
+{
+    (void)st;
+    char from[2048], to[2048];
+    expect_index_error("view 1 dense", "view 1 sparse", LDIR_ERANGE, "view 1 ");
+    expect_index_error("view 2 sparse", "view 2 dense", LDIR_ERANGE, "view 2 ");
+    edit_token("\nview 2 ", 27, edit_file1, from, to, sizeof from); /* its file */
+    expect_index_error(from, to, LDIR_ERANGE, "view 2 ");
 }
 
 static void test_commit_protocol(void **st)
@@ -370,6 +424,46 @@ static void test_commit_protocol(void **st)
     assert_true(fs_exists(out));
 }
 
+/* A dataset replaced while it is open (capture --force swaps a new folder in with
+ * dataset_commit; or views.txt is rewritten) is noticed at the next view read: LDIR_EIO, and the
+ * view's pixels are not handed out. Views of two datasets never mix. */
+static void test_changed_under_reader(void **st)
+{
+    (void)st;
+    char a[1024], tmp[1024];
+    snprintf(a, sizeof a, "%s/live", tmpdir);
+    fs_remove_tree(a);
+    make_dataset(a, 0);
+    dataset ds;
+    dataset_pixels px;
+    ldir_err e = {0};
+    assert_int_equal(dataset_open(a, &ds, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 0, &px, &e), 0);
+    dataset_pixels_free(&px);
+    assert_int_equal(dataset_unchanged(&ds, &e), 0);
+    /* another capture of the same place, committed with --force */
+    assert_int_equal(dataset_begin(a, 1, tmp, sizeof tmp, &e), 0);
+    fs_remove_tree(tmp);
+    make_dataset(tmp, 0);
+    assert_int_equal(dataset_commit(tmp, a, 1, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), LDIR_EIO);
+    assert_non_null(strstr(e.msg, "changed while in use"));
+    assert_null(px.rgb);
+    dataset_close(&ds);
+    /* opened again: the new one reads; then only its views.txt is rewritten */
+    assert_int_equal(dataset_open(a, &ds, &e), 0);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), 0);
+    dataset_pixels_free(&px);
+    char index[1200];
+    snprintf(index, sizeof index, "%s/views.txt", a);
+    char *text = read_text(index);
+    assert_int_equal(fs_write_atomic(index, text, strlen(text), &e), 0); /* same bytes, new file */
+    free(text);
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), LDIR_EIO);
+    assert_int_equal(dataset_unchanged(&ds, &e), LDIR_EIO);
+    dataset_close(&ds);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -381,6 +475,8 @@ int main(void)
         cmocka_unit_test(test_missing_file),
         cmocka_unit_test(test_bad_view_exr),
         cmocka_unit_test(test_commit_protocol),
+        cmocka_unit_test(test_changed_under_reader),
+        cmocka_unit_test(test_redundant_fields),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
