@@ -180,4 +180,13 @@ grep -q "no adaptive data: run ldir prep" "$T/err" || fail "adaptive: message"
 [ "$(code "$D" "$P" -o "$T/x.exr" --select nope)" -eq 2 ] || fail "--select nope: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --dump-ldi "$T/l.png")" -eq 2 ] || fail "--dump-ldi .png: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --mode mesh --dump-ldi "$T/l.exr")" -eq 2 ] || fail "mesh --dump-ldi: want 2"
+
+# the image library is a plugin loaded on first use (src/image/img_load.c): without it a command
+# that needs no image still runs, and one that does fails with exit 1, naming the plugin, no frame
+LDIR_LIBDIR="$T/nolib" "$LDIR" --help > /dev/null || fail "--help needs the image plugin"
+rc=0
+LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode sparse -o "$T/nolib/f.####.exr" 2> "$T/nolib.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "render without the image plugin: exit $rc, want 1"
+grep -q "cannot load the image library: .*nolib/ldir-oiio.so" "$T/nolib.err" || fail "no plugin: message: $(cat "$T/nolib.err")"
+[ -z "$(ls "$T/nolib" 2>/dev/null)" ] || fail "no plugin: a frame was written"
 exit 0
