@@ -154,8 +154,8 @@ cleanup:
  * (c * H + y) * W + x) of one channel into depth (w * h, row 0 at the top). */
 static int import_colmap_depth(const char *path, int w, int h, float *depth, ldir_err *e)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f) return err_set(e, LDIR_EIO, path, 0, "cannot open");
+    FILE *f;
+    if (fs_fopen_regular(path, &f, e)) return e->code; /* a FIFO or a device is refused, not waited on */
     long dim[3];
     int rc = 0;
     for (int k = 0; k < 3 && !rc; k++) { /* "W&H&C&": decimal numbers each ended by '&' */

@@ -13,6 +13,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "capture/colmap.h"
 #include "capture/import.h"
@@ -593,6 +595,18 @@ static void test_colmap_round_trip(void **st)
     assert_int_equal(e.code, 0);
     import_set_free(&s);
     check_against_capture(out, 0.0045);
+    /* a depth map that is a FIFO is refused at once (fs_fopen_regular), not waited on, and no
+     * dataset is left */
+    snprintf(path, sizeof path, "%s/stereo/depth_maps/img01.exr.geometric.bin", src);
+    assert_int_equal(unlink(path), 0);
+    assert_int_equal(mkfifo(path, 0600), 0);
+    assert_int_equal(colmap_read(src, &s, &e), 0);
+    snprintf(out, sizeof out, "%s/colmap_fifo_ds", tmpdir);
+    e = (ldir_err){0};
+    assert_int_not_equal(import_write(&s, out, &o, NULL, &e), 0);
+    assert_non_null(strstr(e.msg, "not a regular file"));
+    assert_false(fs_exists(out));
+    import_set_free(&s);
 }
 
 static void test_colmap_refusals(void **st)
