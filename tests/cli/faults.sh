@@ -165,20 +165,23 @@ if [ "${FAULTS_SOAK:-1}" != 0 ]; then
   pid=$!
   : > "$T/rss.txt"
   while kill -0 "$pid" 2>/dev/null; do
-    awk '/^VmRSS:/ { print $2 }' "/proc/$pid/status" >> "$T/rss.txt" 2>/dev/null
+    awk '/^RssAnon:/ { print $2 }' "/proc/$pid/status" >> "$T/rss.txt" 2>/dev/null
     sleep 0.05
   done
   wait "$pid" || fail "soak render failed"
-  # first quarter vs last quarter of the samples: the peak must not grow by more than 5 %
-  # (the per-frame records of `ldir render`, about 160 B each, give some 1 %; docs/robustness.md)
+  # second quarter vs last quarter of the samples (the first is the warm-up: the cache filling,
+  # the image plugin loading): the peak of the anonymous resident memory (what a
+  # leak grows; file-backed pages of the libraries, which the image plugin maps on first use,
+  # are not) must not grow by more than 5 % (the per-frame records of `ldir render`, about 160 B
+  # each, give some 1 %; docs/robustness.md)
   awk -v cache="${CACHE:-none}" '
     $1 > 0 { v[n++] = $1 }
     END {
       if (n < 8) { print "faults.sh: soak: only " n " RSS samples, too short to judge" > "/dev/stderr"; exit 0 }
       q = int(n / 4); a = 0; b = 0
-      for (i = 0; i < q; i++) if (v[i] > a) a = v[i]
+      for (i = q; i < 2 * q; i++) if (v[i] > a) a = v[i]
       for (i = n - q; i < n; i++) if (v[i] > b) b = v[i]
-      printf "faults.sh: soak 10000 frames (cache %s): %d samples, peak VmRSS first quarter %d kB, last quarter %d kB (%+.2f%%)\n", cache, n, a, b, 100 * (b - a) / a > "/dev/stderr"
+      printf "faults.sh: soak 10000 frames (cache %s): %d samples, peak RssAnon second quarter %d kB, last quarter %d kB (%+.2f%%)\n", cache, n, a, b, 100 * (b - a) / a > "/dev/stderr"
       exit !(b <= a * 1.05)
     }' "$T/rss.txt" || fail "soak: resident memory grew"
 fi
