@@ -1,11 +1,11 @@
 /* cmd_bench.c: `ldir bench SCENE PATH -o DIR [--quick]`: what accuracy costs in time
- * (src/eval/bench.h, docs/bench.md). */
+ * (src/bench/bench.h, docs/bench.md). */
 #include <getopt.h>
 #include <stdio.h>
 
 #include "cli/cli.h"
 #include "core/log.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 
 static const char bench_usage_text[] =
     "usage: ldir bench SCENE PATH -o DIR [--quick]\n"

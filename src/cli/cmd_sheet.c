@@ -1,5 +1,5 @@
 /* cmd_sheet.c: `ldir sheet -o SHEET.png TRUTH FRAME...`: a labelled contact sheet of frames
- * beside their truth (eval/bench.h's bench_sheet, the bench report's sheet): each column its
+ * beside their truth (bench/bench.h's bench_sheet, the bench report's sheet): each column its
  * name, PSNR and holes over the frame and its hole map under it (red: a hole where the truth has
  * a surface; blue: extra coverage; yellow: the wrong surface). */
 #include <getopt.h>
@@ -8,7 +8,7 @@
 
 #include "cli/cli.h"
 #include "core/log.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 #include "eval/metrics.h"
 #include "image/image.h"
 

@@ -144,7 +144,7 @@ size_t warp_resolve(const ldi *L, warp_out *o);
 /* warp_frame's first pass alone, the bare incremental loop (row start, vector add, one divide,
  * scatter: eqs. 3.6, 3.7): o->src holds each pixel's last-drawn sample (WARP_NONE: none) and o->z
  * its h2, as warp_frame has them before warp_resolve; rgb and a are not written. warp_frame is
- * this and warp_resolve. For the bench (eval/bench.h, the warp loop's samples per second) and
+ * this and warp_resolve. For the bench (bench/bench.h, the warp loop's samples per second) and
  * tests. */
 int warp_frame_scatter(const ldi *L, const cam *out_cam, warp_out *o, warp_stats *st, ldir_err *e);
 

@@ -16,7 +16,7 @@
 #include <unistd.h>
 
 #include "core/alloc.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 #include "eval/complete.h"
 #include "render/warp.h"
 

@@ -25,8 +25,8 @@
  *   bench_warp_ldi     the synthetic LDI the warp-loop measurement warps (bench_warp.c);
  *   bench_warp_run     that measurement: samples per second of the bare warp loop.
  */
-#ifndef LDIR_EVAL_BENCH_H
-#define LDIR_EVAL_BENCH_H
+#ifndef LDIR_BENCH_BENCH_H
+#define LDIR_BENCH_BENCH_H
 
 #include <stddef.h>
 #include <stdint.h>

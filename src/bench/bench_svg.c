@@ -7,7 +7,7 @@
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 
 /* About this many tick intervals per linear axis; the step is 1, 2 or 5 times a power of ten. */
 #define BENCH_SVG_TICKS 4

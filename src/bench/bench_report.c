@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "core/fsutil.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 
 #define BENCH_MB 1e6 /* the thesis's "Mb": 10^6 bytes */
 

@@ -1,7 +1,7 @@
 /* bench_fit.c: the growth exponent of a cost: least squares on log-log axes (bench.h). */
 #include <math.h>
 
-#include "eval/bench.h"
+#include "bench/bench.h"
 
 int bench_fit_loglog(const double *x, const double *y, int n, double *slope, double *coef,
                      double *r2)

@@ -9,7 +9,7 @@
 
 #include "core/alloc.h"
 #include "core/log.h"
-#include "eval/bench.h"
+#include "bench/bench.h"
 #include "render/recon.h"
 #include "render/warp.h"
 

@@ -2,7 +2,7 @@
  * mode, evaluation, sweeps and growth, all measured in this run on this machine. The report is
  * written by bench_report.c, the figures by bench_svg.c and bench_sheet.c. */
 #define _GNU_SOURCE 1 /* realpath, symlink */
-#include "eval/bench.h"
+#include "bench/bench.h"
 
 #include <limits.h>
 #include <pthread.h>

@@ -4,7 +4,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "eval/bench.h"
+#include "bench/bench.h"
 #include "eval/metrics.h"
 
 static const char *const bench_sheet_rgb[] = {"R", "G", "B"};
