@@ -1,10 +1,10 @@
 /* cmd_render.c: `ldir render DATASET PATH`: the LDI renderer in all its modes (render/frame.h;
- * docs/render-cli.md), frames split over --threads workers. */
+ * docs/render-cli.md), frames split over --threads workers by the frame-range runner
+ * (render/run.h). cmd_render reads as its steps: parse the options (render_parse), open the
+ * dataset, path and frame list (render_open), run (render_run: the runner with the hooks that
+ * skip, dump and write frames), then --stats and the summary line. */
 #include <errno.h>
 #include <getopt.h>
-#include <pthread.h>
-#include <stdatomic.h>
-#include <time.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,18 +22,14 @@
 #include "render/deepexr.h"
 #include "render/frame.h"
 #include "render/recon.h"
+#include "render/run.h"
 #include "render/warp.h"
 #include "scene/path.h"
 
-/* Indexed by FRAME_* (frame.h). */
-static const char *const render_mode_names[FRAME_NMODES] = {"sparse", "dense", "splat", "adaptive",
-                                                            "mesh"};
 /* Most worker threads (--threads). */
-#define RENDER_MAX_THREADS 64
+#define RENDER_MAX_THREADS RUN_MAX_THREADS
 /* Largest --cache-mb (1 TiB: a size_t of bytes on any 64-bit host). */
 #define RENDER_MAX_CACHE_MB (1L << 20)
-/* How often the main thread redraws the progress bar while workers run (ns). */
-#define RENDER_POLL_NS 20000000L
 
 static void render_usage(FILE *f)
 {
@@ -165,164 +161,323 @@ static int render_dbl_cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* What every worker shares (read-only while they run, apart from the atomics). */
-typedef struct render_cfg {
-    const dataset *ds;
-    const campath *path;
-    frame_opts fo;           /* fo.adaptive: the shared patch set */
-    const char *out;         /* NULL = --discard */
+/* ---- the command line ---- */
+
+/* The command line, parsed and checked (render_parse). */
+typedef struct render_args {
+    const char *dsdir, *pathfile;
+    const char *out;         /* -o PATTERN; NULL = --discard */
+    const char *stats_file;  /* --stats; "-" = the standard output */
     const char *dump;        /* --dump-ldi pattern or NULL */
-    int dump_all;            /* dump has a placeholder: every LDI built, named by the frame that
-                              * built it (its camera, the key frame's, is in the file) */
-    const long *frames;      /* the frames to render, ascending: job indices point here */
-    long first;              /* first frame of the whole range (dump without a placeholder) */
-    int png, resume;
-    float hole[3];           /* --hole-color (PNG), hole[0] < 0: none (transparent holes) */
+    const char *frames_spec; /* --frames (checked); NULL = every frame */
+    int discard, resume;
+    int png;                 /* out is .png (else .exr) */
     int png_bits;            /* --png-bits: 8 or 16 */
-    atomic_long done;        /* frames finished or skipped (progress) */
-    atomic_int stop;         /* a worker failed: the others stop after their frame */
-    atomic_int finished;     /* workers that have returned */
-} render_cfg;
+    float hole[3];           /* --hole-color (PNG), hole[0] < 0: none (transparent holes) */
+    long ci, cn;             /* --chunk I/N */
+    long cache_mb, nthreads;
+    frame_opts fo;
+} render_args;
 
-/* One frame's outcome. */
-typedef struct render_rec {
-    int state;               /* 0 = not reached, 1 = rendered, 2 = skipped (--resume) */
-    frame_stats st;
-    double ms_write;
-    int thread;
-} render_rec;
+enum {
+    OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
+    OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE,
+    OPT_CENTRE, OPT_HOLE, OPT_PNG_BITS
+};
 
-/* A worker: its own renderer over frames[a..b] (frame.h's schedule is per frame, so any split
- * gives the same pixels). rec[i - a] for its frames. */
-typedef struct render_job {
-    render_cfg *cfg;
-    long a, b;               /* indices into cfg->frames, inclusive */
-    int thread;
-    render_rec *rec;
-    progress *pb;            /* single-threaded: draw the bar directly; else NULL */
-    ldir_err e;
-    int rc;
-} render_job;
+static const struct option render_longopts[] = {
+    {"output", required_argument, NULL, 'o'},
+    {"discard", no_argument, NULL, OPT_DISCARD},
+    {"mode", required_argument, NULL, OPT_MODE},
+    {"stats", required_argument, NULL, OPT_STATS},
+    {"frames", required_argument, NULL, OPT_FRAMES},
+    {"chunk", required_argument, NULL, OPT_CHUNK},
+    {"resume", no_argument, NULL, OPT_RESUME},
+    {"res", required_argument, NULL, OPT_RES},
+    {"window", required_argument, NULL, OPT_WINDOW},
+    {"recon", required_argument, NULL, OPT_RECON},
+    {"cull", required_argument, NULL, OPT_CULL},
+    {"fill", required_argument, NULL, OPT_FILL},
+    {"grad", required_argument, NULL, OPT_GRAD},
+    {"edge", required_argument, NULL, OPT_EDGE},
+    {"centre", required_argument, NULL, OPT_CENTRE},
+    {"dump-ldi", required_argument, NULL, OPT_DUMP},
+    {"cache-mb", required_argument, NULL, OPT_CACHE},
+    {"threads", required_argument, NULL, OPT_THREADS},
+    {"select", required_argument, NULL, OPT_SELECT},
+    {"hole-color", required_argument, NULL, OPT_HOLE},
+    {"png-bits", required_argument, NULL, OPT_PNG_BITS},
+    {NULL, 0, NULL, 0},
+};
+
+/* The adaptive-default switches --cull, --fill, --grad, --edge, --centre: 1 = on, -1 = off
+ * (frame.h; 0, not given, is the mode's default). 0, or the usage error's exit status. */
+static int render_parse_switch(int c, const char *arg, frame_opts *fo)
+{
+    int *dst = c == OPT_CULL ? &fo->cull : c == OPT_FILL ? &fo->fill : c == OPT_GRAD ? &fo->grad
+             : c == OPT_EDGE ? &fo->edge : &fo->centre;
+    const char *name = c == OPT_CULL ? "cull" : c == OPT_FILL ? "fill" : c == OPT_GRAD ? "grad"
+                     : c == OPT_EDGE ? "edge" : "centre";
+    if (strcmp(arg, "on") != 0 && strcmp(arg, "off") != 0)
+        return cli_usage_error("render", "--%s wants on or off, got '%s'", name, arg);
+    *dst = strcmp(arg, "on") == 0 ? 1 : -1;
+    return 0;
+}
+
+/* The options with a number or a choice. 0, or the usage error's exit status. */
+static int render_parse_value(int c, const char *arg, render_args *a)
+{
+    const char *q;
+    switch (c) {
+    case OPT_MODE:
+        if ((a->fo.mode = frame_mode_from_name(arg)) < 0)
+            return cli_usage_error("render", "unknown mode '%s' (adaptive, sparse, dense, splat, mesh)", arg);
+        return 0;
+    case OPT_FRAMES: {
+        ldir_err fe = {0};
+        frame_list chk;
+        if (frames_parse(arg, &chk, &fe)) return cli_usage_error("render", "--%s", fe.msg);
+        frames_free(&chk);
+        a->frames_spec = arg;
+        return 0;
+    }
+    case OPT_HOLE:
+        if (cli_parse_rgb(arg, a->hole))
+            return cli_usage_error("render", "--hole-color wants R,G,B in [0, 1], got '%s'", arg);
+        return 0;
+    case OPT_PNG_BITS:
+        if (strcmp(arg, "8") != 0 && strcmp(arg, "16") != 0)
+            return cli_usage_error("render", "--png-bits wants 8 or 16, got '%s'", arg);
+        a->png_bits = atoi(arg);
+        return 0;
+    case OPT_CHUNK:
+        if (render_parse_long(arg, '/', &a->ci, &q) || render_parse_long(q + 1, '\0', &a->cn, NULL) ||
+            a->cn < 1 || a->ci < 0 || a->ci >= a->cn)
+            return cli_usage_error("render", "--chunk wants I/N with 0 <= I < N, got '%s'", arg);
+        return 0;
+    case OPT_RES:
+        if (cli_parse_res(arg, &a->fo.w, &a->fo.h))
+            return cli_usage_error("render", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
+                                   CAM_MAX_RES, CAM_MAX_PIXELS, arg);
+        return 0;
+    case OPT_WINDOW: {
+        char *endp;
+        errno = 0;
+        double d = strtod(arg, &endp);
+        if (endp == arg || *endp || errno || !(d > 0.0 && d <= 180.0))
+            return cli_usage_error("render", "--window wants degrees in (0, 180], got '%s'", arg);
+        a->fo.window_deg = d;
+        return 0;
+    }
+    case OPT_SELECT:
+        if (strcmp(arg, "lookup") != 0 && strcmp(arg, "frustum") != 0)
+            return cli_usage_error("render", "--select wants lookup or frustum, got '%s'", arg);
+        a->fo.adaptive_frustum = strcmp(arg, "frustum") == 0;
+        return 0;
+    case OPT_CACHE:
+        if (render_parse_long(arg, '\0', &a->cache_mb, NULL) || a->cache_mb < 1 ||
+            a->cache_mb > RENDER_MAX_CACHE_MB)
+            return cli_usage_error("render", "--cache-mb wants 1..%ld, got '%s'", RENDER_MAX_CACHE_MB, arg);
+        return 0;
+    case OPT_THREADS:
+        if (render_parse_long(arg, '\0', &a->nthreads, NULL) || a->nthreads < 1 ||
+            a->nthreads > RENDER_MAX_THREADS)
+            return cli_usage_error("render", "--threads wants 1..%d, got '%s'", RENDER_MAX_THREADS, arg);
+        return 0;
+    default: return render_parse_switch(c, arg, &a->fo);
+    }
+}
+
+/* What the options say together: output, --resume, --hole-color, --dump-ldi, --recon. 0, or the
+ * usage error's exit status. */
+static int render_check(render_args *a, const char *recon)
+{
+    if (!a->out && !a->discard) return cli_usage_error("render", "missing -o PATTERN (or --discard)");
+    if (a->out && a->discard) return cli_usage_error("render", "-o and --discard exclude each other");
+    if (a->resume && a->discard) return cli_usage_error("render", "--resume needs -o");
+    if (a->out && (a->png = render_ext(a->out)) < 0)
+        return cli_usage_error("render", "output '%s' must end in .exr or .png", a->out);
+    if (a->hole[0] >= 0.0f && !a->png)
+        return cli_usage_error("render", "--hole-color is for PNG frames (EXR keeps coverage in A)");
+    if (a->dump && render_ext(a->dump) != 0)
+        return cli_usage_error("render", "--dump-ldi '%s' must end in .exr", a->dump);
+    if (recon) {
+        int rm;
+        ldir_err re = {0};
+        if (recon_mode_parse(recon, &rm, &re))
+            return cli_usage_error("render", "--recon wants points, foot or blend, got '%s'", recon);
+        a->fo.recon = 1 + rm;
+    }
+    if (a->dump && a->fo.mode == FRAME_MESH) return cli_usage_error("render", "--dump-ldi: mesh mode has no LDI");
+    return 0;
+}
+
+/* argv into *a: 0, or the usage error's exit status. */
+static int render_parse(int argc, char **argv, render_args *a)
+{
+    *a = (render_args){.png_bits = 8, .hole = {-1.0f, -1.0f, -1.0f}, .cn = 1,
+                       .cache_mb = CACHE_DEFAULT_MB, .nthreads = 1, .fo = {.mode = FRAME_ADAPTIVE}};
+    const char *recon = NULL;
+    optind = 0; /* glibc: full re-initialisation */
+    opterr = 0;
+    for (int c, rc; (c = getopt_long(argc, argv, ":o:", render_longopts, NULL)) != -1;) {
+        switch (c) {
+        case 'o': a->out = optarg; break;
+        case OPT_DISCARD: a->discard = 1; break;
+        case OPT_STATS: a->stats_file = optarg; break;
+        case OPT_RESUME: a->resume = 1; break;
+        case OPT_RECON: recon = optarg; break;
+        case OPT_DUMP: a->dump = optarg; break;
+        case OPT_MODE: case OPT_FRAMES: case OPT_HOLE: case OPT_PNG_BITS: case OPT_CHUNK: case OPT_RES:
+        case OPT_WINDOW: case OPT_SELECT: case OPT_CACHE: case OPT_THREADS: case OPT_CULL: case OPT_FILL:
+        case OPT_GRAD: case OPT_EDGE: case OPT_CENTRE:
+            if ((rc = render_parse_value(c, optarg, a))) return rc;
+            break;
+        default: return cli_bad_option("render", c, argv);
+        }
+    }
+    if (argc - optind != 2)
+        return cli_usage_error("render", argc - optind < 2 ? "missing DATASET or PATH" : "expected DATASET PATH");
+    a->dsdir = argv[optind];
+    a->pathfile = argv[optind + 1];
+    return render_check(a, recon);
+}
+
+/* ---- the run ---- */
+
+/* One render: the inputs opened from the arguments, the chunk's frames, and what the hooks keep. */
+typedef struct render_ctx {
+    const render_args *a;
+    dataset ds;
+    campath path;
+    adaptive_set ad;
+    frame_list fl;           /* the frames asked (--frames, else the whole path) */
+    long ia, nk;             /* this chunk: fl.k[ia .. ia + nk - 1] */
+    long ka, kb;             /* its first and last frame (kb = -1: none) */
+    int w, h;                /* frame size */
+    int dump_all;            /* --dump-ldi has a placeholder: every LDI built, named by the frame
+                              * that built it (its camera, the key frame's, is in the file) */
+    double *ms_write;        /* per chunk frame: ms writing its file */
+    run_rec *rec;            /* per chunk frame */
+    run_result res;
+} render_ctx;
 
 /* A failure that comes from the path's geometry (a size, a camera the warp cannot use) names
  * the path's line: that of frame k's segment, or (k < 0, setting up) that of `res` (or --res).
- * File errors
- * already name their file and stay as they are. */
-static int render_place(const render_cfg *g, long k, ldir_err *e)
+ * File errors already name their file and stay as they are. */
+static int render_place(const render_ctx *c, long k, ldir_err *e)
 {
     if (e->code != LDIR_ERANGE && e->code != LDIR_EDEGENERATE) return e->code;
-    if (k < 0 && (g->fo.w || g->fo.h)) return err_prefix(e, "--res", 0, NULL);
-    if (k < 0) return err_prefix(e, g->path->path, g->path->res_line, NULL);
-    return err_prefix(e, g->path->path, g->path->frames[k].line, "frame %ld", k);
+    if (k < 0 && (c->a->fo.w || c->a->fo.h)) return err_prefix(e, "--res", 0, NULL);
+    if (k < 0) return err_prefix(e, c->path.path, c->path.res_line, NULL);
+    return err_prefix(e, c->path.path, c->path.frames[k].line, "frame %ld", k);
 }
 
-static int render_job_run(render_job *j)
+/* Open the dataset, the path, the frame list and its chunk, the shared patch set. 0; EXIT_USAGE
+ * after printing a frame outside the path; else the error in e (EXIT_FAIL). */
+static int render_open(render_ctx *c, ldir_err *e)
 {
-    render_cfg *g = j->cfg;
-    ldir_err *e = &j->e;
-    frame_renderer r;
-    warp_out f = {0};
-    int rc = frame_init(&r, g->ds, g->path, &g->fo, e);
-    if (rc) return render_place(g, -1, e);
-    if ((rc = warp_out_init(&f, r.w, r.h, e))) goto done;
-    for (long i = j->a; i <= j->b; i++) {
-        long k = g->frames[i];
-        if (interrupt_pending()) {
-            rc = err_set(e, LDIR_EINTERRUPTED, NULL, 0,
-                         "interrupted before frame %ld: --resume finishes the job", k);
-            break;
-        }
-        if (atomic_load(&g->stop)) break;
-        render_rec *q = &j->rec[i - j->a];
-        char file[DATASET_PATH_MAX];
-        if (g->out) {
-            if ((rc = frames_name(g->out, k, file, sizeof file, e))) break;
-            if (g->resume && render_done(file, g->png, r.w, r.h)) {
-                q->state = 2;
-                atomic_fetch_add(&g->done, 1);
-                if (j->pb) progress_step(j->pb, 1);
-                continue;
-            }
-        }
-        if ((rc = frame_render(&r, k, &f, &q->st, e))) {
-            render_place(g, k, e);
-            break;
-        }
-        if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
-            char df[DATASET_PATH_MAX];
-            if (g->dump_all ? (rc = frames_name(g->dump, k, df, sizeof df, e))
-                            : (snprintf(df, sizeof df, "%s", g->dump), 0))
-                break;
-            if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &r.L, e))) break;
-        }
-        double tw = now_seconds();
-        cam fc;
-        if (g->out && ((rc = path_camera(g->path, k, g->fo.w, g->fo.h, &fc, e)) ||
-                       (rc = render_write(file, g->png, g->hole, g->png_bits, &fc, &f, e))))
-            break;
-        q->ms_write = g->out ? (now_seconds() - tw) * 1e3 : 0.0;
-        q->state = 1;
-        q->thread = j->thread;
-        log_verbose("render: frame %ld %s key %ld, %d refs, %zu samples, %zu holes, %.2f ms + %.2f ms write%s%s",
-                    k, q->st.regenerated ? "built its LDI at" : "reused the LDI of", q->st.key, q->st.refs,
-                    q->st.samples, q->st.holes, q->st.ms_total, q->ms_write, g->out ? " -> " : "",
-                    g->out ? file : "");
-        atomic_fetch_add(&g->done, 1);
-        if (j->pb) progress_step(j->pb, 1);
+    const render_args *a = c->a;
+    if (dataset_open(a->dsdir, &c->ds, e)) return EXIT_FAIL;
+    /* the views this mode reads (adaptive mode reads the patch store), checked before frame one */
+    if (a->fo.mode != FRAME_ADAPTIVE && dataset_check_views(&c->ds, a->fo.mode != FRAME_DENSE, e)) return EXIT_FAIL;
+    if (srcpath_kind(a->pathfile) == SRCPATH_LDIR ? path_load(a->pathfile, &c->path, e)
+                                                  : srcpath_load(a->pathfile, &c->ds, &c->path, e))
+        return EXIT_FAIL;
+    if (a->frames_spec ? frames_parse(a->frames_spec, &c->fl, e) : frames_all(c->path.nframes, &c->fl, e))
+        return EXIT_FAIL;
+    if (c->fl.n && c->fl.k[c->fl.n - 1] >= c->path.nframes) {
+        fprintf(stderr, "ldir render: %s: --frames %s: frame %ld is outside the path's frames 0-%ld\n",
+                a->pathfile, a->frames_spec, c->fl.k[c->fl.n - 1], c->path.nframes - 1);
+        return EXIT_USAGE;
     }
-done:
-    if (rc) atomic_store(&g->stop, 1);
-    warp_out_free(&f);
-    frame_free(&r);
+    /* chunk I of N: contiguous parts of the frame list, together exactly the list */
+    c->ia = c->fl.n * a->ci / a->cn;
+    const long ib = c->fl.n * (a->ci + 1) / a->cn - 1;
+    c->nk = ib >= c->ia ? ib - c->ia + 1 : 0;
+    c->ka = c->nk ? c->fl.k[c->ia] : 0;
+    c->kb = c->nk ? c->fl.k[ib] : -1;
+    if (a->fo.mode == FRAME_ADAPTIVE) {
+        if (adaptive_open(&c->ad, &c->ds, e)) return EXIT_FAIL;
+        c->ad.frustum_only = a->fo.adaptive_frustum;
+    }
+    cam c0;
+    if (path_camera(&c->path, 0, a->fo.w, a->fo.h, &c0, e)) return EXIT_FAIL;
+    c->w = c0.w;
+    c->h = c0.h;
+    c->dump_all = a->dump && frames_has_placeholder(a->dump);
+    const size_t n = (size_t)(c->nk ? c->nk : 1);
+    c->rec = calloc(n, sizeof *c->rec);
+    c->ms_write = calloc(n, sizeof *c->ms_write);
+    if (!c->rec || !c->ms_write) {
+        err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
+        return EXIT_FAIL;
+    }
+    return 0;
+}
+
+/* run.h before-hook: stop on SIGINT/SIGTERM between frames; --resume skips a frame whose file
+ * reads back whole. */
+static int render_before(void *user, const run_frame *f, int *skip, ldir_err *e)
+{
+    const render_ctx *c = user;
+    if (interrupt_pending())
+        return err_set(e, LDIR_EINTERRUPTED, NULL, 0, "interrupted before frame %ld: --resume finishes the job",
+                       f->k);
+    if (!c->a->out || !c->a->resume) return 0;
+    char file[DATASET_PATH_MAX];
+    int rc = frames_name(c->a->out, f->k, file, sizeof file, e);
+    if (!rc) *skip = render_done(file, c->a->png, f->r->w, f->r->h);
     return rc;
 }
 
-static void *render_job_main(void *arg)
+/* run.h after-hook: the LDI dump (--dump-ldi), the frame's file (-o), the verbose line. */
+static int render_after(void *user, const run_frame *f, ldir_err *e)
 {
-    render_job *j = arg;
-    j->rc = render_job_run(j);
-    atomic_fetch_add(&j->cfg->finished, 1); /* release: j->rc and j->e are complete */
-    return NULL;
+    render_ctx *c = user;
+    const render_args *a = c->a;
+    int rc = 0;
+    char file[DATASET_PATH_MAX];
+    if (a->out && (rc = frames_name(a->out, f->k, file, sizeof file, e))) return rc;
+    if (a->dump && f->st->regenerated && (c->dump_all || f->k == c->ka)) {
+        char df[DATASET_PATH_MAX];
+        if (c->dump_all ? (rc = frames_name(a->dump, f->k, df, sizeof df, e))
+                        : (snprintf(df, sizeof df, "%s", a->dump), 0))
+            return rc;
+        if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &f->r->L, e))) return rc;
+    }
+    const double tw = now_seconds();
+    cam fc;
+    if (a->out && ((rc = path_camera(&c->path, f->k, a->fo.w, a->fo.h, &fc, e)) ||
+                   (rc = render_write(file, a->png, a->hole, a->png_bits, &fc, f->out, e))))
+        return rc;
+    c->ms_write[f->i] = a->out ? (now_seconds() - tw) * 1e3 : 0.0;
+    const frame_stats *st = f->st;
+    log_verbose("render: frame %ld %s key %ld, %d refs, %zu samples, %zu holes, %.2f ms + %.2f ms write%s%s",
+                f->k, st->regenerated ? "built its LDI at" : "reused the LDI of", st->key, st->refs,
+                st->samples, st->holes, st->ms_total, c->ms_write[f->i], a->out ? " -> " : "",
+                a->out ? file : "");
+    return 0;
 }
 
-/* Run jobs[0 .. n-1]: inline for one, else one thread each while this thread draws the bar. */
-static void render_run_jobs(render_job *jobs, int n, render_cfg *g, progress *pb)
+/* The chunk's frames through the runner (run.h), with the progress bar. */
+static int render_run(render_ctx *c, ldir_err *e)
 {
-    if (n == 1) {
-        jobs[0].pb = pb;
-        jobs[0].rc = render_job_run(&jobs[0]);
-        return;
-    }
-    pthread_t tid[RENDER_MAX_THREADS];
-    int started[RENDER_MAX_THREADS] = {0}, nstarted = 0;
-    for (int t = 0; t < n; t++) {
-        const int prc = pthread_create(&tid[t], NULL, render_job_main, &jobs[t]);
-        started[t] = prc == 0;
-        nstarted += started[t];
-        if (!started[t]) {
-            jobs[t].rc = err_set(&jobs[t].e, LDIR_ENOMEM, NULL, 0, "cannot start render thread %d: %s", t,
-                                 err_thread_why(prc));
-            atomic_store(&g->stop, 1);
-        }
-    }
-    long shown = 0;
-    for (;;) {
-        long d = atomic_load(&g->done);
-        if (d > shown) {
-            progress_step(pb, d - shown);
-            shown = d;
-        }
-        if (atomic_load(&g->finished) >= nstarted) break;
-        struct timespec ts = {0, RENDER_POLL_NS};
-        nanosleep(&ts, NULL);
-    }
-    for (int t = 0; t < n; t++)
-        if (started[t]) pthread_join(tid[t], NULL);
-    long d = atomic_load(&g->done);
-    if (d > shown) progress_step(pb, d - shown);
+    const render_args *a = c->a;
+    run_opts ro = {.ds = &c->ds, .path = &c->path, .fo = a->fo, .frames = c->fl.k + c->ia, .n = c->nk,
+                   .threads = (int)a->nthreads, .cache_bytes = (size_t)a->cache_mb << 20,
+                   .before = render_before, .after = render_after, .user = c};
+    if (a->fo.mode == FRAME_ADAPTIVE) ro.fo.adaptive = &c->ad;
+    progress pb;
+    progress_begin(&pb, "render", c->nk);
+    ro.pb = &pb;
+    const int rc = run_frames(&ro, c->rec, &c->res, e);
+    progress_end(&pb);
+    if (rc && (c->res.fail == RUN_FAIL_INIT || c->res.fail == RUN_FAIL_FRAME)) render_place(c, c->res.fail_k, e);
+    return rc;
 }
 
-static void render_stats_line(FILE *sf, long k, int mode, const render_rec *q, int w, int h)
+static void render_stats_line(FILE *sf, long k, int mode, const run_rec *q, double ms_write, int w, int h)
 {
     const frame_stats *st = &q->st;
     fprintf(sf,
@@ -331,10 +486,54 @@ static void render_stats_line(FILE *sf, long k, int mode, const render_rec *q, i
             "\"patches\":%d,\"listed\":%u,\"culled\":%u,\"cache_bytes\":%zu,"
             "\"samples\":%zu,\"ldi_layers_max\":%d,\"ldi_layers_mean\":%.4f,\"holes\":%zu,"
             "\"holes_bbox\":%zu,\"cracks_filled\":%zu,\"cracks_replaced\":%zu,\"regenerated\":%s,\"key\":%ld,\"thread\":%d,\"w\":%d,\"h\":%d}\n",
-            k, render_mode_names[mode], st->ms_select, st->ms_load, st->ms_ldi, st->ms_warp,
-            st->ms_total, q->ms_write, st->refs, st->loaded, mode == FRAME_ADAPTIVE ? st->refs : 0,
+            k, frame_mode_name(mode), st->ms_select, st->ms_load, st->ms_ldi, st->ms_warp,
+            st->ms_total, ms_write, st->refs, st->loaded, mode == FRAME_ADAPTIVE ? st->refs : 0,
             st->listed, st->culled, st->cache_bytes, st->samples, st->layers_max, st->layers_mean,
             st->holes, st->holes_bbox, st->filled, st->replaced, st->regenerated ? "true" : "false", st->key, q->thread, w, h);
+}
+
+/* --stats: a line per rendered frame in frame order (also after a failed run: every frame it
+ * rendered). Keeps an earlier error in e; else sets one of its own. */
+static void render_stats(const render_ctx *c, ldir_err *e)
+{
+    const render_args *a = c->a;
+    if (!a->stats_file) return;
+    const int to_stdout = strcmp(a->stats_file, "-") == 0;
+    FILE *sf = to_stdout ? stdout : fopen(a->stats_file, a->resume ? "a" : "w");
+    if (!sf) {
+        if (!e->code) err_set(e, LDIR_EIO, a->stats_file, 0, "cannot open for writing: %s", strerror(errno));
+        return;
+    }
+    for (long i = 0; i < c->nk; i++)
+        if (c->rec[i].state == RUN_RENDERED)
+            render_stats_line(sf, c->fl.k[c->ia + i], a->fo.mode, &c->rec[i], c->ms_write[i], c->w, c->h);
+    int bad = ferror(sf) != 0;
+    bad |= (to_stdout ? fflush(sf) : fclose(sf)) != 0;
+    if (bad && !e->code) err_set(e, LDIR_EIO, a->stats_file, 0, "write failed");
+}
+
+/* The summary line: frames, range, mode, size, threads, wall time, median frame time. */
+static int render_summary(const render_ctx *c)
+{
+    const render_args *a = c->a;
+    if (log_level < LOG_NORMAL) return 0;
+    double *ms = calloc((size_t)(c->nk ? c->nk : 1), sizeof *ms);
+    if (!ms) return -1;
+    long nms = 0;
+    for (long i = 0; i < c->nk; i++)
+        if (c->rec[i].state == RUN_RENDERED) ms[nms++] = c->rec[i].st.ms_total;
+    qsort(ms, (size_t)nms, sizeof *ms, render_dbl_cmp);
+    const double med = nms ? (nms % 2 ? ms[nms / 2] : 0.5 * (ms[nms / 2 - 1] + ms[nms / 2])) : 0.0;
+    free(ms);
+    const int nt = c->res.threads;
+    /* the standard output may be the stats: the summary then goes to stderr */
+    const int stats_stdout = a->stats_file && strcmp(a->stats_file, "-") == 0;
+    fprintf(stats_stdout ? stderr : stdout,
+            "rendered %ld frames (%ld skipped) %ld-%ld, %s, %dx%d on %d thread%s in %.2f s: median"
+            " %.2f ms/frame (%.1f fps)%s%s\n",
+            nms, c->res.skipped, c->ka, c->kb, frame_mode_name(a->fo.mode), c->w, c->h, nt, nt > 1 ? "s" : "",
+            c->res.wall_s, med, med > 0 ? 1e3 / med : 0.0, a->out ? " -> " : "", a->out ? a->out : "");
+    return 0;
 }
 
 int cmd_render(int argc, char **argv)
@@ -343,271 +542,32 @@ int cmd_render(int argc, char **argv)
         render_usage(stdout);
         return EXIT_OK;
     }
-    enum {
-        OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE, OPT_CENTRE
-    };
-    enum { OPT_HOLE = 512, OPT_PNG_BITS }; /* the output's options */
-    static const struct option longopts[] = {
-        {"output", required_argument, NULL, 'o'},
-        {"discard", no_argument, NULL, OPT_DISCARD},
-        {"mode", required_argument, NULL, OPT_MODE},
-        {"stats", required_argument, NULL, OPT_STATS},
-        {"frames", required_argument, NULL, OPT_FRAMES},
-        {"chunk", required_argument, NULL, OPT_CHUNK},
-        {"resume", no_argument, NULL, OPT_RESUME},
-        {"res", required_argument, NULL, OPT_RES},
-        {"window", required_argument, NULL, OPT_WINDOW},
-        {"recon", required_argument, NULL, OPT_RECON},
-        {"cull", required_argument, NULL, OPT_CULL},
-        {"fill", required_argument, NULL, OPT_FILL},
-        {"grad", required_argument, NULL, OPT_GRAD},
-        {"edge", required_argument, NULL, OPT_EDGE},
-        {"centre", required_argument, NULL, OPT_CENTRE},
-        {"dump-ldi", required_argument, NULL, OPT_DUMP},
-        {"cache-mb", required_argument, NULL, OPT_CACHE},
-        {"threads", required_argument, NULL, OPT_THREADS},
-        {"select", required_argument, NULL, OPT_SELECT},
-        {"hole-color", required_argument, NULL, OPT_HOLE},
-        {"png-bits", required_argument, NULL, OPT_PNG_BITS},
-        {NULL, 0, NULL, 0},
-    };
-    const char *out = NULL, *stats_file = NULL, *recon = NULL, *dump = NULL;
-    const char *frames_spec = NULL;
-    int discard = 0, resume = 0, png_bits = 8;
-    float hole[3] = {-1.0f, -1.0f, -1.0f};
-    long ci = 0, cn = 1, cache_mb = CACHE_DEFAULT_MB, nthreads = 1;
-    frame_list fl = {0};
-    frame_opts fo = {.mode = FRAME_ADAPTIVE};
-    optind = 0; /* glibc: full re-initialisation */
-    opterr = 0;
-    for (;;) {
-        int c = getopt_long(argc, argv, ":o:", longopts, NULL);
-        if (c == -1) break;
-        const char *q;
-        switch (c) {
-        case 'o': out = optarg; break;
-        case OPT_DISCARD: discard = 1; break;
-        case OPT_MODE: {
-            int m = -1;
-            for (int i = 0; i < FRAME_NMODES; i++)
-                if (strcmp(optarg, render_mode_names[i]) == 0) m = i;
-            if (m < 0)
-                return cli_usage_error("render", "unknown mode '%s' (adaptive, sparse, dense, splat, mesh)",
-                                       optarg);
-            fo.mode = m;
-            break;
-        }
-        case OPT_STATS: stats_file = optarg; break;
-        case OPT_FRAMES: {
-            ldir_err fe = {0};
-            frame_list chk;
-            if (frames_parse(optarg, &chk, &fe)) return cli_usage_error("render", "--%s", fe.msg);
-            frames_free(&chk);
-            frames_spec = optarg;
-            break;
-        }
-        case OPT_HOLE:
-            if (cli_parse_rgb(optarg, hole))
-                return cli_usage_error("render", "--hole-color wants R,G,B in [0, 1], got '%s'", optarg);
-            break;
-        case OPT_PNG_BITS:
-            if (strcmp(optarg, "8") != 0 && strcmp(optarg, "16") != 0)
-                return cli_usage_error("render", "--png-bits wants 8 or 16, got '%s'", optarg);
-            png_bits = atoi(optarg);
-            break;
-        case OPT_CHUNK:
-            if (render_parse_long(optarg, '/', &ci, &q) || render_parse_long(q + 1, '\0', &cn, NULL) ||
-                cn < 1 || ci < 0 || ci >= cn)
-                return cli_usage_error("render", "--chunk wants I/N with 0 <= I < N, got '%s'", optarg);
-            break;
-        case OPT_RESUME: resume = 1; break;
-        case OPT_RES:
-            if (cli_parse_res(optarg, &fo.w, &fo.h))
-                return cli_usage_error("render", "--res wants WxH in 1..%d, at most %ld pixels, got '%s'",
-                                       CAM_MAX_RES, CAM_MAX_PIXELS, optarg);
-            break;
-        case OPT_WINDOW: {
-            char *endp;
-            errno = 0;
-            double d = strtod(optarg, &endp);
-            if (endp == optarg || *endp || errno || !(d > 0.0 && d <= 180.0))
-                return cli_usage_error("render", "--window wants degrees in (0, 180], got '%s'", optarg);
-            fo.window_deg = d;
-            break;
-        }
-        case OPT_RECON: recon = optarg; break;
-        case OPT_CULL:
-        case OPT_FILL:
-        case OPT_GRAD:
-        case OPT_EDGE:
-        case OPT_CENTRE: {
-            /* the adaptive-default switches: 1 = on, -1 = off (frame.h) */
-            int *dst = c == OPT_CULL ? &fo.cull : c == OPT_FILL ? &fo.fill : c == OPT_GRAD ? &fo.grad
-                     : c == OPT_EDGE ? &fo.edge : &fo.centre;
-            const char *name = c == OPT_CULL ? "cull" : c == OPT_FILL ? "fill" : c == OPT_GRAD ? "grad"
-                             : c == OPT_EDGE ? "edge" : "centre";
-            if (strcmp(optarg, "on") != 0 && strcmp(optarg, "off") != 0)
-                return cli_usage_error("render", "--%s wants on or off, got '%s'", name, optarg);
-            *dst = strcmp(optarg, "on") == 0 ? 1 : -1;
-            break;
-        }
-        case OPT_SELECT:
-            if (strcmp(optarg, "lookup") != 0 && strcmp(optarg, "frustum") != 0)
-                return cli_usage_error("render", "--select wants lookup or frustum, got '%s'", optarg);
-            fo.adaptive_frustum = strcmp(optarg, "frustum") == 0;
-            break;
-        case OPT_DUMP: dump = optarg; break;
-        case OPT_CACHE:
-            if (render_parse_long(optarg, '\0', &cache_mb, NULL) || cache_mb < 1 ||
-                cache_mb > RENDER_MAX_CACHE_MB)
-                return cli_usage_error("render", "--cache-mb wants 1..%ld, got '%s'", RENDER_MAX_CACHE_MB,
-                                       optarg);
-            break;
-        case OPT_THREADS:
-            if (render_parse_long(optarg, '\0', &nthreads, NULL) || nthreads < 1 ||
-                nthreads > RENDER_MAX_THREADS)
-                return cli_usage_error("render", "--threads wants 1..%d, got '%s'", RENDER_MAX_THREADS,
-                                       optarg);
-            break;
-        default: return cli_bad_option("render", c, argv);
-        }
-    }
-    if (argc - optind != 2)
-        return cli_usage_error("render", argc - optind < 2 ? "missing DATASET or PATH" : "expected DATASET PATH");
-    if (!out && !discard) return cli_usage_error("render", "missing -o PATTERN (or --discard)");
-    if (out && discard) return cli_usage_error("render", "-o and --discard exclude each other");
-    if (resume && discard) return cli_usage_error("render", "--resume needs -o");
-    int png = 0;
-    if (out && (png = render_ext(out)) < 0)
-        return cli_usage_error("render", "output '%s' must end in .exr or .png", out);
-    if (hole[0] >= 0.0f && !png)
-        return cli_usage_error("render", "--hole-color is for PNG frames (EXR keeps coverage in A)");
-    if (dump && render_ext(dump) != 0)
-        return cli_usage_error("render", "--dump-ldi '%s' must end in .exr", dump);
-    if (recon) {
-        int rm;
-        ldir_err re = {0};
-        if (recon_mode_parse(recon, &rm, &re))
-            return cli_usage_error("render", "--recon wants points, foot or blend, got '%s'", recon);
-        fo.recon = 1 + rm;
-    }
-    if (dump && fo.mode == FRAME_MESH) return cli_usage_error("render", "--dump-ldi: mesh mode has no LDI");
-    const char *dsdir = argv[optind], *pathfile = argv[optind + 1];
+    render_args a;
+    int rc = render_parse(argc, argv, &a);
+    if (rc) return rc;
     interrupt_install(); /* SIGINT/SIGTERM: finish the current frame, then stop (--resume) */
-
-    if (fo.mode == FRAME_MESH && nthreads > 1) {
+    if (a.fo.mode == FRAME_MESH && a.nthreads > 1)
         log_warn("ldir render: --mode mesh renders on one thread (one GL context)");
-        nthreads = 1;
-    }
 
     ldir_err e = {0};
-    dataset ds = {0};
-    campath path = {0};
-    adaptive_set ad;
-    memset(&ad, 0, sizeof ad);
-    render_cfg *g = NULL;
-    render_rec *rec = NULL;
-    render_job jobs[RENDER_MAX_THREADS];
-    double *ms = NULL;
-    FILE *sf = NULL;
-    int rc = EXIT_FAIL, w = 0, h = 0;
-    const int stats_stdout = stats_file && strcmp(stats_file, "-") == 0;
-    if (stats_file && !stats_stdout && fs_check_writable(stats_file, &e)) return cli_fail(&e);
-    if (dataset_open(dsdir, &ds, &e)) return cli_fail(&e);
-    /* the views this mode reads (adaptive mode reads the patch store), checked before frame one */
-    if (fo.mode != FRAME_ADAPTIVE && dataset_check_views(&ds, fo.mode != FRAME_DENSE, &e)) goto fail;
-    if (srcpath_kind(pathfile) == SRCPATH_LDIR ? path_load(pathfile, &path, &e)
-                                               : srcpath_load(pathfile, &ds, &path, &e))
-        goto fail;
-    if (frames_spec ? frames_parse(frames_spec, &fl, &e) : frames_all(path.nframes, &fl, &e)) goto fail;
-    if (fl.n && fl.k[fl.n - 1] >= path.nframes) {
-        fprintf(stderr, "ldir render: %s: --frames %s: frame %ld is outside the path's frames 0-%ld\n",
-                pathfile, frames_spec, fl.k[fl.n - 1], path.nframes - 1);
-        rc = EXIT_USAGE;
-        goto done;
+    render_ctx c;
+    memset(&c, 0, sizeof c);
+    c.a = &a;
+    const int stats_stdout = a.stats_file && strcmp(a.stats_file, "-") == 0;
+    if (a.stats_file && !stats_stdout && fs_check_writable(a.stats_file, &e)) return cli_fail(&e);
+    rc = render_open(&c, &e);
+    if (!rc) {
+        render_run(&c, &e);
+        render_stats(&c, &e);
+        if (!e.code && render_summary(&c)) err_set(&e, LDIR_ENOMEM, NULL, 0, "out of memory");
+        rc = e.code ? EXIT_FAIL : EXIT_OK;
     }
-    /* chunk I of N: contiguous parts of the frame list, together exactly the list */
-    long ia = fl.n * ci / cn, ib = fl.n * (ci + 1) / cn - 1;
-    long nk = ib >= ia ? ib - ia + 1 : 0;
-    long ka = nk ? fl.k[ia] : 0, kb = nk ? fl.k[ib] : -1;
-    if (nthreads > nk) nthreads = nk > 0 ? nk : 1;
-    if (fo.mode == FRAME_ADAPTIVE) {
-        if (adaptive_open(&ad, &ds, &e)) goto fail;
-        ad.frustum_only = fo.adaptive_frustum;
-        fo.adaptive = &ad;
-    }
-    fo.cache_bytes = ((size_t)cache_mb << 20) / (size_t)nthreads;
-    {
-        cam c0;
-        if (path_camera(&path, 0, fo.w, fo.h, &c0, &e)) goto fail;
-        w = c0.w;
-        h = c0.h;
-    }
-    g = calloc(1, sizeof *g);
-    rec = calloc((size_t)(nk ? nk : 1), sizeof *rec);
-    ms = calloc((size_t)(nk ? nk : 1), sizeof *ms);
-    if (!g || !rec || !ms) {
-        err_set(&e, LDIR_ENOMEM, NULL, 0, "out of memory");
-        goto fail;
-    }
-    *g = (render_cfg){.ds = &ds, .path = &path, .fo = fo, .out = out, .png = png, .resume = resume,
-                      .dump = dump, .dump_all = dump && frames_has_placeholder(dump), .first = ka,
-                      .frames = fl.k, .hole = {hole[0], hole[1], hole[2]}, .png_bits = png_bits};
-    atomic_init(&g->done, 0);
-    atomic_init(&g->stop, 0);
-    atomic_init(&g->finished, 0);
-    for (int t = 0; t < nthreads; t++) {
-        long a = ia + nk * t / nthreads, b = ia + nk * (t + 1) / nthreads - 1;
-        jobs[t] = (render_job){.cfg = g, .a = a, .b = b, .thread = t, .rec = rec + (a - ia)};
-    }
-    progress pb;
-    progress_begin(&pb, "render", nk);
-    double t_start = now_seconds();
-    render_run_jobs(jobs, (int)nthreads, g, &pb);
-    progress_end(&pb);
-    double t_all = now_seconds() - t_start;
-    for (int t = 0; t < nthreads && !e.code; t++)
-        if (jobs[t].rc > 0) e = jobs[t].e;
-    /* stats in frame order, for every frame rendered, also after a failure */
-    long nms = 0, skipped = 0;
-    if (stats_file) {
-        sf = stats_stdout ? stdout : fopen(stats_file, resume ? "a" : "w");
-        if (!sf && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "cannot open for writing: %s", strerror(errno));
-    }
-    for (long i = 0; i < nk; i++) {
-        if (rec[i].state == 2) skipped++;
-        if (rec[i].state != 1) continue;
-        ms[nms++] = rec[i].st.ms_total;
-        if (sf) render_stats_line(sf, fl.k[ia + i], fo.mode, &rec[i], w, h);
-    }
-    if (sf) {
-        int bad = ferror(sf) != 0;
-        bad |= (sf == stdout ? fflush(sf) : fclose(sf)) != 0;
-        sf = NULL;
-        if (bad && !e.code) err_set(&e, LDIR_EIO, stats_file, 0, "write failed");
-    }
-    if (e.code) goto fail;
-    if (log_level >= LOG_NORMAL) {
-        qsort(ms, (size_t)nms, sizeof *ms, render_dbl_cmp);
-        double med = nms ? (nms % 2 ? ms[nms / 2] : 0.5 * (ms[nms / 2 - 1] + ms[nms / 2])) : 0.0;
-        /* the standard output may be the stats: the summary then goes to stderr */
-        fprintf(stats_stdout ? stderr : stdout, "rendered %ld frames (%ld skipped) %ld-%ld, %s, %dx%d on %ld thread%s in %.2f s: median"
-               " %.2f ms/frame (%.1f fps)%s%s\n",
-               nms, skipped, ka, kb, render_mode_names[fo.mode], w, h, nthreads, nthreads > 1 ? "s" : "",
-               t_all, med, med > 0 ? 1e3 / med : 0.0, out ? " -> " : "", out ? out : "");
-    }
-    rc = EXIT_OK;
-    goto done;
-fail:
-    rc = cli_fail(&e);
-done:
-    frames_free(&fl);
-    free(ms);
-    free(rec);
-    free(g);
-    adaptive_close(&ad);
-    path_free(&path);
-    dataset_close(&ds);
+    if (rc == EXIT_FAIL) rc = cli_fail(&e);
+    frames_free(&c.fl);
+    free(c.ms_write);
+    free(c.rec);
+    adaptive_close(&c.ad);
+    path_free(&c.path);
+    dataset_close(&c.ds);
     return rc;
 }

@@ -544,3 +544,17 @@ int frame_init(frame_renderer *r, const dataset *ds, const campath *p, const fra
     }
     return 0;
 }
+
+static const char *const frame_mode_names[FRAME_NMODES] = {"sparse", "dense", "splat", "adaptive", "mesh"};
+
+const char *frame_mode_name(int mode)
+{
+    return mode >= 0 && mode < FRAME_NMODES ? frame_mode_names[mode] : NULL;
+}
+
+int frame_mode_from_name(const char *name)
+{
+    for (int m = 0; m < FRAME_NMODES; m++)
+        if (strcmp(name, frame_mode_names[m]) == 0) return m;
+    return -1;
+}

@@ -75,6 +75,11 @@
 
 enum { FRAME_SPARSE = 0, FRAME_DENSE = 1, FRAME_SPLAT = 2, FRAME_ADAPTIVE = 3, FRAME_MESH = 4 };
 #define FRAME_NMODES 5
+/* The one table of mode names (the CLI's --mode, --stats, reports): "sparse", "dense", "splat",
+ * "adaptive", "mesh" for FRAME_SPARSE .. FRAME_MESH. frame_mode_name: NULL outside
+ * 0 .. FRAME_NMODES-1; frame_mode_from_name: the FRAME_* of a name, -1 for any other text. */
+const char *frame_mode_name(int mode);
+int frame_mode_from_name(const char *name);
 
 /* Regeneration thresholds (defaults). A new LDI when, seen from the object centre (the axis point
  * at the selected circle's height), the camera has turned by more than FRAME_REGEN_ANGLE_DEG, or
