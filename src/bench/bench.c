@@ -2,10 +2,9 @@
  * mode, evaluation, sweeps and growth, all measured in this run on this machine. The report is
  * written by bench_report.c, the figures by bench_svg.c and bench_sheet.c. */
 #define _GNU_SOURCE 1 /* realpath, symlink */
-#include "bench/bench.h"
+#include "bench/bench_int.h"
 
 #include <limits.h>
-#include <pthread.h>
 #include <stdarg.h>
 #include <math.h>
 #include <stdio.h>
@@ -28,48 +27,26 @@
 #include "render/adaptive.h"
 #include "render/cache.h"
 #include "render/frame.h"
+#include "render/run.h"
 #include "render/warp.h"
 #include "scene/path.h"
-
-/* Frames measured: --quick takes the first few (tests); a full run every frame of the path. */
-#define BENCH_QUICK_FRAMES 4
-/* Frames timed per growth point: consecutive frames from the start of the path, rendered in order
- * by one renderer as a walkthrough (`ldir render`) renders them, so the LDI is reused between
- * regenerations just as in Table 5.1's runs. Not the whole path: the growth runs go up to
- * 1920x1080 and twice the dense views, where every frame would dominate the run's time. */
-#define BENCH_GROWTH_FRAMES 30
-#define BENCH_QUICK_GROWTH_FRAMES 2
-/* Warp-loop frames timed with --quick (bench.h BENCH_WARP_REPS otherwise). */
-#define BENCH_QUICK_WARP_REPS 3
 /* Frame metrics averaged per run, in bench_render's order: psnr, psnr_frame, ssim, holes, wrong,
  * wrong_tight, extra. */
 #define BENCH_NMETRICS 7
 /* A scene file is text of a few kB; refuse anything absurd before allocating. */
 #define BENCH_SCENE_MAX_BYTES (16L << 20)
 
-static const char *const bench_mode_names[BENCH_NMODES] = {"adaptive", "sparse", "splat", "dense",
-                                                           "mesh"};
-static const int bench_mode_frame[BENCH_NMODES] = {FRAME_ADAPTIVE, FRAME_SPARSE, FRAME_SPLAT,
-                                                   FRAME_DENSE, FRAME_MESH};
+const int bench_mode_frame[BENCH_NMODES] = {FRAME_ADAPTIVE, FRAME_SPARSE, FRAME_SPLAT, FRAME_DENSE, FRAME_MESH};
 
-typedef struct bench_ctx {
-    const bench_opts *o;
-    bench_results *r;
-    char data[BENCH_PATH_MAX], ds_dir[BENCH_PATH_MAX], truth[BENCH_PATH_MAX];
-    dataset ds;
-    int ds_open;
-    campath path;
-    int path_open;
-    long *frames, nframes;   /* measured against the truth */
-    long *gframes, ngframes; /* timed in the growth runs */
-    img sheet[BENCH_NMODES]; /* the contact sheet's frame of every mode (w = 0: none) */
-} bench_ctx;
+const char *bench_mode_name(int m)
+{
+    return frame_mode_name(bench_mode_frame[m]);
+}
+
 
 /* ---- small helpers ---- */
 
-static int bench_pathf(char *out, size_t n, ldir_err *e, const char *fmt, ...)
-    __attribute__((format(printf, 4, 5)));
-static int bench_pathf(char *out, size_t n, ldir_err *e, const char *fmt, ...)
+int bench_pathf(char *out, size_t n, ldir_err *e, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);
@@ -85,7 +62,7 @@ static int bench_cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static void bench_loadavg(double l[3])
+void bench_loadavg(double l[3])
 {
     l[0] = l[1] = l[2] = NAN;
     double v[3];
@@ -214,88 +191,112 @@ static int bench_frame_img(const warp_out *f, img *im, ldir_err *e)
     return 0;
 }
 
-/* Render frames[0..n-1] of the path from ds with fo. With truth (frames at fo's resolution) each
- * frame is also measured; keep (if not NULL) receives frame sheet_frame. A renderer that cannot be
- * set up or fails on a frame is not an error of the bench: res->ok = 0 and res->note say why. */
-static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, const long *frames,
-                        long n, int measure, img *keep, bench_run_result *res, ldir_err *e)
+/* A measuring run's sums (bench_render's after-hook, on the runner's one thread). */
+typedef struct bench_measure {
+    bench_ctx *c;
+    const dataset *ds;
+    int measure;             /* against the truth frames */
+    int sparse_set;          /* the mode draws the sparse set (the reference angle's set) */
+    img *keep;               /* NULL, or receives frame sheet_frame */
+    bench_run_result *res;
+    double sum[BENCH_NMETRICS];
+    long cnt[BENCH_NMETRICS];
+} bench_measure;
+
+/* One frame against its truth: the metrics' sums, the PSNR-against-angle bin, the sheet frame. */
+static int bench_measure_frame(void *user, const run_frame *f, ldir_err *e)
+{
+    bench_measure *bm = user;
+    bench_run_result *res = bm->res;
+    if (!bm->measure) return 0;
+    char tp[BENCH_PATH_MAX];
+    img ri = {0}, ti = {0};
+    metrics m;
+    int rc;
+    if (!(rc = bench_frame_img(f->out, &ri, e)) && !(rc = frames_name(bm->c->truth, f->k, tp, sizeof tp, e)) &&
+        !(rc = img_read(tp, &ti, 0, e)))
+        rc = metrics_frame(&ri, &ti, &m, e);
+    if (!rc) {
+        const double v[BENCH_NMETRICS] = {m.psnr_covered, m.psnr_frame,    m.ssim, m.holes,
+                                          m.wrong_surface, m.wrong_surface_tight, m.extra};
+        for (int k = 0; k < BENCH_NMETRICS; k++)
+            if (isfinite(v[k])) {
+                bm->sum[k] += v[k];
+                bm->cnt[k]++;
+            }
+        cam fc;
+        if (isfinite(m.psnr_covered) && isfinite(res->ang_bin_deg) && !(rc = frame_camera(f->r, f->k, &fc, e))) {
+            const double deg = eval_ref_angle_deg(bm->ds, cam_center(&fc), bm->sparse_set);
+            if (isfinite(deg)) {
+                const double b = floor(deg / res->ang_bin_deg);
+                const int k = b < BENCH_ANGLE_BINS - 1 ? (int)b : BENCH_ANGLE_BINS - 1;
+                res->ang_psnr[k] += m.psnr_covered;
+                res->ang_n[k]++;
+            }
+        }
+        if (bm->keep && f->k == bm->c->r->sheet_frame) {
+            img_free(bm->keep);
+            *bm->keep = ri;
+            ri.px = NULL;
+        }
+    }
+    img_free(&ri);
+    img_free(&ti);
+    return rc;
+}
+
+/* Render frames[0..n-1] of the path from ds with fo on one thread (the runner, render/run.h, as
+ * `ldir render` renders them). With measure (truth frames at fo's resolution) each frame is also
+ * measured; keep (if not NULL) receives frame sheet_frame. A renderer that cannot be set up or
+ * fails on a frame is not an error of the bench: res->ok = 0 and res->note say why. */
+int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, const long *frames, long n,
+                 int measure, img *keep, bench_run_result *res, ldir_err *e)
 {
     bench_result_clear(res);
-    frame_renderer fr;
-    memset(&fr, 0, sizeof fr);
-    ldir_err fe = {0};
-    if (frame_init(&fr, ds, &c->path, fo, &fe)) {
-        snprintf(res->note, sizeof res->note, "%s", fe.msg);
-        return 0;
+    run_rec *rec = ldir_calloc((size_t)n, sizeof *rec);
+    double *ms = ldir_calloc((size_t)n, sizeof *ms);
+    if (!rec || !ms) {
+        ldir_free(rec);
+        ldir_free(ms);
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
     }
-    warp_out f = {0};
-    double *ms = NULL;
-    int rc = warp_out_init(&f, fr.w, fr.h, e);
-    if (!rc && !(ms = ldir_malloc((size_t)n * sizeof *ms)))
-        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    double sum[BENCH_NMETRICS] = {0}, refs = 0;
-    long cnt[BENCH_NMETRICS] = {0};
-    int failed = 0;
-    const int sparse_set = fo->mode == FRAME_SPARSE || fo->mode == FRAME_SPLAT || fo->mode == FRAME_MESH;
     res->ang_bin_deg = ds->ncircles > 0 && ds->circles[0].dense > 0
                            ? BENCH_ANGLE_BIN_SPACINGS * 360.0 / ds->circles[0].dense : NAN;
-    for (long i = 0; i < n && !rc && !failed; i++) {
-        frame_stats st;
-        if (frame_render(&fr, frames[i], &f, &st, &fe)) {
-            snprintf(res->note, sizeof res->note, "frame %ld: %.1000s", frames[i], fe.msg);
-            failed = 1;
-            break;
+    bench_measure bm = {.c = c, .ds = ds, .measure = measure, .keep = keep, .res = res,
+                        .sparse_set = fo->mode == FRAME_SPARSE || fo->mode == FRAME_SPLAT ||
+                                      fo->mode == FRAME_MESH};
+    const run_opts ro = {.ds = ds, .path = &c->path, .fo = *fo, .frames = frames, .n = n, .threads = 1,
+                         .cache_bytes = fo->cache_bytes, .after = bench_measure_frame, .user = &bm};
+    run_result rr;
+    ldir_err fe = {0};
+    int rc = run_frames(&ro, rec, &rr, &fe);
+    if (rc && rr.fail == RUN_FAIL_HOOK) {
+        *e = fe;
+    } else if (rc && rr.fail == RUN_FAIL_FRAME) {
+        snprintf(res->note, sizeof res->note, "frame %ld: %.1000s", rr.fail_k, fe.msg);
+        rc = 0;
+    } else if (rc) {
+        snprintf(res->note, sizeof res->note, "%s", fe.msg);
+        rc = 0;
+    } else {
+        double refs = 0;
+        for (long i = 0; i < n; i++) {
+            refs += rec[i].st.refs;
+            res->regens += rec[i].st.regenerated != 0;
+            ms[i] = rec[i].st.ms_total;
         }
-        ms[i] = st.ms_total;
-        refs += st.refs;
-        res->regens += st.regenerated != 0;
-        if (!measure) continue;
-        char tp[BENCH_PATH_MAX];
-        img ri = {0}, ti = {0};
-        metrics m;
-        if (!(rc = bench_frame_img(&f, &ri, e)) && !(rc = frames_name(c->truth, frames[i], tp, sizeof tp, e)) &&
-            !(rc = img_read(tp, &ti, 0, e)))
-            rc = metrics_frame(&ri, &ti, &m, e);
-        if (!rc) {
-            const double v[BENCH_NMETRICS] = {m.psnr_covered, m.psnr_frame,    m.ssim, m.holes,
-                                              m.wrong_surface, m.wrong_surface_tight, m.extra};
-            for (int k = 0; k < BENCH_NMETRICS; k++)
-                if (isfinite(v[k])) {
-                    sum[k] += v[k];
-                    cnt[k]++;
-                }
-            cam fc;
-            if (isfinite(m.psnr_covered) && isfinite(res->ang_bin_deg) && !(rc = frame_camera(&fr, frames[i], &fc, e))) {
-                const double deg = eval_ref_angle_deg(ds, cam_center(&fc), sparse_set);
-                if (isfinite(deg)) {
-                    const double b = floor(deg / res->ang_bin_deg);
-                    const int k = b < BENCH_ANGLE_BINS - 1 ? (int)b : BENCH_ANGLE_BINS - 1;
-                    res->ang_psnr[k] += m.psnr_covered;
-                    res->ang_n[k]++;
-                }
-            }
-            if (keep && frames[i] == c->r->sheet_frame) {
-                img_free(keep);
-                *keep = ri;
-                ri.px = NULL;
-            }
-        }
-        img_free(&ri);
-        img_free(&ti);
-    }
-    if (!rc && !failed) {
         res->ok = 1;
         res->frames = n;
         bench_time_stats(ms, n, res);
         res->refs = refs / (double)n;
         double *dst[BENCH_NMETRICS] = {&res->psnr,  &res->psnr_frame,  &res->ssim, &res->holes,
                                        &res->wrong, &res->wrong_tight, &res->extra};
-        for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = cnt[k] ? sum[k] / (double)cnt[k] : NAN;
-        for (int k = 0; k < BENCH_ANGLE_BINS; k++) res->ang_psnr[k] = res->ang_n[k] ? res->ang_psnr[k] / (double)res->ang_n[k] : NAN;
+        for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = bm.cnt[k] ? bm.sum[k] / (double)bm.cnt[k] : NAN;
+        for (int k = 0; k < BENCH_ANGLE_BINS; k++)
+            res->ang_psnr[k] = res->ang_n[k] ? res->ang_psnr[k] / (double)res->ang_n[k] : NAN;
     }
     ldir_free(ms);
-    warp_out_free(&f);
-    frame_free(&fr);
+    ldir_free(rec);
     return rc;
 }
 
@@ -304,7 +305,7 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
 /* A copy of scene src at dst with every rig's dense count multiplied by num/den and, when rw > 0,
  * every rig's resolution rw x rh. Tokens naming files next to src (meshes, textures) become
  * absolute paths so the copy loads from anywhere. */
-static int bench_scene_scaled(const char *src, const char *dst, int num, int den, int rw, int rh, ldir_err *e)
+int bench_scene_scaled(const char *src, const char *dst, int num, int den, int rw, int rh, ldir_err *e)
 {
     char *text = NULL, dir[BENCH_PATH_MAX];
     size_t len = 0;
@@ -376,7 +377,7 @@ static int bench_scene_scaled(const char *src, const char *dst, int num, int den
 
 /* DIR/data/NAME: views.txt and scene.scene of the main dataset, its dense/ linked: a dataset of
  * the same views that a prep variant can write its own adaptive/ into. */
-static int bench_linked_dataset(bench_ctx *c, const char *name, char *dir, size_t n, ldir_err *e)
+int bench_linked_dataset(bench_ctx *c, const char *name, char *dir, size_t n, ldir_err *e)
 {
     char from[BENCH_PATH_MAX * 2], to[BENCH_PATH_MAX * 2], absd[PATH_MAX];
     int rc = bench_pathf(dir, n, e, "%s/%s", c->data, name);
@@ -399,7 +400,7 @@ static int bench_linked_dataset(bench_ctx *c, const char *name, char *dir, size_
 
 /* ---- the stages ---- */
 
-static int bench_capture(const char *scene_file, const char *dir, double *secs, int64_t *dense,
+int bench_capture(const char *scene_file, const char *dir, double *secs, int64_t *dense,
                          int64_t *sparse, ldir_err *e)
 {
     capture_opts co = {.force = 1};
@@ -412,7 +413,7 @@ static int bench_capture(const char *scene_file, const char *dir, double *secs, 
     return 0;
 }
 
-static int bench_prep(const char *dir, const prep_params *p, double *secs, int64_t *bytes,
+int bench_prep(const char *dir, const prep_params *p, double *secs, int64_t *bytes,
                       prep_report *out, ldir_err *e)
 {
     prep_report pr;
@@ -435,7 +436,7 @@ static int bench_modes(bench_ctx *c, ldir_err *e)
     bench_results *r = c->r;
     for (int m = 0; m < BENCH_NMODES; m++) {
         bench_mode *bm = &r->mode[m];
-        bm->name = bench_mode_names[m];
+        bm->name = bench_mode_name(m);
         frame_opts fo = {.mode = bench_mode_frame[m]};
         log_info("bench: render %s", bm->name);
         int rc = bench_render(c, &c->ds, &fo, c->frames, c->nframes, 1, &c->sheet[m], &bm->run, e);
@@ -485,20 +486,20 @@ static int bench_contact_sheet(bench_ctx *c, ldir_err *e)
     for (int m = 0; m < BENCH_NMODES && !rc; m++) {
         if (!c->sheet[m].w) continue;
         img hm = {0};
-        snprintf(name, sizeof name, "%s.png", bench_mode_names[m]);
+        snprintf(name, sizeof name, "%s.png", bench_mode_name(m));
         if ((rc = bench_write_png(r->out, name, &c->sheet[m], e))) break;
         if ((rc = bench_holemap(&c->sheet[m], &truth, &hm, e))) break;
-        snprintf(name, sizeof name, "%s_holes.png", bench_mode_names[m]);
+        snprintf(name, sizeof name, "%s_holes.png", bench_mode_name(m));
         rc = bench_write_png(r->out, name, &hm, e);
         img_free(&hm);
         /* the label: the mode and this frame's own figures (metrics.h, as in the table) */
         metrics mt;
         if (rc || (rc = metrics_frame(&c->sheet[m], &truth, &mt, e))) break;
-        snprintf(labels[n], sizeof labels[n], "%s\nPSNR %.2f dB\nholes %.2f %%", bench_mode_names[m],
+        snprintf(labels[n], sizeof labels[n], "%s\nPSNR %.2f dB\nholes %.2f %%", bench_mode_name(m),
                  mt.psnr_covered, 100 * mt.holes);
         lab[n] = labels[n];
         cols[n] = &c->sheet[m];
-        snprintf(r->sheet_names[n++], sizeof r->sheet_names[0], "%s", bench_mode_names[m]);
+        snprintf(r->sheet_names[n++], sizeof r->sheet_names[0], "%s", bench_mode_name(m));
     }
     if (!rc && !(rc = bench_sheet(cols, lab, n, &sheet, e)) && !(rc = bench_write_png(r->out, "sheet.png", &sheet, e))) {
         snprintf(r->sheet, sizeof r->sheet, "img/sheet.png");
@@ -507,293 +508,6 @@ static int bench_contact_sheet(bench_ctx *c, ldir_err *e)
 done:
     img_free(&sheet);
     img_free(&truth);
-    return rc;
-}
-
-/* ---- sweeps: what accuracy costs ---- */
-
-static bench_sweep *bench_sweep_new(bench_results *r, const char *name, const char *what, const char *mode)
-{
-    LDIR_ASSERT(r->nsweeps < BENCH_SWEEPS);
-    bench_sweep *s = &r->sweep[r->nsweeps++];
-    memset(s, 0, sizeof *s);
-    snprintf(s->name, sizeof s->name, "%s", name);
-    snprintf(s->what, sizeof s->what, "%s", what);
-    snprintf(s->mode, sizeof s->mode, "%s", mode);
-    return s;
-}
-
-static bench_point *bench_point_new(bench_sweep *s, double x, const char *fmt, ...)
-    __attribute__((format(printf, 3, 4)));
-static bench_point *bench_point_new(bench_sweep *s, double x, const char *fmt, ...)
-{
-    LDIR_ASSERT(s->n < BENCH_POINTS_MAX);
-    bench_point *p = &s->p[s->n++];
-    memset(p, 0, sizeof *p);
-    p->x = x;
-    p->bytes = -1;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(p->label, sizeof p->label, fmt, ap);
-    va_end(ap);
-    return p;
-}
-
-/* Sparse spacing: the sparse set re-flagged in memory as every K-th view of each circle. */
-static int bench_sweep_sparse(bench_ctx *c, ldir_err *e)
-{
-    static const int full[] = {3, 5, 7, 10, 14}, quick[] = {3, 7};
-    const int *ks = c->o->quick ? quick : full;
-    const int nk = c->o->quick ? 2 : 5;
-    bench_sweep *s = bench_sweep_new(c->r, "sparse spacing", "every K-th dense view", "sparse");
-    dataset *ds = &c->ds;
-    int *keep = ldir_malloc((size_t)ds->nviews * sizeof *keep);
-    if (!keep) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    for (int v = 0; v < ds->nviews; v++) keep[v] = ds->views[v].sparse;
-    const int nsparse = ds->nsparse;
-    int rc = 0;
-    for (int i = 0; i < nk && !rc; i++) {
-        int idx[SCENE_MAX_RIGS] = {0}, cnt = 0;
-        for (int v = 0; v < ds->nviews; v++) {
-            const int ci = ds->views[v].circle;
-            ds->views[v].sparse = idx[ci]++ % ks[i] == 0;
-            cnt += ds->views[v].sparse;
-        }
-        ds->nsparse = cnt;
-        bench_point *p = bench_point_new(s, ks[i], "K=%d", ks[i]);
-        p->bytes = dataset_bytes(ds, 1);
-        frame_opts fo = {.mode = FRAME_SPARSE};
-        rc = bench_render(c, ds, &fo, c->frames, c->nframes, 1, NULL, &p->run, e);
-    }
-    for (int v = 0; v < ds->nviews; v++) ds->views[v].sparse = keep[v];
-    ds->nsparse = nsparse;
-    ldir_free(keep);
-    return rc;
-}
-
-static int bench_sweep_window(bench_ctx *c, ldir_err *e)
-{
-    static const double full[] = {15, 30, 45}, quick[] = {15, 45};
-    const double *ws = c->o->quick ? quick : full;
-    const int nw = c->o->quick ? 2 : 3;
-    bench_sweep *s = bench_sweep_new(c->r, "window", "reference window (deg)", "sparse");
-    int rc = 0;
-    for (int i = 0; i < nw && !rc; i++) {
-        bench_point *p = bench_point_new(s, ws[i], "%g deg", ws[i]);
-        frame_opts fo = {.mode = FRAME_SPARSE, .window_deg = ws[i]};
-        rc = bench_render(c, &c->ds, &fo, c->frames, c->nframes, 1, NULL, &p->run, e);
-    }
-    return rc;
-}
-
-/* Dense count: all views, and every 2nd view (a dataset of half the views, in memory). */
-static int bench_sweep_dense(bench_ctx *c, ldir_err *e)
-{
-    bench_sweep *s = bench_sweep_new(c->r, "dense count", "dense views", "dense");
-    const dataset *ds = &c->ds;
-    dataset half = *ds;
-    half.views = ldir_malloc((size_t)ds->nviews * sizeof *half.views);
-    if (!half.views) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    int n = 0, idx[SCENE_MAX_RIGS] = {0};
-    for (int c2 = 0; c2 < ds->ncircles; c2++) half.circles[c2].dense = 0;
-    for (int v = 0; v < ds->nviews; v++) {
-        const int ci = ds->views[v].circle;
-        if (idx[ci]++ % 2) continue;
-        half.views[n] = ds->views[v];
-        half.views[n].id = n;
-        half.circles[ci].dense++;
-        n++;
-    }
-    half.nviews = n;
-    int rc = 0;
-    const dataset *sets[2] = {&half, ds};
-    for (int k = 0; k < 2 && !rc; k++) {
-        bench_point *p = bench_point_new(s, sets[k]->nviews, "%d views", sets[k]->nviews);
-        p->bytes = dataset_bytes(sets[k], 0);
-        frame_opts fo = {.mode = FRAME_DENSE};
-        rc = bench_render(c, sets[k], &fo, c->frames, c->nframes, 1, NULL, &p->run, e);
-    }
-    ldir_free(half.views);
-    return rc;
-}
-
-/* Adaptive: prep again with other parameters into linked copies of the dataset. */
-static int bench_sweep_adaptive(bench_ctx *c, ldir_err *e)
-{
-    bench_sweep *s = bench_sweep_new(c->r, "adaptive prep", "prep parameters", "adaptive");
-    bench_point *p0 = bench_point_new(s, 0, "defaults");
-    p0->run = c->r->mode[BENCH_ADAPTIVE].run;
-    p0->bytes = c->r->mode[BENCH_ADAPTIVE].bytes;
-    if (!p0->run.ok) return 0; /* no adaptive renderer: preps for it would measure nothing */
-    const int nv = c->o->quick ? 1 : 3;
-    int rc = 0;
-    for (int k = 0; k < nv && !rc; k++) {
-        prep_params pp;
-        params_defaults(&pp);
-        char name[32], dir[BENCH_PATH_MAX];
-        bench_point *p;
-        if (k == 0) {
-            pp.coverage_pass = 0;
-            p = bench_point_new(s, 1, "coverage_pass 0 (thesis)");
-            snprintf(name, sizeof name, "prep_nocover");
-        } else if (k == 1) {
-            pp.merge_voxel_scale = 1.0; /* the default until session 2: one sample per footprint */
-            p = bench_point_new(s, 2, "merge_voxel_scale 1");
-            snprintf(name, sizeof name, "prep_voxel1");
-        } else {
-            pp.merge_voxel_scale = 0.5; /* session 2's default: fewer holes, slower builds */
-            p = bench_point_new(s, 3, "merge_voxel_scale 0.5");
-            snprintf(name, sizeof name, "prep_voxel05");
-        }
-        double secs;
-        dataset ds;
-        if ((rc = bench_linked_dataset(c, name, dir, sizeof dir, e)) ||
-            (rc = bench_prep(dir, &pp, &secs, &p->bytes, NULL, e)) || (rc = dataset_open(dir, &ds, e)))
-            break;
-        frame_opts fo = {.mode = FRAME_ADAPTIVE};
-        rc = bench_render(c, &ds, &fo, c->frames, c->nframes, 1, NULL, &p->run, e);
-        dataset_close(&ds);
-    }
-    return rc;
-}
-
-/* ---- growth ---- */
-
-static bench_growth *bench_growth_new(bench_results *r, const char *name, const char *xname,
-                                      const char *unit)
-{
-    LDIR_ASSERT(r->ngrowth < BENCH_GROWTHS);
-    bench_growth *g = &r->growth[r->ngrowth++];
-    memset(g, 0, sizeof *g);
-    snprintf(g->name, sizeof g->name, "%s", name);
-    snprintf(g->xname, sizeof g->xname, "%s", xname);
-    snprintf(g->unit, sizeof g->unit, "%s", unit);
-    return g;
-}
-
-/* A point: time t (renders: the median frame; tmean the mean frame, NaN for capture and prep). */
-static void bench_growth_add_t(bench_growth *g, double x, double t, double tmean)
-{
-    if (g->n >= BENCH_POINTS_MAX || !isfinite(t)) return;
-    g->x[g->n] = x;
-    g->t[g->n] = t;
-    g->tmean[g->n] = tmean;
-    g->n++;
-    g->fit_ok = bench_fit_loglog(g->x, g->t, g->n, &g->slope, NULL, &g->r2) == 0;
-}
-
-/* A render point: its median frame time, and how many of its frames rebuilt the LDI. */
-static void bench_growth_add(bench_growth *g, double x, const bench_run_result *res)
-{
-    if (g->n >= BENCH_POINTS_MAX || !isfinite(res->ms_median)) return;
-    g->timed += res->frames;
-    g->regens += res->regens;
-    bench_growth_add_t(g, x, res->ms_median, res->ms_mean);
-}
-
-static int bench_growth_res(bench_ctx *c, ldir_err *e)
-{
-    static const int full[][2] = {{296, 222}, {640, 480}, {1280, 720}, {1920, 1080}};
-    const int quick[][2] = {{c->r->w, c->r->h}, {2 * c->r->w, 2 * c->r->h}};
-    const int nres = c->o->quick ? 2 : 4;
-    static const int modes[] = {BENCH_ADAPTIVE, BENCH_SPARSE, BENCH_DENSE};
-    int rc = 0;
-    for (int mi = 0; mi < 3 && !rc; mi++) {
-        const int m = modes[mi];
-        if (!c->r->mode[m].run.ok) continue;
-        char nm[BENCH_LABEL];
-        snprintf(nm, sizeof nm, "render %s", bench_mode_names[m]);
-        bench_growth *g = bench_growth_new(c->r, nm, "output pixels", "ms/frame");
-        for (int i = 0; i < nres && !rc; i++) {
-            const int w = c->o->quick ? quick[i][0] : full[i][0], h = c->o->quick ? quick[i][1] : full[i][1];
-            frame_opts fo = {.mode = bench_mode_frame[m], .w = w, .h = h};
-            bench_run_result res;
-            log_info("bench: growth %s at %dx%d", bench_mode_names[m], w, h);
-            if ((rc = bench_render(c, &c->ds, &fo, c->gframes, c->ngframes, 0, NULL, &res, e))) break;
-            if (res.ok) bench_growth_add(g, (double)w * h, &res);
-        }
-    }
-    return rc;
-}
-
-static int bench_growth_views(bench_ctx *c, ldir_err *e)
-{
-    bench_results *r = c->r;
-    bench_growth *gc = bench_growth_new(r, "capture", "dense views", "s");
-    bench_growth *gp = bench_growth_new(r, "prep", "dense views", "s");
-    bench_growth *gd = bench_growth_new(r, "render dense", "dense views", "ms/frame");
-    bench_growth *ga = bench_growth_new(r, "render adaptive", "dense views", "ms/frame");
-    static const int num[] = {1, 1, 2}, den[] = {2, 1, 1};
-    int rc = 0;
-    for (int i = 0; i < 3 && !rc; i++) {
-        char dir[BENCH_PATH_MAX], sc[BENCH_PATH_MAX];
-        /* every point captured and prepped here, the main dataset's size included: the first
-         * capture of the run also pays for the GL context and a cold page cache */
-        dataset ds, *dp = &ds;
-        double tcap = NAN, tprep = NAN;
-        {
-            if ((rc = bench_pathf(dir, sizeof dir, e, "%s/views_%d_%d", c->data, num[i], den[i])) ||
-                (rc = bench_pathf(sc, sizeof sc, e, "%s/views_%d_%d.scene", c->data, num[i], den[i])) ||
-                (rc = bench_scene_scaled(c->o->scene, sc, num[i], den[i], 0, 0, e)))
-                break;
-            log_info("bench: growth: capture and prep with %d/%d of the views", num[i], den[i]);
-            prep_params pp;
-            params_defaults(&pp);
-            if ((rc = bench_capture(sc, dir, &tcap, NULL, NULL, e)) ||
-                (rc = bench_prep(dir, &pp, &tprep, NULL, NULL, e)) || (rc = dataset_open(dir, &ds, e)))
-                break;
-            dp = &ds;
-        }
-        const double nv = dp->nviews;
-        bench_growth_add_t(gc, nv, tcap, NAN);
-        bench_growth_add_t(gp, nv, tprep, NAN);
-        const int modes[2] = {FRAME_DENSE, FRAME_ADAPTIVE};
-        bench_growth *gs[2] = {gd, ga};
-        for (int k = 0; k < 2 && !rc; k++) {
-            frame_opts fo = {.mode = modes[k]};
-            bench_run_result res;
-            if (!(rc = bench_render(c, dp, &fo, c->gframes, c->ngframes, 0, NULL, &res, e)) && res.ok)
-                bench_growth_add(gs[k], nv, &res);
-        }
-        dataset_close(&ds);
-    }
-    return rc;
-}
-
-/* ---- the HD target, from a capture at its size ---- */
-
-/* The scene's rig at BENCH_HD_W x BENCH_HD_H (--quick: twice the frame size), captured and prepped
- * into DIR/data/hd, and the measured frames of the path rendered at that size in adaptive, sparse
- * and splat mode (one thread, no truth): the issue's "at least 30 fps at 1280x720 (from a capture
- * at that size)". The growth run renders the main capture at that size instead, which is another
- * question (fewer, larger patches). A mode that cannot run is n/a, as in the other runs. */
-static int bench_hd(bench_ctx *c, ldir_err *e)
-{
-    bench_hd_result *hd = &c->r->hd;
-    hd->w = c->o->quick ? 2 * c->r->w : BENCH_HD_W;
-    hd->h = c->o->quick ? 2 * c->r->h : BENCH_HD_H;
-    char dir[BENCH_PATH_MAX], sc[BENCH_PATH_MAX];
-    dataset ds;
-    int rc = 0;
-    if ((rc = bench_pathf(dir, sizeof dir, e, "%s/hd", c->data)) ||
-        (rc = bench_pathf(sc, sizeof sc, e, "%s/hd.scene", c->data)) ||
-        (rc = bench_scene_scaled(c->o->scene, sc, 1, 1, hd->w, hd->h, e)))
-        return rc;
-    log_info("bench: capture and prep at %dx%d", hd->w, hd->h);
-    prep_params pp;
-    params_defaults(&pp);
-    if ((rc = bench_capture(sc, dir, &hd->t_capture, NULL, NULL, e)) ||
-        (rc = bench_prep(dir, &pp, &hd->t_prep, NULL, NULL, e)) || (rc = dataset_open(dir, &ds, e)))
-        return rc;
-    hd->views = ds.nviews;
-    static const int modes[BENCH_HD_MODES] = {BENCH_ADAPTIVE, BENCH_SPARSE, BENCH_SPLAT};
-    for (int k = 0; k < BENCH_HD_MODES && !rc; k++) {
-        frame_opts fo = {.mode = bench_mode_frame[modes[k]], .w = hd->w, .h = hd->h};
-        log_info("bench: %s at %dx%d", bench_mode_names[modes[k]], hd->w, hd->h);
-        rc = bench_render(c, &ds, &fo, c->frames, c->nframes, 0, NULL, &hd->run[k], e);
-    }
-    dataset_close(&ds);
-    hd->ok = !rc;
     return rc;
 }
 
@@ -808,323 +522,6 @@ static int bench_warp(bench_ctx *c, ldir_err *e)
     if (rc == LDIR_ENOMEM) return err_set(e, rc, NULL, 0, "%s", we.msg);
     if (rc) log_info("bench: warp loop: n/a (%s)", c->r->warp.note);
     return 0;
-}
-
-/* ---- both cores: 1 thread against BENCH_THREADS, measured back to back ---- */
-
-/* Each timing is repeated, 1 and BENCH_THREADS threads interleaved (1, 2, 1, 2), and the fastest
- * run of each kept: on a shared machine other processes only ever add time, so the minimum is the
- * least disturbed figure, and interleaving spreads a burst of outside load over both. */
-#define BENCH_CORES_REPEAT 2
-#define BENCH_QUICK_CORES_REPEAT 1
-
-/* FNV-1a 64 over a frame's R G B A Z bits: equal hashes of equal frames, and two frames that
- * differ anywhere collide with probability 2^-64. */
-#define BENCH_FNV_OFFSET 1469598103934665603ULL
-#define BENCH_FNV_PRIME 1099511628211ULL
-static uint64_t bench_fnv(uint64_t h, const void *p, size_t n)
-{
-    const unsigned char *b = p;
-    for (size_t i = 0; i < n; i++) h = (h ^ b[i]) * BENCH_FNV_PRIME;
-    return h;
-}
-
-static uint64_t bench_frame_hash(const warp_out *f)
-{
-    const size_t n = (size_t)f->w * (size_t)f->h;
-    uint64_t h = bench_fnv(BENCH_FNV_OFFSET, f->rgb, 3 * n * sizeof *f->rgb);
-    h = bench_fnv(h, f->a, n * sizeof *f->a);
-    return bench_fnv(h, f->z, n * sizeof *f->z);
-}
-
-/* One render thread: its own renderer over frames a..b in order (as cmd_render's workers), the
- * hash of every frame into hash[k - a]. */
-typedef struct bench_job {
-    const dataset *ds;
-    const campath *path;
-    const frame_opts *fo;
-    long a, b;
-    uint64_t *hash;
-    ldir_err e;
-    int rc;
-} bench_job;
-
-static int bench_job_run(bench_job *j)
-{
-    frame_renderer fr;
-    memset(&fr, 0, sizeof fr);
-    warp_out f = {0};
-    int rc = frame_init(&fr, j->ds, j->path, j->fo, &j->e);
-    if (rc) return rc;
-    if (!(rc = warp_out_init(&f, fr.w, fr.h, &j->e)))
-        for (long k = j->a; k <= j->b && !rc; k++)
-            if (!(rc = frame_render(&fr, k, &f, NULL, &j->e))) j->hash[k - j->a] = bench_frame_hash(&f);
-    warp_out_free(&f);
-    frame_free(&fr);
-    return rc;
-}
-
-static void *bench_job_main(void *arg)
-{
-    bench_job *j = arg;
-    j->rc = bench_job_run(j);
-    return NULL;
-}
-
-/* Frames 0..n-1 of the path on nt threads, contiguous ranges (`ldir render --threads`: the
- * schedule of frame.h is per frame, so any split gives the same pixels); the reference cache is
- * split over the threads as there. Wall time from the first frame_init to the last join. A renderer
- * that fails is reported in note (return 0, *wall NaN); only a failed thread start is an error. */
-static int bench_render_threads(const dataset *ds, const campath *path, const frame_opts *fo0, long n,
-                                int nt, uint64_t *hash, double *wall, char *note, size_t nnote,
-                                ldir_err *e)
-{
-    LDIR_ASSERT(nt >= 1 && nt <= BENCH_THREADS && n >= 1);
-    frame_opts fo = *fo0;
-    fo.cache_bytes = ((size_t)CACHE_DEFAULT_MB << 20) / (size_t)nt;
-    bench_job jobs[BENCH_THREADS];
-    pthread_t tid[BENCH_THREADS];
-    int started[BENCH_THREADS] = {0}, rc = 0;
-    for (int t = 0; t < nt; t++) {
-        jobs[t] = (bench_job){.ds = ds, .path = path, .fo = &fo, .a = n * t / nt,
-                              .b = n * (t + 1) / nt - 1};
-        jobs[t].hash = hash + jobs[t].a;
-    }
-    const double t0 = now_seconds();
-    if (nt == 1) {
-        jobs[0].rc = bench_job_run(&jobs[0]);
-    } else {
-        for (int t = 0; t < nt && !rc; t++) {
-            const int prc = pthread_create(&tid[t], NULL, bench_job_main, &jobs[t]);
-            started[t] = prc == 0;
-            if (!started[t])
-                rc = err_set(e, LDIR_ENOMEM, NULL, 0, "cannot start bench render thread %d: %s", t,
-                             err_thread_why(prc));
-        }
-        for (int t = 0; t < nt; t++)
-            if (started[t]) pthread_join(tid[t], NULL);
-    }
-    *wall = now_seconds() - t0;
-    for (int t = 0; t < nt && !rc; t++)
-        if (jobs[t].rc) {
-            snprintf(note, nnote, "thread %d of %d: %.1000s", t, nt, jobs[t].e.msg);
-            *wall = NAN;
-            break;
-        }
-    return rc;
-}
-
-static bench_cores_row *bench_cores_new(bench_results *r, const char *fmt, ...)
-    __attribute__((format(printf, 2, 3)));
-static bench_cores_row *bench_cores_new(bench_results *r, const char *fmt, ...)
-{
-    LDIR_ASSERT(r->ncores < BENCH_CORES_ROWS);
-    bench_cores_row *q = &r->cores_row[r->ncores++];
-    memset(q, 0, sizeof *q);
-    q->wall[0] = q->wall[1] = q->speedup = NAN;
-    q->differ = -1;
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(q->name, sizeof q->name, fmt, ap);
-    va_end(ap);
-    return q;
-}
-
-/* Files a and b have the same bytes: 1; differ: 0; unreadable: -1. */
-static int bench_same_file(const char *a, const char *b)
-{
-    FILE *fa = fopen(a, "rb"), *fb = fopen(b, "rb");
-    int same = fa && fb ? 1 : -1;
-    while (same == 1) {
-        char ba[1 << 14], bb[1 << 14];
-        const size_t na = fread(ba, 1, sizeof ba, fa), nb = fread(bb, 1, sizeof bb, fb);
-        if (na != nb || memcmp(ba, bb, na) != 0) same = 0;
-        else if (na == 0) break;
-    }
-    if (fa) fclose(fa);
-    if (fb) fclose(fb);
-    return same;
-}
-
-/* prep_run_ex with 1 and BENCH_THREADS threads, each into its own linked copy of the dataset;
- * the outputs compared byte for byte. */
-static int bench_cores_prep(bench_ctx *c, ldir_err *e)
-{
-    bench_cores_row *q = bench_cores_new(c->r, "prep (prep_opts.threads)");
-    q->items = c->ds.nviews;
-    char dir[2][BENCH_PATH_MAX];
-    int rc = 0;
-    const int reps = c->o->quick ? BENCH_QUICK_CORES_REPEAT : BENCH_CORES_REPEAT;
-    q->repeats = reps;
-    q->differ = 0;
-    for (int it = 0; it < 2 * reps && !rc; it++) {
-        const int k = it % 2, nt = k ? BENCH_THREADS : 1;
-        char name[32];
-        snprintf(name, sizeof name, "cores_prep_t%d", nt);
-        prep_params pp;
-        params_defaults(&pp);
-        const prep_opts po = {.threads = nt};
-        prep_report pr;
-        log_info("bench: both cores: prep on %d thread%s", nt, nt > 1 ? "s" : "");
-        if ((rc = bench_linked_dataset(c, name, dir[k], sizeof dir[k], e))) break;
-        const double t0 = now_seconds();
-        if ((rc = prep_run_ex(dir[k], &pp, NULL, &po, &pr, e))) break;
-        const double t = now_seconds() - t0;
-        if (!(q->wall[k] <= t)) q->wall[k] = t; /* NaN at first */
-        if (!k) continue;
-        /* after every threaded run: its outputs against the 1-thread run's */
-        static const char *const outs[] = {"patches.bin", PREP_LOOKUP};
-        for (int f = 0; f < 2; f++) {
-            char a[BENCH_PATH_MAX * 2], b[BENCH_PATH_MAX * 2];
-            snprintf(a, sizeof a, "%s/%s/%s", dir[0], PREP_DIR, outs[f]);
-            snprintf(b, sizeof b, "%s/%s/%s", dir[1], PREP_DIR, outs[f]);
-            q->differ += bench_same_file(a, b) != 1;
-        }
-    }
-    if (rc) return rc;
-    q->ok = 1;
-    q->speedup = q->wall[0] / q->wall[1];
-    return 0;
-}
-
-/* Every mode with an LDI over the measured frames (0 .. n-1, a walkthrough), 1 thread and then
- * BENCH_THREADS; the frames' hashes compared. Mesh mode has one GL context per process in
- * `ldir render` (it renders on one thread there), so it is not run here. */
-static int bench_cores_render(bench_ctx *c, ldir_err *e)
-{
-    static const int modes[] = {BENCH_ADAPTIVE, BENCH_SPARSE, BENCH_SPLAT, BENCH_DENSE};
-    const long n = c->nframes;
-    uint64_t *hash[2] = {ldir_calloc((size_t)n, sizeof(uint64_t)), ldir_calloc((size_t)n, sizeof(uint64_t))};
-    int rc = hash[0] && hash[1] ? 0 : err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for %ld frame hashes", n);
-    for (size_t mi = 0; mi < sizeof modes / sizeof *modes && !rc; mi++) {
-        const int m = modes[mi];
-        bench_cores_row *q = bench_cores_new(c->r, "render %s", bench_mode_names[m]);
-        q->items = n;
-        if (!c->r->mode[m].run.ok) {
-            snprintf(q->note, sizeof q->note, "the mode is n/a in Table 5.1");
-            continue;
-        }
-        adaptive_set ad;
-        memset(&ad, 0, sizeof ad);
-        frame_opts fo = {.mode = bench_mode_frame[m]};
-        /* one patch set shared by the threads, opened outside the timing (as cmd_render) */
-        if (m == BENCH_ADAPTIVE) {
-            if ((rc = adaptive_open(&ad, &c->ds, e))) break;
-            fo.adaptive = &ad;
-        }
-        const int reps = c->o->quick ? BENCH_QUICK_CORES_REPEAT : BENCH_CORES_REPEAT;
-        q->repeats = reps;
-        q->differ = 0;
-        int failed = 0;
-        for (int it = 0; it < 2 * reps && !rc && !failed; it++) {
-            const int k = it % 2, nt = k ? BENCH_THREADS : 1;
-            log_info("bench: both cores: render %s on %d thread%s", bench_mode_names[m], nt, nt > 1 ? "s" : "");
-            double t = NAN;
-            /* hash[0]: the first 1-thread run, the reference every later run is compared with */
-            uint64_t *hk = it == 0 ? hash[0] : hash[1];
-            rc = bench_render_threads(&c->ds, &c->path, &fo, n, nt, hk, &t, q->note, sizeof q->note, e);
-            if (rc || !isfinite(t)) {
-                failed = 1;
-                break;
-            }
-            if (!(q->wall[k] <= t)) q->wall[k] = t;
-            if (it)
-                for (long i = 0; i < n; i++) q->differ += hash[0][i] != hash[1][i];
-        }
-        if (m == BENCH_ADAPTIVE) adaptive_close(&ad);
-        if (rc || failed) continue;
-        q->ok = 1;
-        q->speedup = q->wall[0] / q->wall[1];
-    }
-    ldir_free(hash[0]);
-    ldir_free(hash[1]);
-    return rc;
-}
-
-static int bench_cores(bench_ctx *c, ldir_err *e)
-{
-    bench_loadavg(c->r->load_cores[0]);
-    int rc = bench_cores_prep(c, e);
-    if (!rc) rc = bench_cores_render(c, e);
-    bench_loadavg(c->r->load_cores[1]);
-    return rc;
-}
-
-/* ---- plots ---- */
-
-static int bench_plots(bench_ctx *c, ldir_err *e)
-{
-    bench_results *r = c->r;
-    char p[BENCH_PATH_MAX * 2];
-    int rc = 0;
-    for (int which = 0; which < 2 && !rc; which++) {
-        bench_plot pl;
-        memset(&pl, 0, sizeof pl);
-        snprintf(pl.title, sizeof pl.title, "%s against time per frame (%dx%d, %ld frames; modes: dot median, line to mean)",
-                 which ? "Holes" : "PSNR", r->w, r->h, r->frames);
-        snprintf(pl.xlabel, sizeof pl.xlabel, "ms per frame (median; modes also mean)");
-        snprintf(pl.ylabel, sizeof pl.ylabel, which ? "holes (%% of truth-covered)" : "PSNR covered (dB)");
-        pl.logx = 1;
-        /* a series per mode (its colour in every plot): the median frame time, joined to the mean */
-        for (int m = 0; m < BENCH_NMODES; m++) {
-            const bench_run_result *q = &r->mode[m].run;
-            const double y = !q->ok ? NAN : which ? 100 * q->holes : q->psnr;
-            bench_plot_add(&pl, m, r->mode[m].name, q->ok ? q->ms_median : NAN, y, r->mode[m].name);
-            bench_plot_add(&pl, m, r->mode[m].name, q->ok ? q->ms_mean : NAN, y, NULL);
-        }
-        for (int s = 0; s < r->nsweeps; s++)
-            for (int i = 0; i < r->sweep[s].n; i++) {
-                const bench_point *pt = &r->sweep[s].p[i];
-                if (pt->run.ok)
-                    bench_plot_add(&pl, BENCH_NMODES + s, r->sweep[s].name, pt->run.ms_median,
-                                   which ? 100 * pt->run.holes : pt->run.psnr, pt->label);
-                else
-                    bench_plot_add(&pl, BENCH_NMODES + s, r->sweep[s].name, NAN, NAN, pt->label);
-            }
-        if ((rc = bench_pathf(p, sizeof p, e, "%s/plots/%s.svg", r->out, which ? "accuracy_holes" : "accuracy_psnr")))
-            break;
-        rc = bench_svg_write(p, &pl, e);
-    }
-    if (!rc) { /* PSNR against the angle to the nearest reference (issue 20) */
-        bench_plot pl;
-        memset(&pl, 0, sizeof pl);
-        snprintf(pl.title, sizeof pl.title, "PSNR against the angle to the nearest reference view (%dx%d)", r->w, r->h);
-        snprintf(pl.xlabel, sizeof pl.xlabel, "degrees to the nearest reference view");
-        snprintf(pl.ylabel, sizeof pl.ylabel, "PSNR covered (dB, bin mean)");
-        for (int m = 0; m < BENCH_NMODES; m++) {
-            const bench_run_result *q = &r->mode[m].run;
-            pl.s[m].lines = 1;
-            for (int k = 0; k < BENCH_ANGLE_BINS; k++)
-                if (q->ok && q->ang_n[k] > 0)
-                    bench_plot_add(&pl, m, r->mode[m].name, (k + 0.5) * q->ang_bin_deg, q->ang_psnr[k], NULL);
-            if (pl.nseries <= m) bench_plot_add(&pl, m, r->mode[m].name, NAN, NAN, NULL);
-        }
-        if (!(rc = bench_pathf(p, sizeof p, e, "%s/plots/psnr_angle.svg", r->out))) rc = bench_svg_write(p, &pl, e);
-    }
-    for (int which = 0; which < 2 && !rc; which++) {
-        bench_plot pl;
-        memset(&pl, 0, sizeof pl);
-        snprintf(pl.title, sizeof pl.title, "%s", which ? "Time against dense views" : "Render time against output pixels");
-        snprintf(pl.xlabel, sizeof pl.xlabel, "%s", which ? "dense views" : "output pixels");
-        snprintf(pl.ylabel, sizeof pl.ylabel, "%s", which ? "seconds (capture, prep: a run; render: a frame)" : "median ms per frame");
-        pl.logx = pl.logy = 1;
-        int k = 0;
-        for (int g = 0; g < r->ngrowth; g++) {
-            const bench_growth *gr = &r->growth[g];
-            if ((strcmp(gr->xname, "dense views") == 0) != which || gr->n == 0) continue;
-            char nm[BENCH_LABEL];
-            if (gr->fit_ok) snprintf(nm, sizeof nm, "%s (slope %.2f)", gr->name, gr->slope);
-            else snprintf(nm, sizeof nm, "%s", gr->name);
-            /* one unit on the axis: the views plot is in seconds, render times come in ms */
-            const double to_axis = which && strcmp(gr->unit, "s") != 0 ? 1e-3 : 1.0;
-            for (int i = 0; i < gr->n; i++) bench_plot_add(&pl, k, nm, gr->x[i], gr->t[i] * to_axis, NULL);
-            k++;
-        }
-        if ((rc = bench_pathf(p, sizeof p, e, "%s/plots/%s.svg", r->out, which ? "growth_views" : "growth_res")))
-            break;
-        rc = bench_svg_write(p, &pl, e);
-    }
-    return rc;
 }
 
 /* ---- the run ---- */
@@ -1211,11 +608,9 @@ int bench_run(const bench_opts *o, bench_results **out, ldir_err *e)
 
     if ((rc = bench_modes(&c, e)) || (rc = bench_contact_sheet(&c, e))) goto done;
     log_info("bench: sweeps");
-    if ((rc = bench_sweep_sparse(&c, e)) || (rc = bench_sweep_window(&c, e)) ||
-        (rc = bench_sweep_dense(&c, e)) || (rc = bench_sweep_adaptive(&c, e)))
-        goto done;
+    if ((rc = bench_sweeps(&c, e))) goto done;
     log_info("bench: growth");
-    if ((rc = bench_growth_res(&c, e)) || (rc = bench_growth_views(&c, e))) goto done;
+    if ((rc = bench_growths(&c, e))) goto done;
     log_info("bench: the HD target");
     if ((rc = bench_hd(&c, e))) goto done;
     log_info("bench: warp loop");
@@ -1239,3 +634,4 @@ done:
     *out = r;
     return 0;
 }
+
