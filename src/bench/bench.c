@@ -4,6 +4,7 @@
 #define _GNU_SOURCE 1 /* realpath, symlink */
 #include "bench/bench_int.h"
 
+#include <errno.h>
 #include <limits.h>
 #include <stdarg.h>
 #include <math.h>
@@ -30,11 +31,10 @@
 #include "render/run.h"
 #include "render/warp.h"
 #include "scene/path.h"
+#include "scene/scene.h"
 /* Frame metrics averaged per run, in bench_render's order: psnr, psnr_frame, ssim, holes, wrong,
  * wrong_tight, extra. */
 #define BENCH_NMETRICS 7
-/* A scene file is text of a few kB; refuse anything absurd before allocating. */
-#define BENCH_SCENE_MAX_BYTES (16L << 20)
 
 const int bench_mode_frame[BENCH_NMODES] = {FRAME_ADAPTIVE, FRAME_SPARSE, FRAME_SPLAT, FRAME_DENSE, FRAME_MESH};
 
@@ -121,35 +121,6 @@ static int64_t bench_file_bytes(const char *dir, const char *name)
     if (fseek(f, 0, SEEK_END) == 0) n = (int64_t)ftell(f);
     fclose(f);
     return n;
-}
-
-static int bench_read_text(const char *file, char **text, size_t *len, ldir_err *e)
-{
-    FILE *f;
-    int rc = fs_fopen_regular(file, &f, e);
-    if (rc) return rc;
-    long n = -1;
-    if (fseek(f, 0, SEEK_END) == 0) n = ftell(f);
-    if (n < 0 || n > BENCH_SCENE_MAX_BYTES || fseek(f, 0, SEEK_SET) != 0) {
-        fclose(f);
-        return err_set(e, LDIR_ERANGE, file, 0, "not a readable scene file of at most %ld bytes",
-                       BENCH_SCENE_MAX_BYTES);
-    }
-    char *t = ldir_malloc((size_t)n + 1);
-    if (!t) {
-        fclose(f);
-        return err_set(e, LDIR_ENOMEM, file, 0, "out of memory");
-    }
-    const size_t got = fread(t, 1, (size_t)n, f);
-    fclose(f);
-    if (got != (size_t)n) {
-        ldir_free(t);
-        return err_set(e, LDIR_EIO, file, 0, "read failed");
-    }
-    t[n] = 0;
-    *text = t;
-    *len = (size_t)n;
-    return 0;
 }
 
 /* ---- one render run ---- */
@@ -302,76 +273,29 @@ int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, const lo
 
 /* ---- datasets made for the sweeps and the growth runs ---- */
 
-/* A copy of scene src at dst with every rig's dense count multiplied by num/den and, when rw > 0,
- * every rig's resolution rw x rh. Tokens naming files next to src (meshes, textures) become
- * absolute paths so the copy loads from anywhere. */
+/* A copy of scene src at dst with every rig's dense count multiplied by num/den (at least 1) and,
+ * when rw > 0, every rig's resolution rw x rh: the scene read and written by the scene module
+ * (scene.h), loaded from its absolute path so that its mesh and texture files resolve to absolute
+ * paths and the copy loads from anywhere. */
 int bench_scene_scaled(const char *src, const char *dst, int num, int den, int rw, int rh, ldir_err *e)
 {
-    char *text = NULL, dir[BENCH_PATH_MAX];
-    size_t len = 0;
-    int rc = bench_read_text(src, &text, &len, e);
+    char abs[PATH_MAX];
+    if (!realpath(src, abs)) return err_set(e, LDIR_EMISSING, src, 0, "cannot open: %s", strerror(errno));
+    scene s;
+    int rc = scene_load(abs, &s, e);
     if (rc) return rc;
-    snprintf(dir, sizeof dir, "%s", src);
-    char *slash = strrchr(dir, '/');
-    if (slash) *slash = 0; else snprintf(dir, sizeof dir, ".");
-    char absdir[PATH_MAX];
-    if (!realpath(dir, absdir)) snprintf(absdir, sizeof absdir, "%s", dir);
-    size_t cap = 2 * len + 4096, n = 0;
-    char *out = ldir_malloc(cap);
-    if (!out) {
-        ldir_free(text);
-        return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    }
-    for (char *line = text; line && *line && !rc;) {
-        char *nl = strchr(line, '\n');
-        if (nl) *nl = 0;
-        char *hash = strchr(line, '#');
-        if (hash) *hash = 0;
-        char *save = NULL, *tok = strtok_r(line, " \t\r", &save);
-        int rig = tok && strcmp(tok, "rig") == 0, want_dense = 0, want_res = 0;
-        for (; tok && !rc; tok = strtok_r(NULL, " \t\r", &save)) {
-            char buf[PATH_MAX + 64], probe[PATH_MAX * 2];
-            const char *w = tok;
-            if (want_dense) {
-                long d = strtol(tok, NULL, 10) * num / den;
-                snprintf(buf, sizeof buf, "%ld", d < 1 ? 1 : d);
-                w = buf;
-                want_dense = 0;
-            } else if (want_res) { /* 2: the width, 1: the height */
-                snprintf(buf, sizeof buf, "%d", want_res == 2 ? rw : rh);
-                w = buf;
-                want_res--;
-            } else if (rig && strcmp(tok, "dense") == 0) {
-                want_dense = 1;
-            } else if (rig && rw > 0 && strcmp(tok, "res") == 0) {
-                want_res = 2;
-            } else if (tok[0] != '/') {
-                snprintf(probe, sizeof probe, "%s/%s", dir, tok);
-                if (fs_exists(probe) && !fs_is_dir(probe)) {
-                    snprintf(buf, sizeof buf, "%s/%s", absdir, tok);
-                    w = buf;
-                }
-            }
-            const size_t wl = strlen(w);
-            if (n + wl + 2 >= cap) {
-                char *no = ldir_realloc(out, cap *= 2);
-                if (!no) {
-                    rc = err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-                    break;
-                }
-                out = no;
-            }
-            memcpy(out + n, w, wl);
-            n += wl;
-            out[n++] = ' ';
+    for (int i = 0; i < s.nrigs; i++) {
+        scene_rig *g = &s.rigs[i];
+        const long d = (long)g->dense * num / den;
+        g->dense = d < 1 ? 1 : d > SCENE_MAX_DENSE ? SCENE_MAX_DENSE : (int)d;
+        if (g->sparse_every > g->dense) g->sparse_every = g->dense;
+        if (rw > 0) {
+            g->w = rw;
+            g->h = rh;
         }
-        if (n + 2 < cap) out[n++] = '\n';
-        line = nl ? nl + 1 : NULL;
     }
-    if (!rc) rc = fs_mkdirs_for(dst, e);
-    if (!rc) rc = fs_write_atomic(dst, out, n, e);
-    ldir_free(out);
-    ldir_free(text);
+    rc = scene_write(&s, dst, e);
+    scene_free(&s);
     return rc;
 }
 

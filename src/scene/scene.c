@@ -400,6 +400,7 @@ static int scene_directive(scene_parser *P, ldir_err *e)
         if (v3_len(d) < SCENE_EPS_LIGHT)
             return lex_err(L, e, LDIR_EDEGENERATE, "light direction is the zero vector");
         s->light = v3_norm(d);
+        s->light_given = d;
         s->has_light = 1;
         return 0;
     }

@@ -86,6 +86,7 @@ typedef struct scene {
     char path[SCENE_PATH_MAX]; /* the file it came from */
     int has_light;
     v3 light;                  /* unit direction toward the light, world space */
+    v3 light_given;            /* the direction as the file gives it (scene_format writes it) */
     double ambient;            /* 0..1 */
     unsigned long seed;
     int nmaterials;
@@ -101,5 +102,15 @@ typedef struct scene {
 int scene_load(const char *path, scene *s, ldir_err *e);
 int scene_parse(const char *path, const char *text, size_t len, scene *s, ldir_err *e);
 void scene_free(scene *s);
+
+/* The scene as `.scene` text that scene_parse reads back to the same scene (scene_write.c): every
+ * directive written explicitly (name, ambient, seed, rotate and scale of a mesh), numbers to the
+ * last bit (the light as given, light_given, so that it normalises to the same light). File names are
+ * written as stored: resolved against the folder of the file the scene came from, so a scene
+ * loaded from an absolute path reads back from any folder. LDIR_ERANGE for a name or file that
+ * cannot be one token (a blank or '#' in the folder), LDIR_ENOMEM. *text: free() it. */
+int scene_format(const scene *s, char **text, size_t *len, ldir_err *e);
+/* scene_format into the file path (atomically, its folder created). */
+int scene_write(const scene *s, const char *path, ldir_err *e);
 
 #endif

@@ -5,6 +5,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -587,6 +588,116 @@ static void test_fuzz_mutations(void **st)
     assert_true(ok > 0 && ok < 2000);
 }
 
+
+/* a and b describe the same scene: every field the parser fills, prims apart from their line in
+ * the file. */
+static void assert_same_scene(const scene *a, const scene *b)
+{
+    assert_string_equal(a->name, b->name);
+    assert_int_equal(a->has_light, b->has_light);
+    assert_memory_equal(&a->light, &b->light, sizeof a->light);
+    assert_memory_equal(&a->light_given, &b->light_given, sizeof a->light_given);
+    assert_true(a->ambient == b->ambient);
+    assert_int_equal(a->seed, b->seed);
+    assert_int_equal(a->nmaterials, b->nmaterials);
+    assert_memory_equal(a->materials, b->materials, (size_t)a->nmaterials * sizeof *a->materials);
+    assert_int_equal(a->nprims, b->nprims);
+    for (int i = 0; i < a->nprims; i++) {
+        scene_prim p = a->prims[i], q = b->prims[i];
+        p.line = q.line = 0;
+        assert_memory_equal(&p, &q, sizeof p);
+    }
+    assert_int_equal(a->nrigs, b->nrigs);
+    for (int i = 0; i < a->nrigs; i++) {
+        const scene_rig *r = &a->rigs[i], *t = &b->rigs[i];
+        assert_true(r->radius == t->radius && r->height == t->height && r->fov == t->fov);
+        assert_true(r->w == t->w && r->h == t->h && r->dense == t->dense && r->sparse_every == t->sparse_every);
+    }
+    assert_true(a->walk.set == b->walk.set && a->walk.inner == b->walk.inner && a->walk.outer == b->walk.outer);
+    assert_true(a->walk.has_y == b->walk.has_y && (!a->walk.has_y || (a->walk.ymin == b->walk.ymin &&
+                                                                      a->walk.ymax == b->walk.ymax)));
+    assert_memory_equal(&a->fx, &b->fx, sizeof a->fx);
+}
+
+/* scene_format: parse(format(s)) is s, for a scene with every directive (odd numbers that a short
+ * format would round, effects, a walk with heights, a mesh without material) and every shipped
+ * scene; format is a fixed point; a file name with a blank is refused, not written broken. */
+static void test_write_round_trip(void **st)
+{
+    (void)st;
+    const char *text =
+        "name odd\nlight 0.1 0.7 -0.3\nambient 0.333333333333\nseed 7\n"
+        "material a color 0.1 0.2 0.3 texture checker 0.0500000001 0.9 0.8 0.7\n"
+        "material b color 1 0 0.123456789 texture stripes 0.02 0 1 0\n"
+        "material c color 0.5 0.5 0.5 texture noise 0.3\nmaterial d color 0 0 0\n"
+        "sphere center 1.1 2.2 3.3 radius 0.1 material a\n"
+        "ellipsoid center -1 0 1 radii 0.1 0.2 0.3 material b\n"
+        "capsule from 0 0 0 to 0 1 0 radius 0.05 material c\n"
+        "cylinder from 0 0 0 to 1 0 0 radius 0.07 material d\n"
+        "box min -1 -2 -3 max 1 2 3 material a\n"
+        "rig circle radius 3.0000000001 height 0.55 fov 30 res 296 222 dense 128 sparse_every 7\n"
+        "rig circle radius 4 height 0.6 fov 20 res 100 50 dense 64 sparse_every 64\n"
+        "walk inner 3.5 outer 4.5 ymin 0.1 ymax 1.2\n"
+        "effect depth_noise 0.001\neffect grazing_dropout 80\n";
+    scene a, b;
+    ldir_err e = {0};
+    assert_int_equal(parse(text, &a, &e), 0);
+    char *t1 = NULL, *t2 = NULL;
+    size_t n1 = 0, n2 = 0;
+    assert_int_equal(scene_format(&a, &t1, &n1, &e), 0);
+    assert_int_equal(scene_parse("elsewhere/t.scene", t1, n1, &b, &e), 0);
+    assert_same_scene(&a, &b);
+    assert_int_equal(scene_format(&b, &t2, &n2, &e), 0);
+    assert_int_equal(n1, n2);
+    assert_memory_equal(t1, t2, n1);
+    free(t1);
+    free(t2);
+    scene_free(&a);
+    scene_free(&b);
+
+    static const char *names[] = {"mannequin_rods.scene", "bear.scene", "duck.scene",
+                                  "test_sphere.scene", "test_box.scene", "test_capsule.scene"};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++) {
+        char f[1200], abs[PATH_MAX];
+        snprintf(f, sizeof f, "%s/scenes/%s", root, names[i]);
+        assert_non_null(realpath(f, abs));
+        assert_int_equal(scene_load(abs, &a, &e), 0);
+        assert_int_equal(scene_format(&a, &t1, &n1, &e), 0);
+        if (scene_parse("/nowhere/copy.scene", t1, n1, &b, &e)) print_error("%s: %s\n", names[i], e.msg);
+        assert_int_equal(e.code, 0);
+        assert_same_scene(&a, &b);
+        free(t1);
+        scene_free(&a);
+        scene_free(&b);
+    }
+
+    /* a mesh file under a folder with a blank cannot be one token */
+    char dir[] = "/tmp/ldir_test_scene_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char sub[300], obj[400], sc[400];
+    snprintf(sub, sizeof sub, "%s/a b", dir);
+    assert_int_equal(mkdir(sub, 0777), 0);
+    snprintf(obj, sizeof obj, "%s/m.obj", sub);
+    snprintf(sc, sizeof sc, "%s/s.scene", sub);
+    FILE *fp = fopen(obj, "w");
+    assert_non_null(fp);
+    fputs("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", fp);
+    fclose(fp);
+    const char *mt = "mesh m.obj\n" RIG;
+    assert_int_equal(scene_parse(sc, mt, strlen(mt), &a, &e), 0);
+    memset(&e, 0, sizeof e);
+    t1 = (char *)1;
+    assert_int_equal(scene_format(&a, &t1, &n1, &e), LDIR_ERANGE);
+    assert_null(t1);
+    assert_non_null(strstr(e.msg, "a blank or '#'"));
+    assert_int_equal(scene_write(&a, sc, &e), LDIR_ERANGE);
+    assert_int_equal(access(sc, F_OK), -1);
+    scene_free(&a);
+    unlink(obj);
+    rmdir(sub);
+    rmdir(dir);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -611,6 +722,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_shipped_scenes),
         cmocka_unit_test(test_mannequin),
         cmocka_unit_test(test_fuzz_mutations),
+        cmocka_unit_test(test_write_round_trip),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
