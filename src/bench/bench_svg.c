@@ -196,31 +196,130 @@ static int bench_svg_place(bench_svg_box *placed, int *n, bench_svg_box b, doubl
     return 1;
 }
 
+/* The plot area in canvas units and its two axes: data to canvas. */
+typedef struct bench_svg_frame {
+    bench_axis ax, ay;
+    double x0, x1, y0, y1;
+} bench_svg_frame;
+
+static double bench_svg_px(const bench_svg_frame *g, double v)
+{
+    return g->x0 + (bench_svg_tf(&g->ax, v) - g->ax.lo) / (g->ax.hi - g->ax.lo) * (g->x1 - g->x0);
+}
+
+static double bench_svg_py(const bench_svg_frame *g, double v)
+{
+    return g->y1 - (bench_svg_tf(&g->ay, v) - g->ay.lo) / (g->ay.hi - g->ay.lo) * (g->y1 - g->y0);
+}
+
+/* Round ticks, labelled with the data value, and the two axis labels. */
+static void bench_svg_axes(bench_svg_buf *b, const bench_svg_frame *g, const bench_plot *p)
+{
+    const double x0 = g->x0, x1 = g->x1, y0 = g->y0, y1 = g->y1;
+    for (int k = 0; k < 2; k++) {
+        const bench_axis *a = k ? &g->ay : &g->ax;
+        for (int t = 0; t < a->nticks; t++) {
+            const double f = (bench_svg_tf(a, a->tick[t]) - a->lo) / (a->hi - a->lo);
+            char lab[32];
+            bench_svg_tick_text(lab, sizeof lab, a->tick[t]);
+            if (!k) {
+                const double px = x0 + f * (x1 - x0);
+                bench_svg_put(b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
+                              px, y0, px, y1);
+                bench_svg_put(b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", px,
+                              y1 + 16, lab);
+            } else {
+                const double py = y1 - f * (y1 - y0);
+                bench_svg_put(b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
+                              x0, py, x1, py);
+                bench_svg_put(b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n", x0 - 5,
+                              py + 4, lab);
+            }
+        }
+    }
+    bench_svg_put(b, "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">", 0.5 * (x0 + x1),
+                  BENCH_SVG_H - 12);
+    bench_svg_text(b, p->xlabel);
+    bench_svg_put(b, "%s</text>\n", g->ax.log ? " (log)" : "");
+    bench_svg_put(b, "<text x=\"16\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 16 %.1f)\">",
+                  0.5 * (y0 + y1), 0.5 * (y0 + y1));
+    bench_svg_text(b, p->ylabel);
+    bench_svg_put(b, "%s</text>\n", g->ay.log ? " (log)" : "");
+}
+
+/* Series k: its line (if joined), its dots with their labels where they find room (placed: the
+ * labels drawn so far), its legend entry. */
+static void bench_svg_series(bench_svg_buf *b, const bench_svg_frame *g, const bench_series *s, int k,
+                             bench_svg_box *placed, int *nplaced)
+{
+    const char *col = bench_svg_colour[k % BENCH_SERIES_MAX];
+    const int lx = g->ax.log, ly_log = g->ay.log;
+    int drawn = 0;
+    if (s->lines) {
+        for (int i = 0; i < s->n; i++) {
+            if (!bench_svg_usable(s->x[i], lx) || !bench_svg_usable(s->y[i], ly_log)) continue;
+            if (!drawn) bench_svg_put(b, "<polyline fill=\"none\" stroke=\"%s\" points=\"", col);
+            bench_svg_put(b, "%s%.2f,%.2f", drawn ? " " : "", bench_svg_px(g, s->x[i]), bench_svg_py(g, s->y[i]));
+            drawn++;
+        }
+        if (drawn) bench_svg_put(b, "\"/>\n");
+    }
+    for (int i = 0; i < s->n; i++) {
+        if (!bench_svg_usable(s->x[i], lx) || !bench_svg_usable(s->y[i], ly_log)) continue;
+        const double px = bench_svg_px(g, s->x[i]), py = bench_svg_py(g, s->y[i]);
+        bench_svg_put(b, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.1f\" fill=\"%s\"><title>", px, py,
+                      BENCH_SVG_DOT, col);
+        bench_svg_text(b, s->name);
+        bench_svg_put(b, " %s: %.4g, %.4g</title></circle>\n", s->label[i], s->x[i], s->y[i]);
+        /* above right of the dot, else above left; else left out */
+        const double lw = BENCH_SVG_LABEL_CHAR_W * (double)strlen(s->label[i]);
+        const bench_svg_box right = {px + 5, py - 5 - BENCH_SVG_LABEL_H, px + 5 + lw, py - 5};
+        const bench_svg_box left = {px - 5 - lw, py - 5 - BENCH_SVG_LABEL_H, px - 5, py - 5};
+        int at = 0;
+        if (s->label[i][0]) {
+            if (bench_svg_place(placed, nplaced, right, g->x1, g->y0)) at = 1;
+            else if (left.x0 >= g->x0 && bench_svg_place(placed, nplaced, left, g->x1, g->y0)) at = 2;
+        }
+        if (at) {
+            bench_svg_put(b, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"10\" fill=\"%s\">",
+                          at == 1 ? right.x0 : left.x0, py - 5, col);
+            bench_svg_text(b, s->label[i]);
+            bench_svg_put(b, "</text>\n");
+        }
+    }
+    /* legend to the right of the plot area */
+    const double ly = g->y0 + 8 + 18.0 * k;
+    bench_svg_put(b, "<rect x=\"%.1f\" y=\"%.1f\" width=\"10\" height=\"10\" fill=\"%s\"/>", g->x1 + 12,
+                  ly - 9, col);
+    bench_svg_put(b, "<text x=\"%.1f\" y=\"%.1f\">", g->x1 + 27, ly);
+    bench_svg_text(b, s->name);
+    bench_svg_put(b, "</text>\n");
+}
+
 int bench_svg(const bench_plot *p, char **text, size_t *len, ldir_err *e)
 {
-    bench_axis ax = {.log = p->logx}, ay = {.log = p->logy};
+    bench_svg_frame g = {.ax = {.log = p->logx}, .ay = {.log = p->logy}};
     double xmn = INFINITY, xmx = -INFINITY, ymn = INFINITY, ymx = -INFINITY;
     for (int k = 0; k < p->nseries; k++)
         for (int i = 0; i < p->s[k].n; i++) {
             const double x = p->s[k].x[i], y = p->s[k].y[i];
-            if (!bench_svg_usable(x, ax.log) || !bench_svg_usable(y, ay.log)) continue;
+            if (!bench_svg_usable(x, g.ax.log) || !bench_svg_usable(y, g.ay.log)) continue;
             xmn = fmin(xmn, x);
             xmx = fmax(xmx, x);
             ymn = fmin(ymn, y);
             ymx = fmax(ymx, y);
         }
-    bench_svg_range(&ax, xmn, xmx);
-    bench_svg_range(&ay, ymn, ymx);
-    const double x0 = BENCH_SVG_LEFT, x1 = BENCH_SVG_W - BENCH_SVG_RIGHT;
-    const double y0 = BENCH_SVG_TOP, y1 = BENCH_SVG_H - BENCH_SVG_BOTTOM;
-#define BENCH_PX(v) (x0 + (bench_svg_tf(&ax, (v)) - ax.lo) / (ax.hi - ax.lo) * (x1 - x0))
-#define BENCH_PY(v) (y1 - (bench_svg_tf(&ay, (v)) - ay.lo) / (ay.hi - ay.lo) * (y1 - y0))
-
+    bench_svg_range(&g.ax, xmn, xmx);
+    bench_svg_range(&g.ay, ymn, ymx);
+    g.x0 = BENCH_SVG_LEFT;
+    g.x1 = BENCH_SVG_W - BENCH_SVG_RIGHT;
+    g.y0 = BENCH_SVG_TOP;
+    g.y1 = BENCH_SVG_H - BENCH_SVG_BOTTOM;
     /* the canvas grows to the right until the longest legend entry fits */
     size_t longest = 0;
     for (int k = 0; k < p->nseries; k++)
         if (strlen(p->s[k].name) > longest) longest = strlen(p->s[k].name);
-    const int cw = (int)ceil(fmax(BENCH_SVG_W, x1 + 27 + BENCH_SVG_CHAR_W * (double)longest + 8));
+    const int cw = (int)ceil(fmax(BENCH_SVG_W, g.x1 + 27 + BENCH_SVG_CHAR_W * (double)longest + 8));
     bench_svg_box placed[BENCH_SVG_MAX_LABELS];
     int nplaced = 0;
     bench_svg_buf b = {0};
@@ -235,84 +334,10 @@ int bench_svg(const bench_plot *p, char **text, size_t *len, ldir_err *e)
     bench_svg_text(&b, p->title);
     bench_svg_put(&b, "</text>\n");
     bench_svg_put(&b, "<rect x=\"%.1f\" y=\"%.1f\" width=\"%.1f\" height=\"%.1f\" fill=\"none\" "
-                      "stroke=\"#444\"/>\n", x0, y0, x1 - x0, y1 - y0);
-    /* round ticks, labelled with the data value */
-    for (int k = 0; k < 2; k++) {
-        const bench_axis *a = k ? &ay : &ax;
-        for (int t = 0; t < a->nticks; t++) {
-            const double f = (bench_svg_tf(a, a->tick[t]) - a->lo) / (a->hi - a->lo);
-            char lab[32];
-            bench_svg_tick_text(lab, sizeof lab, a->tick[t]);
-            if (!k) {
-                const double px = x0 + f * (x1 - x0);
-                bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
-                              px, y0, px, y1);
-                bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"middle\">%s</text>\n", px,
-                              y1 + 16, lab);
-            } else {
-                const double py = y1 - f * (y1 - y0);
-                bench_svg_put(&b, "<line x1=\"%.1f\" y1=\"%.1f\" x2=\"%.1f\" y2=\"%.1f\" stroke=\"#ddd\"/>\n",
-                              x0, py, x1, py);
-                bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\" text-anchor=\"end\">%s</text>\n", x0 - 5,
-                              py + 4, lab);
-            }
-        }
-    }
-    bench_svg_put(&b, "<text x=\"%.1f\" y=\"%d\" text-anchor=\"middle\">", 0.5 * (x0 + x1),
-                  BENCH_SVG_H - 12);
-    bench_svg_text(&b, p->xlabel);
-    bench_svg_put(&b, "%s</text>\n", ax.log ? " (log)" : "");
-    bench_svg_put(&b, "<text x=\"16\" y=\"%.1f\" text-anchor=\"middle\" transform=\"rotate(-90 16 %.1f)\">",
-                  0.5 * (y0 + y1), 0.5 * (y0 + y1));
-    bench_svg_text(&b, p->ylabel);
-    bench_svg_put(&b, "%s</text>\n", ay.log ? " (log)" : "");
-    for (int k = 0; k < p->nseries; k++) {
-        const bench_series *s = &p->s[k];
-        const char *col = bench_svg_colour[k % BENCH_SERIES_MAX];
-        int drawn = 0;
-        if (s->lines) {
-            for (int i = 0; i < s->n; i++) {
-                if (!bench_svg_usable(s->x[i], ax.log) || !bench_svg_usable(s->y[i], ay.log)) continue;
-                if (!drawn) bench_svg_put(&b, "<polyline fill=\"none\" stroke=\"%s\" points=\"", col);
-                bench_svg_put(&b, "%s%.2f,%.2f", drawn ? " " : "", BENCH_PX(s->x[i]), BENCH_PY(s->y[i]));
-                drawn++;
-            }
-            if (drawn) bench_svg_put(&b, "\"/>\n");
-        }
-        for (int i = 0; i < s->n; i++) {
-            if (!bench_svg_usable(s->x[i], ax.log) || !bench_svg_usable(s->y[i], ay.log)) continue;
-            const double px = BENCH_PX(s->x[i]), py = BENCH_PY(s->y[i]);
-            bench_svg_put(&b, "<circle cx=\"%.2f\" cy=\"%.2f\" r=\"%.1f\" fill=\"%s\"><title>", px, py,
-                          BENCH_SVG_DOT, col);
-            bench_svg_text(&b, s->name);
-            bench_svg_put(&b, " %s: %.4g, %.4g</title></circle>\n", s->label[i], s->x[i], s->y[i]);
-            /* above right of the dot, else above left; else left out */
-            const double lw = BENCH_SVG_LABEL_CHAR_W * (double)strlen(s->label[i]);
-            const bench_svg_box right = {px + 5, py - 5 - BENCH_SVG_LABEL_H, px + 5 + lw, py - 5};
-            const bench_svg_box left = {px - 5 - lw, py - 5 - BENCH_SVG_LABEL_H, px - 5, py - 5};
-            int at = 0;
-            if (s->label[i][0]) {
-                if (bench_svg_place(placed, &nplaced, right, x1, y0)) at = 1;
-                else if (left.x0 >= x0 && bench_svg_place(placed, &nplaced, left, x1, y0)) at = 2;
-            }
-            if (at) {
-                bench_svg_put(&b, "<text x=\"%.2f\" y=\"%.2f\" font-size=\"10\" fill=\"%s\">",
-                              at == 1 ? right.x0 : left.x0, py - 5, col);
-                bench_svg_text(&b, s->label[i]);
-                bench_svg_put(&b, "</text>\n");
-            }
-        }
-        /* legend to the right of the plot area */
-        const double ly = y0 + 8 + 18.0 * k;
-        bench_svg_put(&b, "<rect x=\"%.1f\" y=\"%.1f\" width=\"10\" height=\"10\" fill=\"%s\"/>", x1 + 12,
-                      ly - 9, col);
-        bench_svg_put(&b, "<text x=\"%.1f\" y=\"%.1f\">", x1 + 27, ly);
-        bench_svg_text(&b, s->name);
-        bench_svg_put(&b, "</text>\n");
-    }
+                      "stroke=\"#444\"/>\n", g.x0, g.y0, g.x1 - g.x0, g.y1 - g.y0);
+    bench_svg_axes(&b, &g, p);
+    for (int k = 0; k < p->nseries; k++) bench_svg_series(&b, &g, &p->s[k], k, placed, &nplaced);
     bench_svg_put(&b, "</svg>\n");
-#undef BENCH_PX
-#undef BENCH_PY
     if (b.fail) {
         ldir_free(b.p);
         return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for a plot");
