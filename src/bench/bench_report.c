@@ -6,7 +6,7 @@
 #include <string.h>
 
 #include "core/fsutil.h"
-#include "bench/bench.h"
+#include "bench/bench_int.h"
 
 #define BENCH_MB 1e6 /* the thesis's "Mb": 10^6 bytes */
 
@@ -151,16 +151,15 @@ static void bench_report_thesis(FILE *f, const bench_results *r)
                "its LDI). The thesis gives one frame rate per method.\n\n");
     fprintf(f, "| ratio | thesis, mannequin | thesis, bear | this run, throughput (mean) | this run, median frame |\n"
                "|---|---|---|---|---|\n");
-    static const char *const other[4] = {"", "sparse", "splat", "dense"};
     const bench_mode *ad = &r->mode[BENCH_ADAPTIVE];
     for (int k = 1; k < 4; k++) {
         const bench_mode *om = &r->mode[k];
         bench_num(a, sizeof a, ad->bytes >= 0 && om->bytes > 0 ? (double)ad->bytes / (double)om->bytes : NAN, 3, "");
-        fprintf(f, "| data size adaptive / %s | %.2f | %.2f | %s | %s |\n", other[k],
+        fprintf(f, "| data size adaptive / %s | %.2f | %.2f | %s | %s |\n", bench_mode_name(k),
                 bench_thesis_mb[0][0] / bench_thesis_mb[0][k], bench_thesis_mb[1][0] / bench_thesis_mb[1][k], a, a);
     }
     for (int k = 1; k < 4; k++)
-        fprintf(f, "| frame rate adaptive / %s | %.2f | %.2f | %s | %s |\n", other[k],
+        fprintf(f, "| frame rate adaptive / %s | %.2f | %.2f | %s | %s |\n", bench_mode_name(k),
                 bench_thesis_fps[0][0] / bench_thesis_fps[0][k], bench_thesis_fps[1][0] / bench_thesis_fps[1][k],
                 bench_num(a, sizeof a, bench_ratio(bench_fps_mean(&ad->run), bench_fps_mean(&r->mode[k].run)), 2, ""),
                 bench_num(b, sizeof b, bench_ratio(bench_fps(&ad->run), bench_fps(&r->mode[k].run)), 2, ""));

@@ -4,7 +4,7 @@
 # it references exists (SVGs well-formed); the machine line with load averages; ratio rows; the
 # growth section says its frames are consecutive; the both-cores section (prep and render with 1
 # and 2 threads, identical outputs); a labelled contact sheet; `ldir eval --dataset` reports
-# completeness; usage errors.
+# completeness; the bench's frames equal `ldir render`'s; usage errors.
 # Env: LDIR = the optimised ldir binary, ROOT = the repository.
 set -u
 : "${LDIR:?LDIR must name the ldir binary}"
@@ -113,6 +113,25 @@ grep -q '"completeness":{"voxel_m":' "$T/e.json" && grep -q '"adaptive":{"share"
 rc=$?
 [ "$rc" -eq 1 ] || fail "eval --dataset with PNG truth: exit $rc, want 1"
 grep -q 't.0000.png: no channel' "$T/err" || fail "unclear error: $(cat "$T/err")"
+
+# the bench's frames are `ldir render`'s (one runner, render/run.h): the contact sheet's frame of
+# every LDI mode (frame 2, the middle of the 4 measured) equals that frame rendered alone by
+# `ldir render` from the bench's dataset, and differs from its neighbour
+for m in adaptive sparse splat dense; do
+  for k in 1 2; do
+    "$LDIR" --quiet render "$T/b/data/ds" "$ROOT/paths/tiny.path" --mode $m --frames $k \
+      -o "$T/same/$m.####.png" > /dev/null || fail "render $m --frames $k failed"
+  done
+  idiff -q -fail 0 "$T/b/img/$m.png" "$T/same/$m.0002.png" > /dev/null ||
+    fail "bench and render give different frames (mode $m)"
+  idiff -q -fail 0 "$T/b/img/$m.png" "$T/same/$m.0001.png" > /dev/null 2>&1 &&
+    fail "the comparison cannot tell frames apart (mode $m)"
+done
+# the derived scenes (views_*.scene, hd.scene) are the scene written by the scene module: they
+# read back as scenes (the captures above used them), every rig at the HD size
+grep -q '^rig circle .* res 128 96 dense 16 ' "$T/b/data/hd.scene" || fail "hd.scene: $(grep rig "$T/b/data/hd.scene")"
+grep -q '^rig circle .* res 64 48 dense 8 ' "$T/b/data/views_1_2.scene" ||
+  fail "views_1_2.scene: $(grep rig "$T/b/data/views_1_2.scene")"
 
 # usage
 "$LDIR" bench "$ROOT/scenes/test_sphere.scene" 2>/dev/null; rc=$?

@@ -1,7 +1,7 @@
 #!/bin/sh
 # render.sh: `ldir render` end to end on a captured (and prepped) test sphere and paths/tiny.path:
 # every mode to EXR and PNG, channels, --stats lines, --chunk 0/2 + 1/2 equal to the whole,
-# --frames, --resume, --discard, --threads 1 vs 2, --cache-mb 1 and no huge-page heap giving the same pixels,
+# --frames, --resume, --discard, --threads 1 vs 2, 3 and 8 in every mode, --cache-mb 1 and no huge-page heap giving the same pixels,
 # --recon, --grad, --edge, --select, --dump-ldi, exit codes. Env: LDIR (optimised binary), ROOT (the tree).
 set -u
 T=$(mktemp -d)
@@ -80,6 +80,20 @@ for m in adaptive sparse; do
     idiff -q -fail 0 "$T/$m/f.$k.exr" "$T/cm$m/f.$k.exr" >/dev/null || fail "$m: --cache-mb 1 frame $k differs"
   done
 done
+# every --threads value gives the same frames (render/run.h): dense and splat on 2, sparse on 3
+# (more threads than a chunk's frames: one a frame) and 8 (clamped to the 4 frames); mesh renders
+# on one thread whatever --threads says, and says so
+for mt in dense:2 splat:2 sparse:3 sparse:8 mesh:2; do
+  m=${mt%:*}; n=${mt#*:}
+  "$LDIR" render "$D" "$P" --mode $m -o "$T/t$n$m/f.####.exr" --threads $n --stats "$T/t$n$m.jsonl" \
+    > /dev/null 2> "$T/t$n$m.err" || fail "$m --threads $n"
+  for k in 0000 0001 0002 0003; do
+    idiff -q -fail 0 "$T/$m/f.$k.exr" "$T/t$n$m/f.$k.exr" >/dev/null || fail "$m: --threads $n frame $k differs"
+  done
+  [ "$(grep -o '"thread":[0-9]*' "$T/t$n$m.jsonl" | sort -u | wc -l)" -eq "$([ $m = mesh ] && echo 1 || echo $((n < 4 ? n : 4)))" ] ||
+    fail "$m --threads $n: frames on $(grep -o '"thread":[0-9]*' "$T/t$n$m.jsonl" | sort -u | tr '\n' ' ')"
+done
+grep -q 'mesh renders on one thread' "$T/t2mesh.err" || fail "mesh --threads 2: no warning"
 # the heap on huge pages (core/hugeheap.h): said in the verbose log, and the same pixels without it
 "$LDIR" --verbose render "$D" "$P" --mode sparse --discard > /dev/null 2> "$T/hh.log" || fail "--verbose render"
 if grep -qE '\[(always|madvise)\]' /sys/kernel/mm/transparent_hugepage/enabled 2>/dev/null; then
