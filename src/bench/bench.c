@@ -1,6 +1,8 @@
 /* bench.c: the `ldir bench` driver (bench.h, docs/bench.md): capture, prep, truth, every render
- * mode, evaluation, sweeps and growth, all measured in this run on this machine. The report is
- * written by bench_report.c, the figures by bench_svg.c and bench_sheet.c. */
+ * mode measured against the truth, the contact sheet and the order of the stages, all measured in
+ * this run on this machine. The sweeps, growth and HD runs are bench_sweep.c, both cores
+ * bench_cores.c; the report is written by bench_report.c, the figures by bench_plots.c (through
+ * bench_svg.c) and bench_sheet.c. Every frame is rendered by the runner (render/run.h). */
 #define _GNU_SOURCE 1 /* realpath, symlink */
 #include "bench/bench_int.h"
 

@@ -259,7 +259,7 @@ int bench_warp_run(int reps, bench_warp_result *res, ldir_err *e);
  * res->ms_min, ms_max, ms_median (mean of the middle two for even n) and ms_mean. */
 void bench_time_stats(double *ms, long n, bench_run_result *res);
 
-/* The HD target's run (bench.c bench_hd): the scene captured at w x h (BENCH_HD_W x BENCH_HD_H;
+/* The HD target's run (bench_sweep.c bench_hd): the scene captured at w x h (BENCH_HD_W x BENCH_HD_H;
  * --quick: twice the frame size), prepped, and the measured frames rendered at that size in
  * adaptive, sparse and splat mode (run[0..2]), timed only. */
 #define BENCH_HD_W 1280

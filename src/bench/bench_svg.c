@@ -19,7 +19,7 @@
 #define BENCH_SVG_LABEL_H 11.0
 #define BENCH_SVG_MAX_LABELS (BENCH_SERIES_MAX * BENCH_POINTS_MAX)
 
-/* One colour per series, in order (bench.c gives every render mode the same series index in
+/* One colour per series, in order (bench_plots.c gives every render mode the same series index in
  * every plot, so a mode keeps its colour across plots). */
 static const char *const bench_svg_colour[BENCH_SERIES_MAX] = {
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
