@@ -61,8 +61,12 @@ static void render_usage(FILE *f)
             "      --recon MODE      points (the point warp), foot (crack-free footprints) or\n"
             "                        blend (footprints of one surface blended: the adaptive\n"
             "                        default); not for splat and mesh\n"
-            "      --dump-ldi FILE   write the LDI as deep EXR (a placeholder in FILE: every LDI built,\n"
-            "                        named by the first frame drawn from it)\n"
+            "      --dump-ldi FILE   write a deep EXR (ZIPS, tidy samples): the LDI (a placeholder\n"
+            "                        in FILE: every LDI built, named by the first frame drawn\n"
+            "                        from it), or with --dump-at frame each frame's\n"
+            "      --dump-at ldi|frame  the deep EXR in the LDI's camera (default) or warped into\n"
+            "                        the frame's camera and size: oiiotool --flatten of it is the\n"
+            "                        frame of --recon points --fill off\n"
             "      --cache-mb N      reference cache limit in MiB (default %d; split over threads)\n"
             "      --threads N       render frames on N threads (default 1; same pixels)\n"
             "      --fill on|off     depth-aware fill of 1-pixel cracks after the warp\n"
@@ -173,7 +177,9 @@ typedef struct render_cfg {
     const char *out;         /* NULL = --discard */
     const char *dump;        /* --dump-ldi pattern or NULL */
     int dump_all;            /* dump has a placeholder: every LDI built, named by the frame that
-                              * built it (its camera, the key frame's, is in the file) */
+                              * built it (its camera, the key frame's, is in the file); with
+                              * dump_frame every frame */
+    int dump_frame;          /* --dump-at frame: the LDI warped into each frame's camera */
     const long *frames;      /* the frames to render, ascending: job indices point here */
     long first;              /* first frame of the whole range (dump without a placeholder) */
     int png, resume;
@@ -216,6 +222,17 @@ static int render_place(const render_cfg *g, long k, ldir_err *e)
     return err_prefix(e, g->path->path, g->path->frames[k].line, "frame %ld", k);
 }
 
+/* --dump-ldi for frame k, drawn from L: the LDI itself, or (--dump-at frame) L warped into fc. */
+static int render_dump(const render_cfg *g, long k, const ldi *L, const cam *fc, ldir_err *e)
+{
+    char df[DATASET_PATH_MAX];
+    int rc = g->dump_all ? frames_name(g->dump, k, df, sizeof df, e)
+                         : (snprintf(df, sizeof df, "%s", g->dump), 0);
+    if (!rc) rc = fs_mkdirs_for(df, e);
+    if (!rc) rc = g->dump_frame ? deepexr_write_frame(df, L, fc, e) : deepexr_write_ldi(df, L, e);
+    return rc;
+}
+
 static int render_job_run(render_job *j)
 {
     render_cfg *g = j->cfg;
@@ -248,18 +265,13 @@ static int render_job_run(render_job *j)
             render_place(g, k, e);
             break;
         }
-        if (g->dump && q->st.regenerated && (g->dump_all || k == g->first)) {
-            char df[DATASET_PATH_MAX];
-            if (g->dump_all ? (rc = frames_name(g->dump, k, df, sizeof df, e))
-                            : (snprintf(df, sizeof df, "%s", g->dump), 0))
-                break;
-            if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &r.L, e))) break;
-        }
-        double tw = now_seconds();
         cam fc;
-        if (g->out && ((rc = path_camera(g->path, k, g->fo.w, g->fo.h, &fc, e)) ||
-                       (rc = render_write(file, g->png, g->hole, g->png_bits, &fc, &f, e))))
+        if ((g->out || g->dump_frame) && (rc = path_camera(g->path, k, g->fo.w, g->fo.h, &fc, e))) break;
+        if (g->dump && (q->st.regenerated || g->dump_frame) && (g->dump_all || k == g->first) &&
+            (rc = render_dump(g, k, &r.L, &fc, e)))
             break;
+        double tw = now_seconds();
+        if (g->out && (rc = render_write(file, g->png, g->hole, g->png_bits, &fc, &f, e))) break;
         q->ms_write = g->out ? (now_seconds() - tw) * 1e3 : 0.0;
         q->state = 1;
         q->thread = j->thread;
@@ -345,7 +357,7 @@ int cmd_render(int argc, char **argv)
     }
     enum {
         OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-        OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE, OPT_CENTRE
+        OPT_RECON, OPT_DUMP, OPT_DUMP_AT, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE, OPT_CENTRE
     };
     enum { OPT_HOLE = 512, OPT_PNG_BITS }; /* the output's options */
     static const struct option longopts[] = {
@@ -365,6 +377,7 @@ int cmd_render(int argc, char **argv)
         {"edge", required_argument, NULL, OPT_EDGE},
         {"centre", required_argument, NULL, OPT_CENTRE},
         {"dump-ldi", required_argument, NULL, OPT_DUMP},
+        {"dump-at", required_argument, NULL, OPT_DUMP_AT},
         {"cache-mb", required_argument, NULL, OPT_CACHE},
         {"threads", required_argument, NULL, OPT_THREADS},
         {"select", required_argument, NULL, OPT_SELECT},
@@ -372,7 +385,7 @@ int cmd_render(int argc, char **argv)
         {"png-bits", required_argument, NULL, OPT_PNG_BITS},
         {NULL, 0, NULL, 0},
     };
-    const char *out = NULL, *stats_file = NULL, *recon = NULL, *dump = NULL;
+    const char *out = NULL, *stats_file = NULL, *recon = NULL, *dump = NULL, *dump_at = NULL;
     const char *frames_spec = NULL;
     int discard = 0, resume = 0, png_bits = 8;
     float hole[3] = {-1.0f, -1.0f, -1.0f};
@@ -458,6 +471,7 @@ int cmd_render(int argc, char **argv)
             fo.adaptive_frustum = strcmp(optarg, "frustum") == 0;
             break;
         case OPT_DUMP: dump = optarg; break;
+        case OPT_DUMP_AT: dump_at = optarg; break;
         case OPT_CACHE:
             if (render_parse_long(optarg, '\0', &cache_mb, NULL) || cache_mb < 1 ||
                 cache_mb > RENDER_MAX_CACHE_MB)
@@ -493,6 +507,10 @@ int cmd_render(int argc, char **argv)
         fo.recon = 1 + rm;
     }
     if (dump && fo.mode == FRAME_MESH) return cli_usage_error("render", "--dump-ldi: mesh mode has no LDI");
+    if (dump_at && strcmp(dump_at, "ldi") != 0 && strcmp(dump_at, "frame") != 0)
+        return cli_usage_error("render", "--dump-at wants ldi or frame, got '%s'", dump_at);
+    if (dump_at && !dump) return cli_usage_error("render", "--dump-at needs --dump-ldi FILE.exr");
+    const int dump_frame = dump_at && strcmp(dump_at, "frame") == 0;
     const char *dsdir = argv[optind], *pathfile = argv[optind + 1];
     interrupt_install(); /* SIGINT/SIGTERM: finish the current frame, then stop (--resume) */
 
@@ -552,7 +570,8 @@ int cmd_render(int argc, char **argv)
         goto fail;
     }
     *g = (render_cfg){.ds = &ds, .path = &path, .fo = fo, .out = out, .png = png, .resume = resume,
-                      .dump = dump, .dump_all = dump && frames_has_placeholder(dump), .first = ka,
+                      .dump = dump, .dump_all = dump && frames_has_placeholder(dump),
+                      .dump_frame = dump_frame, .first = ka,
                       .frames = fl.k, .hole = {hole[0], hole[1], hole[2]}, .png_bits = png_bits};
     atomic_init(&g->done, 0);
     atomic_init(&g->stop, 0);

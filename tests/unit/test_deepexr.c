@@ -1,6 +1,8 @@
 /* test_deepexr.c: LDIs as deep scanline EXR (render/deepexr.h): exact round trips (a hand-made LDI
- * with 0..3 layers per pixel, and one from ldi_build), oiiotool sees a deep file, corrupt, truncated,
- * flat and foreign files are rejected with the file's name, and allocation failures leak nothing. */
+ * with 0..3 layers per pixel, and one from ldi_build), ZIPS in the header and smaller than NONE,
+ * oiiotool sees a deep file, tidy order and OpenEXR's merge of coincident samples, the deep image at
+ * a frame's camera against warp_frame, corrupt (raw and compressed), truncated, flat and foreign
+ * files are rejected with the file's name, and allocation failures leak nothing. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -17,6 +19,7 @@
 #include "core/fsutil.h"
 #include "image/image.h"
 #include "render/deepexr.h"
+#include "render/warp.h"
 
 static char dir[256];
 
@@ -224,6 +227,36 @@ static void expect_reject(const char *f, int code, const char *what)
     assert_null(d.rgb);
 }
 
+/* L in its camera, uncompressed: the count tables lie in the file as they are. */
+static int write_none(const char *f, const ldi *L, ldir_err *e)
+{
+    deepexr_image d;
+    int rc = deepexr_from_ldi(L, &d, e);
+    if (!rc) rc = deepexr_write(f, &d, DEEPEXR_NONE, e);
+    deepexr_free(&d);
+    return rc;
+}
+
+static exr_compression_t file_compression(const char *f)
+{
+    exr_context_t ctx;
+    exr_compression_t c = EXR_COMPRESSION_LAST_TYPE;
+    assert_int_equal(exr_start_read(&ctx, f, NULL), EXR_ERR_SUCCESS);
+    assert_int_equal(exr_get_compression(ctx, 0, &c), EXR_ERR_SUCCESS);
+    exr_finish(&ctx);
+    return c;
+}
+
+static long file_size(const char *f)
+{
+    FILE *fp = fopen(f, "rb");
+    assert_non_null(fp);
+    fseek(fp, 0, SEEK_END);
+    long n = ftell(fp);
+    fclose(fp);
+    return n;
+}
+
 static void test_corrupt(void **st)
 {
     (void)st;
@@ -233,21 +266,21 @@ static void test_corrupt(void **st)
     file_in(f, sizeof f, "bad.exr");
     ldir_err e = {0};
     /* a decreasing cumulative count */
-    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(write_none(f, &L, &e), 0);
     uint64_t t = table_offset(f, 2);
     patch_u32(f, t, 3);
     patch_u32(f, t + 4, 1);
     expect_reject(f, LDIR_EFORMAT, "sample count table");
     /* a huge count: rejected before anything that size is allocated */
-    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(write_none(f, &L, &e), 0);
     patch_u32(f, table_offset(f, 1) + 4 * 6, 0x40000000u);
     expect_reject(f, LDIR_EFORMAT, NULL);
     /* counts that do not match the chunk's data size */
-    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(write_none(f, &L, &e), 0);
     patch_u32(f, table_offset(f, 4) + 4 * 6, L.off[5 * 7] - L.off[4 * 7] + 1);
-    expect_reject(f, LDIR_EFORMAT, "data bytes");
+    expect_reject(f, LDIR_EFORMAT, "scanline 4");
     /* truncated */
-    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(write_none(f, &L, &e), 0);
     assert_int_equal(truncate(f, (off_t)table_offset(f, 3)), 0);
     expect_reject(f, LDIR_EFORMAT, NULL);
     /* not an EXR */
@@ -345,6 +378,179 @@ static void test_standard_camera(void **st)
     ldi_free(&L);
 }
 
+/* A two-layer LDI from ldi_build: a near plane over the left half, a far one everywhere. */
+static void built_ldi(ldi *L, int w, int h)
+{
+    cam c;
+    ldir_err e = {0};
+    assert_int_equal(cam_turntable(&c, 2.0, 0.0, 0.0, 45.0, w, h, &e), 0);
+    size_t np = (size_t)w * h;
+    float *rgb = malloc(3 * np * sizeof(float)), *near = malloc(np * sizeof(float)),
+          *far = malloc(np * sizeof(float)), *rgb2 = malloc(3 * np * sizeof(float));
+    unsigned char *valid = malloc(np);
+    for (size_t p = 0; p < np; p++) {
+        int x = (int)(p % (size_t)w), y = (int)(p / (size_t)w);
+        near[p] = 1.2f + 0.003f * (float)y;
+        far[p] = 2.4f + 0.01f * (float)x;
+        valid[p] = x < w / 2;
+        for (int k = 0; k < 3; k++) {
+            rgb[3 * p + k] = (float)((x * 7 + y * 3 + k * 5) % 13) / 13.0f;
+            rgb2[3 * p + k] = (float)((x * 3 + y * 11 + k) % 7) / 7.0f;
+        }
+    }
+    ldi_view v[2] = {{.c = &c, .rgb = rgb, .depth = near, .valid = valid},
+                     {.c = &c, .rgb = rgb2, .depth = far}};
+    memset(L, 0, sizeof *L);
+    assert_int_equal(ldi_build(L, &c, v, 2, NULL, &e), 0);
+    assert_true(L->stats.max_layers_seen == 2);
+    free(rgb);
+    free(rgb2);
+    free(near);
+    free(far);
+    free(valid);
+}
+
+/* The file says ZIPS (OpenEXRCore's header), is smaller than the same image uncompressed, reads back
+ * exactly, and a damaged compressed chunk is refused. */
+static void test_zips(void **st)
+{
+    (void)st;
+    ldi L;
+    built_ldi(&L, 48, 32);
+    char f[512], g[512];
+    file_in(f, sizeof f, "zips.exr");
+    file_in(g, sizeof g, "none.exr");
+    ldir_err e = {0};
+    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(write_none(g, &L, &e), 0);
+    assert_int_equal(file_compression(f), EXR_COMPRESSION_ZIPS);
+    assert_int_equal(file_compression(g), EXR_COMPRESSION_NONE);
+    assert_true(file_size(f) < file_size(g));
+    deepexr_image d;
+    assert_int_equal(deepexr_read(f, &d, &e), 0);
+    check_same(&L, &d);
+    deepexr_free(&d);
+    /* damage the middle of a compressed data block */
+    exr_context_t ctx;
+    exr_chunk_info_t ci;
+    assert_int_equal(exr_start_read(&ctx, f, NULL), EXR_ERR_SUCCESS);
+    assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, 10, &ci), EXR_ERR_SUCCESS);
+    exr_finish(&ctx);
+    assert_true(ci.packed_size < ci.unpacked_size); /* really compressed */
+    patch_u32(f, ci.data_offset + ci.packed_size / 2, 0xdeadbeefu);
+    patch_u32(f, ci.data_offset + 2, 0x01234567u);
+    expect_reject(f, LDIR_EFORMAT, "scanline 10");
+    /* a compressed count table that claims more bytes than the raw table has */
+    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(exr_start_read(&ctx, f, NULL), EXR_ERR_SUCCESS);
+    assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, 3, &ci), EXR_ERR_SUCCESS);
+    exr_finish(&ctx);
+    /* chunk layout: int32 y, uint64 table size, uint64 packed size, uint64 unpacked size */
+    patch_u32(f, ci.sample_count_data_offset - 24, 48 * 4 + 1);
+    expect_reject(f, LDIR_EFORMAT, NULL);
+    ldi_free(&L);
+}
+
+/* A deep image by hand: pixel 0 unsorted with two coincident opaque samples, pixel 1 two
+ * coincident half-transparent ones, pixel 2 empty, pixel 3 one sample. */
+static void test_tidy(void **st)
+{
+    (void)st;
+    deepexr_image d = {0};
+    d.w = 4;
+    d.h = 1;
+    uint32_t count[4] = {4, 2, 0, 1}, off[5] = {0, 4, 6, 6, 7};
+    float z[7] = {3.0f, 1.0f, 2.0f, 1.0f, 5.0f, 5.0f, 7.0f};
+    float a[7] = {1, 1, 1, 1, 0.5f, 0.5f, 1};
+    float rgb[21] = {0.3f, 0.3f, 0.3f, 0.1f, 0.2f, 0.3f, 0.2f, 0.2f, 0.2f, 0.3f, 0.4f, 0.5f,
+                     0.5f, 0.25f, 0.0f, 0.1f, 0.25f, 0.4f, 0.9f, 0.8f, 0.7f};
+    d.count = count;
+    d.off = off;
+    d.z = z;
+    d.a = a;
+    d.rgb = rgb;
+    d.n = 7;
+    assert_true(deepexr_untidy_pixel(&d) == 0);
+    deepexr_tidy(&d);
+    assert_true(deepexr_untidy_pixel(&d) == -1);
+    assert_int_equal(d.n, 5);
+    assert_int_equal(count[0], 3);
+    assert_int_equal(count[1], 1);
+    assert_int_equal(count[2], 0);
+    assert_int_equal(count[3], 1);
+    assert_int_equal(off[4], 5);
+    /* pixel 0: Z 1 (the mean of the two opaque samples there), 2, 3 */
+    assert_true(z[0] == 1.0f && z[1] == 2.0f && z[2] == 3.0f);
+    assert_true(fabsf(rgb[0] - 0.2f) < 1e-7f && fabsf(rgb[1] - 0.3f) < 1e-7f && fabsf(rgb[2] - 0.4f) < 1e-7f);
+    assert_true(rgb[3] == 0.2f && rgb[6] == 0.3f && a[0] == 1 && a[1] == 1 && a[2] == 1);
+    /* pixel 1: two 50 % layers at one depth are one 75 % layer (OpenEXR's merge), colours
+     * premultiplied: 0.75 times the mean of their unpremultiplied colours */
+    assert_true(z[3] == 5.0f && fabsf(a[3] - 0.75f) < 1e-6f);
+    assert_true(fabsf(rgb[9] - 0.75f * (1.0f + 0.2f) / 2) < 1e-6f);
+    assert_true(fabsf(rgb[10] - 0.75f * (0.5f + 0.5f) / 2) < 1e-6f);
+    assert_true(fabsf(rgb[11] - 0.75f * (0.0f + 0.8f) / 2) < 1e-6f);
+    assert_true(z[4] == 7.0f && rgb[12] == 0.9f);
+}
+
+/* The deep image at a frame camera holds what the point warp lands in each pixel: tidy, no sample
+ * in holes, and its front sample is warp_frame's pixel (colour, Z) wherever the warp's order is
+ * exact; elsewhere the frame shows a farther sample than the front one. Written and read back,
+ * it keeps the frame camera. */
+static void test_frame(void **st)
+{
+    (void)st;
+    ldi L;
+    built_ldi(&L, 40, 30);
+    cam oc;
+    ldir_err e = {0};
+    assert_int_equal(cam_turntable(&oc, 2.1, 0.05, 4.0, 45.0, 36, 28, &e), 0);
+    warp_out f = {0};
+    assert_int_equal(warp_out_init(&f, oc.w, oc.h, &e), 0);
+    assert_int_equal(warp_frame(&L, &oc, &f, NULL, &e), 0);
+    deepexr_image d;
+    assert_int_equal(deepexr_from_frame(&L, &oc, &d, &e), 0);
+    assert_int_equal(d.w, oc.w);
+    assert_int_equal(d.h, oc.h);
+    assert_true(deepexr_untidy_pixel(&d) == -1);
+    size_t np = (size_t)oc.w * oc.h, covered = 0, same = 0, multi = 0;
+    for (size_t p = 0; p < np; p++) {
+        assert_int_equal(d.count[p] > 0, f.a[p] == 1.0f);
+        if (!d.count[p]) continue;
+        covered++;
+        multi += d.count[p] > 1;
+        uint32_t k = d.off[p], hit = 0;
+        assert_true(d.a[k] == 1.0f);
+        assert_true(d.z[k] <= f.z[p]); /* the front sample is the nearest the warp landed */
+        for (uint32_t q = k; q < d.off[p + 1]; q++) hit += d.z[q] == f.z[p];
+        assert_int_equal(hit, 1); /* the frame's sample is one of the pixel's (or merged into one) */
+        same += d.z[k] == f.z[p] && !memcmp(d.rgb + 3 * k, f.rgb + 3 * p, 3 * sizeof(float));
+    }
+    assert_true(covered > np / 2);
+    assert_true(multi > 0); /* both layers reach some pixels */
+    /* this frame minifies the LDI (40 -> 36 pixels for the same field of view), so two samples of
+     * one surface often share a pixel and the warp's scan order decides which is drawn last */
+    assert_true(same * 10 >= covered * 8);
+    char g[512];
+    file_in(g, sizeof g, "frame.exr");
+    assert_int_equal(deepexr_write_frame(g, &L, &oc, &e), 0);
+    deepexr_image r;
+    assert_int_equal(deepexr_read(g, &r, &e), 0);
+    assert_int_equal(r.n, d.n);
+    assert_memory_equal(r.z, d.z, d.n * sizeof(float));
+    assert_memory_equal(r.count, d.count, np * sizeof(uint32_t));
+    assert_true(r.has_cam && r.c.fx == oc.fx && r.c.cx == oc.cx && r.c.w == oc.w);
+    assert_memory_equal(&r.c.w2c, &oc.w2c, sizeof oc.w2c);
+    deepexr_free(&r);
+    deepexr_free(&d);
+    /* a frame camera of no size is refused */
+    cam bad = oc;
+    bad.w = 0;
+    assert_int_equal(deepexr_from_frame(&L, &bad, &d, &e), LDIR_ERANGE);
+    assert_null(d.count);
+    warp_out_free(&f);
+    ldi_free(&L);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -355,6 +561,9 @@ int main(void)
         cmocka_unit_test(test_corrupt),
         cmocka_unit_test(test_bad_args),
         cmocka_unit_test(test_alloc_faults),
+        cmocka_unit_test(test_zips),
+        cmocka_unit_test(test_tidy),
+        cmocka_unit_test(test_frame),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
