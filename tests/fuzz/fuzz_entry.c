@@ -21,6 +21,7 @@
 #include "prep/lookup.h"
 #include "prep/params.h"
 #include "prep/store.h"
+#include "render/deepexr.h"
 #include "scene/path.h"
 #include "scene/scene.h"
 
@@ -439,6 +440,43 @@ int fuzz_exr(const uint8_t *data, size_t len)
     return 0;
 }
 
+/* deepexr_read: an accepted image has consistent counts and offsets; written back (ZIPS) and read
+ * again it is the same, bit for bit (FLOAT channels; HALF ones were widened exactly). */
+int fuzz_deep(const uint8_t *data, size_t len)
+{
+    char path[600], back[600];
+    fuzz_put("deep.exr", data, len, path, sizeof path);
+    deepexr_image d;
+    ldir_err e = {0};
+    int rc = deepexr_read(path, &d, &e);
+    if (rc) {
+        fuzz_check_refusal(rc, &e, path);
+        LDIR_ASSERT(d.count == NULL && d.off == NULL && d.rgb == NULL && d.a == NULL && d.z == NULL);
+        return rc;
+    }
+    LDIR_ASSERT(d.w >= 1 && d.h >= 1 && d.w <= CAM_MAX_RES && d.h <= CAM_MAX_RES);
+    LDIR_ASSERT(d.n <= DEEPEXR_MAX_SAMPLES);
+    size_t npx = (size_t)d.w * (size_t)d.h;
+    LDIR_ASSERT(d.off[0] == 0 && d.off[npx] == d.n);
+    for (size_t p = 0; p < npx; p++) LDIR_ASSERT(d.off[p + 1] - d.off[p] == d.count[p]);
+    if (fuzz_strict) {
+        snprintf(back, sizeof back, "%s/deep-back.exr", fuzz_scratch());
+        deepexr_image r;
+        LDIR_ASSERT(deepexr_write(back, &d, DEEPEXR_ZIPS, &e) == 0);
+        LDIR_ASSERT(deepexr_read(back, &r, &e) == 0);
+        LDIR_ASSERT(r.w == d.w && r.h == d.h && r.n == d.n && r.has_cam == d.has_cam);
+        LDIR_ASSERT(memcmp(r.count, d.count, npx * sizeof *d.count) == 0);
+        if (d.n) {
+            LDIR_ASSERT(memcmp(r.rgb, d.rgb, 3 * d.n * sizeof *d.rgb) == 0);
+            LDIR_ASSERT(memcmp(r.a, d.a, d.n * sizeof *d.a) == 0);
+            LDIR_ASSERT(memcmp(r.z, d.z, d.n * sizeof *d.z) == 0);
+        }
+        deepexr_free(&r);
+    }
+    deepexr_free(&d);
+    return 0;
+}
+
 #define FUZZ_UNIT_TOL 1e-5 /* |n| - 1 of a decoded store normal (float), and a re-encoded one's drift */
 
 /* Every patch of an accepted store loads or is refused cleanly; what loads keeps store.h's
@@ -710,7 +748,7 @@ static const fuzz_reader fuzz_table[] = {
     {"lookup", fuzz_lookup},     {"views", fuzz_views},       {"rangemap", fuzz_rangemap},
     {"ppm", fuzz_ppm},           {"exr", fuzz_exr},           {"store", fuzz_store},
     {"transforms", fuzz_transforms}, {"colmap", fuzz_colmap},
-    {"frames", fuzz_frames},
+    {"frames", fuzz_frames},     {"deep", fuzz_deep},
 };
 
 const fuzz_reader *fuzz_readers(int *n)

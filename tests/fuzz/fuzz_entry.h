@@ -55,6 +55,7 @@ int fuzz_store(const uint8_t *data, size_t len);    /* store_open_file, store_lo
 int fuzz_transforms(const uint8_t *data, size_t len); /* transforms_parse */
 int fuzz_colmap(const uint8_t *data, size_t len);   /* colmap_parse (cameras.txt "=" images.txt) */
 int fuzz_frames(const uint8_t *data, size_t len);   /* frames_parse, frames_name */
+int fuzz_deep(const uint8_t *data, size_t len);     /* deepexr_read (render/deepexr.h) */
 
 /* Every reader above, in that order; *n receives the count. */
 const fuzz_reader *fuzz_readers(int *n);

@@ -14,6 +14,7 @@
 #include "fuzz_entry.h"
 #include "prep/params.h"
 #include "prep/store.h"
+#include "render/deepexr.h"
 
 static const char *gen_root;
 
@@ -221,6 +222,33 @@ static int gen_store(void)
     return store_writer_close(&w, &e) != 0;
 }
 
+/* deep: a 6x3 deep image with 0..2 samples a pixel (tidy, opaque and not) and a camera, ZIPS and
+ * uncompressed. */
+static int gen_deep(void)
+{
+    enum { W = 6, H = 3 };
+    uint32_t count[W * H], off[W * H + 1] = {0};
+    float rgb[3 * 2 * W * H], a[2 * W * H], z[2 * W * H];
+    for (int p = 0; p < W * H; p++) {
+        count[p] = (uint32_t)((p * 5) % 3);
+        off[p + 1] = off[p] + count[p];
+        for (uint32_t k = off[p]; k < off[p + 1]; k++) {
+            z[k] = 1.5f + 0.25f * (float)(k - off[p]) + 0.01f * (float)p;
+            a[k] = k == off[p] ? 1.0f : 0.5f;
+            for (int c = 0; c < 3; c++) rgb[3 * k + (uint32_t)c] = a[k] * (float)(p + c) / 24.0f;
+        }
+    }
+    deepexr_image d = {.w = W, .h = H, .n = off[W * H], .count = count, .off = off, .rgb = rgb,
+                       .a = a, .z = z, .has_cam = 1};
+    char p[1024];
+    ldir_err e = {0};
+    if (cam_turntable(&d.c, 2.5, 0.25, 30.0, 50.0, W, H, &e)) return 1;
+    int rc = gen_path(p, sizeof p, "deep", "zips.exr") || deepexr_write(p, &d, DEEPEXR_ZIPS, &e) ||
+             gen_path(p, sizeof p, "deep", "none.exr") || deepexr_write(p, &d, DEEPEXR_NONE, &e);
+    if (rc) fprintf(stderr, "gen_corpus: deep: %s\n", e.msg);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2) {
@@ -235,6 +263,6 @@ int main(int argc, char **argv)
              gen_exr("zip.exr", FUZZ_EXR_W, FUZZ_EXR_H, 0, zip) ||
              gen_exr("normals.exr", FUZZ_EXR_W, FUZZ_EXR_H, 1, none) ||
              gen_exr("half.exr", FUZZ_EXR_W, FUZZ_EXR_H, 0, half) ||
-             gen_exr("piz.exr", FUZZ_EXR_W, FUZZ_EXR_H, 1, piz) || gen_rangemap();
+             gen_exr("piz.exr", FUZZ_EXR_W, FUZZ_EXR_H, 1, piz) || gen_rangemap() || gen_deep();
     return rc ? 1 : 0;
 }
