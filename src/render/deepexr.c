@@ -395,6 +395,11 @@ static int deepexr_header(exr_const_context_t ctx, const char *path, deepexr_ima
     return 0;
 }
 
+/* Most bytes one compressed byte can stand for: deflate's limit (258 bytes a match in a 2-bit code
+ * at best) is 1032:1, OpenEXR's RLE's 64:1. A chunk that claims more is corrupt: refusing it
+ * keeps what the reader allocates within DEEPEXR_INFLATE_MAX times the file's size. */
+#define DEEPEXR_INFLATE_MAX 1032u
+
 /* Line y's chunk: its info, checked against what the header allows before OpenEXRCore sizes a
  * buffer from it (tabn = the raw count table's bytes). Compressed parts are stored raw when
  * compression would not shrink them, so a packed size never exceeds its unpacked size. */
@@ -405,7 +410,8 @@ static exr_result_t deepexr_chunk(exr_const_context_t ctx, int y, size_t tabn, i
     if (rv != EXR_ERR_SUCCESS) return rv;
     if (ci->height != 1 || ci->sample_count_table_size > tabn || ci->packed_size > ci->unpacked_size ||
         (!zipped && (ci->sample_count_table_size != tabn || ci->packed_size != ci->unpacked_size)) ||
-        (zipped && ci->sample_count_table_size == 0))
+        (zipped && (ci->sample_count_table_size == 0 ||
+                    ci->unpacked_size / DEEPEXR_INFLATE_MAX > ci->packed_size)))
         return EXR_ERR_CORRUPT_CHUNK;
     return EXR_ERR_SUCCESS;
 }

@@ -50,10 +50,10 @@
  * The reader accepts what the writer makes and any deep scanline file with channels R G B A Z of
  * type FLOAT or HALF, compression NONE, RLE or ZIPS (ZIP's 16-line chunks are refused; other
  * channels are ignored), tidy or not; everything else is LDIR_EFORMAT with a message naming the
- * file. Sizes and sample counts are validated (the data window against CAM_MAX_RES, every chunk's
- * table and data sizes against the header before OpenEXRCore sizes a buffer from them, each
- * line's cumulative count table non-decreasing, the total within DEEPEXR_MAX_SAMPLES) before
- * sample memory is allocated.
+ * file. Sizes and sample counts are validated before sample memory is allocated: the data window
+ * against CAM_MAX_RES; every chunk's table and data sizes against the header, and a compressed
+ * chunk's against deflate's 1032:1, before OpenEXRCore sizes a buffer from them; each line's
+ * cumulative count table non-decreasing, the total within DEEPEXR_MAX_SAMPLES.
  */
 #ifndef LDIR_DEEPEXR_H
 #define LDIR_DEEPEXR_H

@@ -448,6 +448,15 @@ static void test_zips(void **st)
     /* chunk layout: int32 y, uint64 table size, uint64 packed size, uint64 unpacked size */
     patch_u32(f, ci.sample_count_data_offset - 24, 48 * 4 + 1);
     expect_reject(f, LDIR_EFORMAT, NULL);
+    /* a data block that claims to inflate past deflate's 1032:1: refused as a bad chunk before the
+     * sample counts are compared with it (or anything is sized from it) */
+    assert_int_equal(deepexr_write_ldi(f, &L, &e), 0);
+    assert_int_equal(exr_start_read(&ctx, f, NULL), EXR_ERR_SUCCESS);
+    assert_int_equal(exr_read_scanline_chunk_info(ctx, 0, 12, &ci), EXR_ERR_SUCCESS);
+    exr_finish(&ctx);
+    assert_true(ci.packed_size < ci.unpacked_size);
+    patch_u32(f, ci.sample_count_data_offset - 8, (uint32_t)(ci.packed_size * 1040));
+    expect_reject(f, LDIR_EFORMAT, "scanline 12: bad chunk");
     ldi_free(&L);
 }
 
