@@ -57,8 +57,12 @@ static void render_usage(FILE *f)
             "      --recon MODE      points (the point warp), foot (crack-free footprints) or\n"
             "                        blend (footprints of one surface blended: the adaptive\n"
             "                        default); not for splat and mesh\n"
-            "      --dump-ldi FILE   write the LDI as deep EXR (a placeholder in FILE: every LDI built,\n"
-            "                        named by the first frame drawn from it)\n"
+            "      --dump-ldi FILE   write a deep EXR (ZIPS, tidy samples): the LDI (a placeholder\n"
+            "                        in FILE: every LDI built, named by the first frame drawn\n"
+            "                        from it), or with --dump-at frame each frame's\n"
+            "      --dump-at ldi|frame  the deep EXR in the LDI's camera (default) or warped into\n"
+            "                        the frame's camera and size: oiiotool --flatten of it is the\n"
+            "                        frame of --recon points --fill off\n"
             "      --cache-mb N      reference cache limit in MiB (default %d; split over threads)\n"
             "      --threads N       render frames on N threads (default 1; same pixels)\n"
             "      --fill on|off     depth-aware fill of 1-pixel cracks after the warp\n"
@@ -169,6 +173,8 @@ typedef struct render_args {
     const char *out;         /* -o PATTERN; NULL = --discard */
     const char *stats_file;  /* --stats; "-" = the standard output */
     const char *dump;        /* --dump-ldi pattern or NULL */
+    const char *dump_at;     /* --dump-at ldi|frame, NULL = ldi */
+    int dump_frame;          /* --dump-at frame: the LDI warped into each frame's camera */
     const char *frames_spec; /* --frames (checked); NULL = every frame */
     int discard, resume;
     int png;                 /* out is .png (else .exr) */
@@ -181,7 +187,7 @@ typedef struct render_args {
 
 enum {
     OPT_DISCARD = 256, OPT_MODE, OPT_STATS, OPT_FRAMES, OPT_CHUNK, OPT_RESUME, OPT_RES, OPT_WINDOW,
-    OPT_RECON, OPT_DUMP, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE,
+    OPT_RECON, OPT_DUMP, OPT_DUMP_AT, OPT_CACHE, OPT_THREADS, OPT_SELECT, OPT_CULL, OPT_FILL, OPT_GRAD, OPT_EDGE,
     OPT_CENTRE, OPT_HOLE, OPT_PNG_BITS
 };
 
@@ -202,6 +208,7 @@ static const struct option render_longopts[] = {
     {"edge", required_argument, NULL, OPT_EDGE},
     {"centre", required_argument, NULL, OPT_CENTRE},
     {"dump-ldi", required_argument, NULL, OPT_DUMP},
+    {"dump-at", required_argument, NULL, OPT_DUMP_AT},
     {"cache-mb", required_argument, NULL, OPT_CACHE},
     {"threads", required_argument, NULL, OPT_THREADS},
     {"select", required_argument, NULL, OPT_SELECT},
@@ -309,6 +316,10 @@ static int render_check(render_args *a, const char *recon)
         a->fo.recon = 1 + rm;
     }
     if (a->dump && a->fo.mode == FRAME_MESH) return cli_usage_error("render", "--dump-ldi: mesh mode has no LDI");
+    if (a->dump_at && strcmp(a->dump_at, "ldi") != 0 && strcmp(a->dump_at, "frame") != 0)
+        return cli_usage_error("render", "--dump-at wants ldi or frame, got '%s'", a->dump_at);
+    if (a->dump_at && !a->dump) return cli_usage_error("render", "--dump-at needs --dump-ldi FILE.exr");
+    a->dump_frame = a->dump_at && strcmp(a->dump_at, "frame") == 0;
     return 0;
 }
 
@@ -328,6 +339,7 @@ static int render_parse(int argc, char **argv, render_args *a)
         case OPT_RESUME: a->resume = 1; break;
         case OPT_RECON: recon = optarg; break;
         case OPT_DUMP: a->dump = optarg; break;
+        case OPT_DUMP_AT: a->dump_at = optarg; break;
         case OPT_MODE: case OPT_FRAMES: case OPT_HOLE: case OPT_PNG_BITS: case OPT_CHUNK: case OPT_RES:
         case OPT_WINDOW: case OPT_SELECT: case OPT_CACHE: case OPT_THREADS: case OPT_CULL: case OPT_FILL:
         case OPT_GRAD: case OPT_EDGE: case OPT_CENTRE:
@@ -431,7 +443,19 @@ static int render_before(void *user, const run_frame *f, int *skip, ldir_err *e)
     return rc;
 }
 
-/* run.h after-hook: the LDI dump (--dump-ldi), the frame's file (-o), the verbose line. */
+/* --dump-ldi for frame k, drawn from L: the LDI itself, or (--dump-at frame) L warped into fc. */
+static int render_dump(const render_ctx *c, long k, const ldi *L, const cam *fc, ldir_err *e)
+{
+    const render_args *a = c->a;
+    char df[DATASET_PATH_MAX];
+    int rc = c->dump_all ? frames_name(a->dump, k, df, sizeof df, e)
+                         : (snprintf(df, sizeof df, "%s", a->dump), 0);
+    if (!rc) rc = fs_mkdirs_for(df, e);
+    if (!rc) rc = a->dump_frame ? deepexr_write_frame(df, L, fc, e) : deepexr_write_ldi(df, L, e);
+    return rc;
+}
+
+/* run.h after-hook: the deep dump (--dump-ldi), the frame's file (-o), the verbose line. */
 static int render_after(void *user, const run_frame *f, ldir_err *e)
 {
     render_ctx *c = user;
@@ -439,18 +463,13 @@ static int render_after(void *user, const run_frame *f, ldir_err *e)
     int rc = 0;
     char file[DATASET_PATH_MAX];
     if (a->out && (rc = frames_name(a->out, f->k, file, sizeof file, e))) return rc;
-    if (a->dump && f->st->regenerated && (c->dump_all || f->k == c->ka)) {
-        char df[DATASET_PATH_MAX];
-        if (c->dump_all ? (rc = frames_name(a->dump, f->k, df, sizeof df, e))
-                        : (snprintf(df, sizeof df, "%s", a->dump), 0))
-            return rc;
-        if ((rc = fs_mkdirs_for(df, e)) || (rc = deepexr_write_ldi(df, &f->r->L, e))) return rc;
-    }
-    const double tw = now_seconds();
     cam fc;
-    if (a->out && ((rc = path_camera(&c->path, f->k, a->fo.w, a->fo.h, &fc, e)) ||
-                   (rc = render_write(file, a->png, a->hole, a->png_bits, &fc, f->out, e))))
+    if ((a->out || a->dump_frame) && (rc = path_camera(&c->path, f->k, a->fo.w, a->fo.h, &fc, e))) return rc;
+    if (a->dump && (f->st->regenerated || a->dump_frame) && (c->dump_all || f->k == c->ka) &&
+        (rc = render_dump(c, f->k, &f->r->L, &fc, e)))
         return rc;
+    const double tw = now_seconds();
+    if (a->out && (rc = render_write(file, a->png, a->hole, a->png_bits, &fc, f->out, e))) return rc;
     c->ms_write[f->i] = a->out ? (now_seconds() - tw) * 1e3 : 0.0;
     const frame_stats *st = f->st;
     log_verbose("render: frame %ld %s key %ld, %d refs, %zu samples, %zu holes, %.2f ms + %.2f ms write%s%s",
