@@ -74,7 +74,7 @@ static int srcpath_csv(const char *file, const dataset *ds, cam **out, long *n, 
     if (lex_open(&L, file, LEX_MAX_FILE, e)) return e->code;
     for (char *q = L.buf; *q; q++) /* commas separate like blanks */
         if (*q == ',') *q = ' ';
-    long cap = 0;
+    size_t cap = 0;
     cam *cams = NULL;
     int rc = 0, first = 1;
     *n = 0;
@@ -89,18 +89,13 @@ static int srcpath_csv(const char *file, const dataset *ds, cam **out, long *n, 
         static const char *const what[6] = {"X", "Y", "Z", "Yaw", "Pitch", "Roll"};
         for (int k = 0; k < 6 && !rc; k++) rc = lex_num(&L, k, what[k], &row[k], e);
         if (rc) break;
-        if (*n == cap) {
-            if (cap >= PATH_MAX_FRAMES) {
-                rc = lex_err(&L, e, LDIR_ERANGE, "more than %ld poses", PATH_MAX_FRAMES);
-                break;
-            }
-            cap = cap ? 2 * cap : 64;
-            cam *nc = ldir_realloc(cams, (size_t)cap * sizeof *cams);
-            if (!nc) {
-                rc = lex_err(&L, e, LDIR_ENOMEM, "out of memory for %ld poses", cap);
-                break;
-            }
-            cams = nc;
+        if (*n == PATH_MAX_FRAMES) {
+            rc = lex_err(&L, e, LDIR_ERANGE, "more than %ld poses", PATH_MAX_FRAMES);
+            break;
+        }
+        if (ldir_grow((void **)&cams, &cap, (size_t)*n + 1, sizeof *cams, 64)) {
+            rc = lex_err(&L, e, LDIR_ENOMEM, "out of memory for %ld poses", *n + 1);
+            break;
         }
         cam *c = &cams[(*n)++];
         *c = ds->views[0].cam;

@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "core/vmath.h"
 
 /* One source camera in the provisional frame: height along the axis, centre in the plane. */
 typedef struct tt_view {
@@ -54,13 +55,6 @@ static int tt_cmp_theta(const void *a, const void *b)
     const tt_view *x = a, *y = b;
     if (x->theta != y->theta) return x->theta < y->theta ? -1 : 1;
     return x->src - y->src;
-}
-
-static double tt_wrap360(double a)
-{
-    a = fmod(a, 360.0);
-    if (a < 0) a += 360.0;
-    return a >= 360.0 ? 0.0 : a;
 }
 
 void turntable_free(turntable *t)
@@ -249,7 +243,7 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
                 wv[q] = err[q];
                 wk[q] = k;
             }
-        v[k].theta = tt_wrap360(RAD2DEG(atan2(dx, dz)));
+        v[k].theta = ang_wrap(RAD2DEG(atan2(dx, dz)), 360.0);
     }
     {
         const int g0 = group_of[wk[0]], g1 = group_of[wk[1]];
@@ -288,7 +282,7 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
             sc += cos(DEG2RAD(v[k].theta * m));
             ss += sin(DEG2RAD(v[k].theta * m));
         }
-        phase[g] = hypot(sc, ss) > 0 ? tt_wrap360(RAD2DEG(atan2(ss, sc))) / m : 0.0;
+        phase[g] = hypot(sc, ss) > 0 ? ang_wrap(RAD2DEG(atan2(ss, sc)), 360.0) / m : 0.0;
     }
     /* the first source view of circle 0 takes slot 0: source order and dataset order agree
      * where the source already goes round in ldir's sense */
@@ -325,9 +319,9 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
                 (rc = tt_refuse(t, lenient, e, what,
                                 "%s and %s sit at the same azimuth (%.6g degrees): a view is doubled "
                                 "or missing, the views are unevenly spaced",
-                                names[v[k - 1].src], names[v[k].src], tt_wrap360(v[k].theta - phi0))))
+                                names[v[k - 1].src], names[v[k].src], ang_wrap(v[k].theta - phi0, 360.0))))
                 goto cleanup;
-        for (int k = first[g]; k < first[g + 1]; k++) t->azimuth[k] = tt_wrap360(ph + v[k].slot * step);
+        for (int k = first[g]; k < first[g + 1]; k++) t->azimuth[k] = ang_wrap(ph + v[k].slot * step, 360.0);
         t->circles[g] = (dataset_circle){.radius = R[g], .height = H[g], .dense = m,
                                          .sparse_every = every};
     }
@@ -339,7 +333,7 @@ int turntable_fit(const cam *cams, const char *const *names, int n, const char *
             if (v[k].src < v[k0].src) k0 = k;
         phi0 = v[k0].theta;
         for (int g = 0; g < ng; g++) {
-            for (int k = first[g]; k < first[g + 1]; k++) v[k].theta = tt_wrap360(v[k].theta - phi0);
+            for (int k = first[g]; k < first[g + 1]; k++) v[k].theta = ang_wrap(v[k].theta - phi0, 360.0);
             qsort(v + first[g], (size_t)(first[g + 1] - first[g]), sizeof *v, tt_cmp_theta);
             for (int k = first[g]; k < first[g + 1]; k++) {
                 v[k].slot = k - first[g];

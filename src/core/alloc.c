@@ -19,6 +19,22 @@ int alloc_size3(size_t a, size_t b, size_t c, size_t *out)
     return 0;
 }
 
+int ldir_grow(void **p, size_t *cap, size_t need, size_t elem, size_t first)
+{
+    if (need <= *cap) return 0;
+    size_t n = *cap ? *cap : (first ? first : 1), bytes;
+    while (n < need) {
+        if (n > LDIR_ALLOC_MAX / 2) return LDIR_GROW_RANGE; /* would pass any size we allocate */
+        n *= 2;
+    }
+    if (alloc_size3(n, elem, 1, &bytes)) return LDIR_GROW_RANGE;
+    void *q = ldir_realloc(*p, bytes);
+    if (!q) return LDIR_GROW_NOMEM;
+    *p = q;
+    *cap = n;
+    return 0;
+}
+
 static int alloc_should_fail(void)
 {
     long n = atomic_fetch_add(&alloc_count, 1) + 1;

@@ -12,6 +12,15 @@
 /* *out = a*b*c; returns 0 if it fits in LDIR_ALLOC_MAX, else -1 (and *out = 0). */
 int alloc_size3(size_t a, size_t b, size_t c, size_t *out);
 
+/* Grow the array *p (items of elem bytes, *cap items allocated) so it holds at least need items. The
+ * capacity doubles, starting from *cap or, for an empty array, from first, until it holds need; the
+ * content is kept (ldir_realloc). Returns 0; LDIR_GROW_NOMEM if the allocation fails; LDIR_GROW_RANGE
+ * if the bytes would exceed LDIR_ALLOC_MAX. On failure *p and *cap are unchanged (the caller still
+ * owns *p). need <= *cap is a no-op, even for need == 0 with *p NULL. */
+#define LDIR_GROW_NOMEM (-1)
+#define LDIR_GROW_RANGE (-2)
+int ldir_grow(void **p, size_t *cap, size_t need, size_t elem, size_t first);
+
 /* malloc/calloc/realloc that can be made to fail on the N-th call (tests). NULL on failure. */
 void *ldir_malloc(size_t n);
 void *ldir_calloc(size_t count, size_t size);

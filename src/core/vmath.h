@@ -3,6 +3,8 @@
 #ifndef LDIR_VMATH_H
 #define LDIR_VMATH_H
 
+#include <math.h>
+
 typedef struct v3 { double x, y, z; } v3;
 typedef struct v4 { double x, y, z, w; } v4;
 typedef struct m4 { double m[4][4]; } m4;
@@ -10,6 +12,31 @@ typedef struct m4 { double m[4][4]; } m4;
 #define LDIR_PI 3.14159265358979323846
 #define DEG2RAD(d) ((d) * (LDIR_PI / 180.0))
 #define RAD2DEG(r) ((r) * (180.0 / LDIR_PI))
+
+/* Angle reduction for any period p > 0 (2 * LDIR_PI for radians, 360 for degrees); NaN stays NaN.
+ * ang_wrap:        a mod p in [0, p). fmod is exact; a negative remainder gets p added, which can
+ *                  round up to p, and that maps to 0 so the range holds.
+ * ang_wrap_signed: a mod p in (-p/2, p/2]: a half turn maps to +p/2, minus a half turn too. Exact
+ *                  (the one correction of +-p is exact by Sterbenz' lemma).
+ * ang_dist:        the angle between a and b, in [0, p/2]; symmetric in a and b. */
+static inline double ang_wrap(double a, double p)
+{
+    double r = fmod(a, p);
+    if (r < 0) r += p;
+    return r >= p ? 0.0 : r;
+}
+static inline double ang_wrap_signed(double a, double p)
+{
+    double r = fmod(a, p);
+    if (r > 0.5 * p) r -= p;
+    if (r <= -0.5 * p) r += p;
+    return r;
+}
+static inline double ang_dist(double a, double b, double p)
+{
+    double d = fmod(fabs(a - b), p);
+    return d > 0.5 * p ? p - d : d;
+}
 
 static inline v3 v3_make(double x, double y, double z) { v3 r = {x, y, z}; return r; }
 static inline v3 v3_add(v3 a, v3 b) { return v3_make(a.x + b.x, a.y + b.y, a.z + b.z); }

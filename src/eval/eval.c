@@ -83,7 +83,8 @@ int eval_find_frames(const char *pattern, long **frames, long *n, ldir_err *e)
     const char *dir = ep.dir[0] ? ep.dir : ".";
     DIR *d = opendir(dir);
     if (!d) return err_set(e, LDIR_EMISSING, dir, 0, "cannot open folder of pattern %s", pattern);
-    long *list = NULL, cnt = 0, cap = 0;
+    long *list = NULL, cnt = 0;
+    size_t cap = 0;
     int rc = 0;
     struct dirent *de;
     while ((de = readdir(d)) != NULL) {
@@ -96,20 +97,13 @@ int eval_find_frames(const char *pattern, long **frames, long *n, ldir_err *e)
                                      strcmp(ep.dir, "/") ? "/" : "", de->d_name)
                           : snprintf(got, sizeof got, "%s", de->d_name);
         if (r < 0 || (size_t)r >= sizeof got || strcmp(want, got) != 0) continue;
-        if (cnt == cap) {
-            size_t bytes;
-            long ncap = cap ? 2 * cap : 64;
-            if (ncap > EVAL_MAX_FRAMES || alloc_size3((size_t)ncap, sizeof(long), 1, &bytes)) {
-                rc = err_set(e, LDIR_ERANGE, pattern, 0, "more than %ld frames", EVAL_MAX_FRAMES);
-                break;
-            }
-            long *nl = ldir_realloc(list, bytes);
-            if (!nl) {
-                rc = err_set(e, LDIR_ENOMEM, pattern, 0, "out of memory listing frames");
-                break;
-            }
-            list = nl;
-            cap = ncap;
+        if (cnt == EVAL_MAX_FRAMES) {
+            rc = err_set(e, LDIR_ERANGE, pattern, 0, "more than %ld frames", EVAL_MAX_FRAMES);
+            break;
+        }
+        if (ldir_grow((void **)&list, &cap, (size_t)cnt + 1, sizeof *list, 64)) {
+            rc = err_set(e, LDIR_ENOMEM, pattern, 0, "out of memory listing frames");
+            break;
         }
         list[cnt++] = k;
     }
@@ -495,15 +489,10 @@ static void eval_put(eval_buf *b, const char *fmt, ...)
             b->len += (size_t)n;
             return;
         }
-        size_t ncap = b->cap ? 2 * b->cap : 4096;
-        while (ncap < b->len + (size_t)n + 1) ncap *= 2;
-        char *np = ldir_realloc(b->p, ncap);
-        if (!np) {
+        if (ldir_grow((void **)&b->p, &b->cap, b->len + (size_t)n + 1, 1, 4096)) {
             b->fail = 1;
             return;
         }
-        b->p = np;
-        b->cap = ncap;
     }
 }
 

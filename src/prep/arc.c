@@ -155,14 +155,6 @@ int arc_admissible(const arc_edge *E, int side, double phi)
     return arc_admissible_p(E, side, phi, occ0);
 }
 
-static double arc_wrap_deg(double d)
-{
-    d = fmod(d, 360.0);
-    if (d > 180.0) d -= 360.0;
-    if (d <= -180.0) d += 360.0;
-    return d;
-}
-
 /* Fill the common fields of a side from its prime point and its end offsets (rad, cw < 0 < ccw). */
 static void arc_fill(const arc_edge *E, int side, int method, double cw, double ccw, arc_side *out)
 {
@@ -177,8 +169,8 @@ static void arc_fill(const arc_edge *E, int side, int method, double cw, double 
     out->occ_prime = occ0;
     LDIR_ASSERT(cw <= 0.0 && ccw >= 0.0 && ccw - cw < 2.0 * LDIR_PI);
     double a0 = phi0 + cw, a1 = phi0 + ccw;
-    out->from_deg = arc_wrap_deg(RAD2DEG(a0));
-    out->to_deg = arc_wrap_deg(RAD2DEG(a1));
+    out->from_deg = ang_wrap_signed(RAD2DEG(a0), 360.0);
+    out->to_deg = ang_wrap_signed(RAD2DEG(a1), 360.0);
     out->extent_deg = RAD2DEG(ccw - cw);
     out->from[0] = E->R * cos(a0), out->from[1] = E->R * sin(a0);
     out->to[0] = E->R * cos(a1), out->to[1] = E->R * sin(a1);

@@ -213,15 +213,7 @@ int contour_form(const contour_patch *p, size_t n, contour_set *out, ldir_err *e
             const contour_band *pb = &c.bands[c.nband - 1];
             LDIR_ASSERT(pb->count != nact || memcmp(c.band_edges + pb->first, active, nact * sizeof *active));
         }
-        if (used + nact > cap) {
-            size_t ncap = cap ? cap : 16, bytes;
-            while (ncap < used + nact) ncap *= 2;
-            if (alloc_size3(ncap, sizeof *c.band_edges, 1, &bytes)) goto nomem;
-            size_t *nb = ldir_realloc(c.band_edges, bytes);
-            if (!nb) goto nomem;
-            c.band_edges = nb;
-            cap = ncap;
-        }
+        if (ldir_grow((void **)&c.band_edges, &cap, used + nact, sizeof *c.band_edges, 16)) goto nomem;
         memcpy(c.band_edges + used, active, nact * sizeof *active);
         contour_band *b = &c.bands[c.nband++];
         b->y0 = d[k];

@@ -1,6 +1,7 @@
 /* merge.c: patch merging (thesis 3.2.4) against a hash set of surface voxels (merge.h). */
 #include "prep/merge.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
@@ -163,13 +164,10 @@ enum { MERGE_PX_OUT = 0, /* in none of the view's rectangles */
 
 static int merge_append(rect_list *l, rect r, ldir_err *e)
 {
-    if (l->n == l->cap) {
-        int nc = l->cap ? 2 * l->cap : 64;
-        rect *nr = ldir_realloc(l->r, (size_t)nc * sizeof *nr);
-        if (!nr) return err_set(e, LDIR_ENOMEM, NULL, 0, "merge: out of memory");
-        l->r = nr;
-        l->cap = nc;
-    }
+    size_t cap = (size_t)l->cap;
+    if (l->n == INT_MAX || ldir_grow((void **)&l->r, &cap, (size_t)l->n + 1, sizeof *l->r, 64))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "merge: out of memory");
+    l->cap = (int)cap;
     l->r[l->n++] = r;
     return 0;
 }

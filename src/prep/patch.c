@@ -2,10 +2,12 @@
  * are stated in patch.h). */
 #include "prep/patch.h"
 
+#include <limits.h>
 #include <math.h>
 #include <string.h>
 
 #include "core/alloc.h"
+#include "core/vmath.h"
 
 /* An edge shorter than this (metres, top view) has no direction worth a bisector; its length is
  * below any bound eq. 3.1 can give, so the size test passes it. */
@@ -32,14 +34,6 @@ typedef struct patch_grow {
     double t_min, t_max, f_min, f_max, phi_seed, y_min, y_max, bound_v;
     int nrows;
 } patch_grow;
-
-static double patch_wrap_deg(double a)
-{
-    a = fmod(a, 360.0);
-    if (a > 180.0) a -= 360.0;
-    if (a < -180.0) a += 360.0;
-    return a;
-}
 
 double patch_circle_distance(double mx, double mz, double bx, double bz, double r)
 {
@@ -116,12 +110,16 @@ static int patch_accept(patch_grow *g, int p, int q)
     double tq = wk->theta[q];
     if (fabs(tq - wk->theta[p]) > pp->patch_dn_theta_deg) return 0;
     double s_min = wk->sin_t[q] < wk->sin_t[p] ? wk->sin_t[q] : wk->sin_t[p];
-    if (fabs(patch_wrap_deg((double)wk->phi[q] - wk->phi[p])) * s_min > pp->patch_dn_phi_deg)
+    if (fabs(ang_wrap_signed((double)wk->phi[q] - wk->phi[p], 360.0)) * s_min > pp->patch_dn_phi_deg)
         return 0;
     /* (b) */
     double t_min = tq < g->t_min ? tq : g->t_min, t_max = tq > g->t_max ? tq : g->t_max;
     if (t_max - t_min > pp->patch_spread_theta_deg) return 0;
-    double fq = patch_wrap_deg((double)wk->phi[q] - g->phi_seed) * wk->sin_t[q];
+    /* phi' = the signed azimuth step from the seed; phi is atan2's, so the step lies in [-360, 360].
+     * A step of exactly a half turn keeps its sign (ang_wrap_signed would make -180 into +180, and
+     * f_min, f_max depend on the sign). */
+    double dphi = (double)wk->phi[q] - g->phi_seed;
+    double fq = (fabs(dphi) == 180.0 ? dphi : ang_wrap_signed(dphi, 360.0)) * wk->sin_t[q];
     double f_min = fq < g->f_min ? fq : g->f_min, f_max = fq > g->f_max ? fq : g->f_max;
     if (f_max - f_min > pp->patch_spread_phi_deg) return 0;
     /* (d) vertical */
@@ -174,13 +172,9 @@ void patch_set_free(patch_set *ps)
 /* Append a zeroed patch_info; -1 on out of memory. */
 static int patch_push(patch_set *ps, int *cap)
 {
-    if (ps->n == *cap) {
-        int ncap = *cap ? *cap * 2 : 64;
-        patch_info *np = ldir_realloc(ps->p, (size_t)ncap * sizeof *np);
-        if (!np) return -1;
-        ps->p = np;
-        *cap = ncap;
-    }
+    size_t c = (size_t)*cap;
+    if (ps->n == INT_MAX || ldir_grow((void **)&ps->p, &c, (size_t)ps->n + 1, sizeof *ps->p, 64)) return -1;
+    *cap = (int)c;
     memset(&ps->p[ps->n], 0, sizeof ps->p[0]);
     return ps->n++;
 }

@@ -14,13 +14,7 @@
 
 int prep_grow(void **a, size_t *cap, size_t need, size_t elem, ldir_err *e)
 {
-    if (need <= *cap) return 0;
-    size_t nc = *cap ? *cap : 64;
-    while (nc < need) nc *= 2;
-    void *n = ldir_realloc(*a, nc * elem);
-    if (!n) return err_set(e, LDIR_ENOMEM, NULL, 0, "prep: out of memory");
-    *a = n;
-    *cap = nc;
+    if (ldir_grow(a, cap, need, elem, 64)) return err_set(e, LDIR_ENOMEM, NULL, 0, "prep: out of memory");
     return 0;
 }
 

@@ -1,6 +1,7 @@
 /* rect.c: greedy rectangularisation by repeated exact largest rectangles, thesis 3.2.3. */
 #include "prep/rect.h"
 
+#include <limits.h>
 #include <string.h>
 
 #include "core/alloc.h"
@@ -53,13 +54,9 @@ long rect_largest(const uint8_t *mask, int w, int h, int *work, rect *out)
 
 static int rect_push(rect_list *l, rect r)
 {
-    if (l->n == l->cap) {
-        int ncap = l->cap ? l->cap * 2 : 256;
-        rect *nr = ldir_realloc(l->r, (size_t)ncap * sizeof *nr);
-        if (!nr) return -1;
-        l->r = nr;
-        l->cap = ncap;
-    }
+    size_t cap = (size_t)l->cap;
+    if (l->n == INT_MAX || ldir_grow((void **)&l->r, &cap, (size_t)l->n + 1, sizeof *l->r, 256)) return -1;
+    l->cap = (int)cap;
     l->r[l->n++] = r;
     return 0;
 }

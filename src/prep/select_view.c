@@ -3,18 +3,13 @@
 
 #include <math.h>
 
+#include "core/vmath.h"
 #include "prep/store.h"
 
 /* Two azimuths closer than this (degrees) are one for tie-breaking. */
 #define SELECT_EPS_AZ 1e-9
 /* Pixels around a projected point searched for its depth (1: the 3x3 neighbourhood). */
 #define SELECT_REACH 1
-
-static double select_az_dist(double a, double b)
-{
-    double d = fmod(fabs(a - b), 360.0);
-    return d > 180.0 ? 360.0 - d : d;
-}
 
 double select_visible_share(const cam *c, const select_depth *d, const float *pts, int npts,
                             double depth_tol)
@@ -62,7 +57,7 @@ void select_track_offer(select_track *t, int view, double az_deg, double share, 
         return;
     }
     if (!in_arc) return;
-    const double dist = select_az_dist(az_deg, t->chosen_az);
+    const double dist = ang_dist(az_deg, t->chosen_az, 360.0);
     if (share > t->best_share || (share == t->best_share && dist < t->best_dist - SELECT_EPS_AZ)) {
         t->best = view;
         t->best_share = share;

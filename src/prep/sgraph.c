@@ -12,13 +12,8 @@
 
 #define SG_TWO_PI (2.0 * LDIR_PI)
 
-double sg_wrap(double a)
-{
-    double r = fmod(a, SG_TWO_PI);
-    if (r < 0) r += SG_TWO_PI;
-    if (r >= SG_TWO_PI) r = 0; /* r + 2 pi can round up to 2 pi */
-    return r;
-}
+/* Every azimuth is reduced to [0, 2 pi) (vmath.h). */
+static double sg_wrap(double a) { return ang_wrap(a, SG_TWO_PI); }
 
 double sg_arc_length(sg_arc a)
 {

@@ -91,9 +91,8 @@ int sg_sample(const sg_graph *g, const sg_arc *arcs, const double *view_az_rad, 
 void sg_graph_free(sg_graph *g);
 void sg_samples_free(sg_samples *s);
 
-/* Helpers shared with tests: angle reduced to [0, 2 pi); whether the arc contains az (closed arc,
- * widened by SG_EPS_ANGLE); arc length in [0, 2 pi]. */
-double sg_wrap(double a);
+/* Helpers shared with tests: whether the arc contains az (closed arc, widened by SG_EPS_ANGLE); arc
+ * length in [0, 2 pi]. */
 int sg_arc_contains(sg_arc a, double az);
 double sg_arc_length(sg_arc a);
 

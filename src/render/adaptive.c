@@ -11,24 +11,10 @@
 #include "core/fsutil.h"
 #include "core/lex.h"
 #include "core/log.h"
+#include "core/vmath.h"
 #include "prep/prep.h"
 
-#define ADAPTIVE_PI 3.14159265358979323846
-
-/* Grow *p (elements of size sz, capacity *cap) to hold need; 0 ok, -1 out of memory. */
-static int adaptive_grow(void **p, size_t *cap, size_t need, size_t sz)
-{
-    if (need <= *cap) return 0;
-    size_t c = *cap ? *cap : 1024;
-    while (c < need) c *= 2;
-    size_t bytes;
-    if (alloc_size3(c, sz, 1, &bytes)) return -1;
-    void *q = ldir_realloc(*p, bytes);
-    if (!q) return -1;
-    *p = q;
-    *cap = c;
-    return 0;
-}
+#define ADAPTIVE_IDS_FIRST 1024 /* first capacity of a band's id list (ldir_grow) */
 
 void adaptive_bands_free(adaptive_bands *b)
 {
@@ -61,7 +47,7 @@ int adaptive_bands_make(const lookup_table *t, adaptive_bands **out, ldir_err *e
                     while (j < np && pr[j] < l[i]) j++;
                     if (j < np && pr[j] == l[i]) continue;
                     if (m >= UINT32_MAX) goto skip; /* (no dataset comes near) */
-                    if (adaptive_grow((void **)&B->id, &cap, m + 1, sizeof *B->id)) goto oom;
+                    if (ldir_grow((void **)&B->id, &cap, m + 1, sizeof *B->id, ADAPTIVE_IDS_FIRST)) goto oom;
                     B->id[m++] = l[i];
                 }
             }
@@ -419,10 +405,10 @@ int adaptive_select_cover(const adaptive_set *a, const cam *c, int guard, double
         double dth = INFINITY, dr = INFINITY; /* half the smallest cell of the circles in use */
         for (uint32_t ci = 0; ci <= top; ci++) {
             const lookup_table *t = &a->lut.circles[ci];
-            dth = fmin(dth, ADAPTIVE_PI / t->nth);
+            dth = fmin(dth, LDIR_PI / t->nth);
             dr = fmin(dr, 0.5 * (t->r_out - t->r_in) / t->nr);
         }
-        const double A = widen_deg * ADAPTIVE_PI / 180.0, r0 = r / widen_ratio, r1 = r * widen_ratio;
+        const double A = widen_deg * LDIR_PI / 180.0, r0 = r / widen_ratio, r1 = r * widen_ratio;
         const int nth = (int)ceil(2.0 * A / dth), nr = (int)ceil((r1 - r0) / dr);
         for (int i = 0; i <= nr; i++)
             for (int j = 0; j <= nth; j++)

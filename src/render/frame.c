@@ -7,9 +7,8 @@
 
 #include "core/alloc.h"
 #include "core/log.h"
+#include "core/vmath.h"
 #include "render/select.h"
-
-#define FRAME_PI 3.14159265358979323846
 
 int frame_camera(const frame_renderer *r, long k, cam *c, ldir_err *e)
 {
@@ -106,7 +105,7 @@ static double frame_angle_deg(v3 a, v3 b)
     double c = v3_dot(a, b) / (la * lb);
     if (c > 1.0) c = 1.0;
     if (c < -1.0) c = -1.0;
-    return acos(c) * 180.0 / FRAME_PI;
+    return acos(c) * 180.0 / LDIR_PI;
 }
 
 static double frame_ratio(double a, double b)

@@ -156,14 +156,11 @@ void meshmode_destroy(meshmode *m)
 
 const meshmode_stats *meshmode_last_stats(const meshmode *m) { return &m->st; }
 
-/* Grow a staging buffer to at least n bytes. */
+/* Grow a staging buffer to at least n bytes (its first size is the first request's). */
 static int meshmode_reserve(void **p, size_t *cap, size_t n, ldir_err *e)
 {
-    if (n <= *cap) return 0;
-    void *q = ldir_realloc(*p, n);
-    if (!q) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for %zu bytes of mesh data", n);
-    *p = q;
-    *cap = n;
+    if (ldir_grow(p, cap, n, 1, n))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for %zu bytes of mesh data", n);
     return 0;
 }
 

@@ -6,23 +6,13 @@
 #include <stdlib.h>
 
 #include "core/alloc.h"
-
-#define SELECT_PI 3.14159265358979323846
-
-double select_ang_dist(double a_deg, double b_deg)
-{
-    double d = fmod(fabs(a_deg - b_deg), 360.0);
-    return d > 180.0 ? 360.0 - d : d;
-}
+#include "core/vmath.h"
 
 double select_cam_azimuth(const cam *c)
 {
     v3 o = cam_center(c);
     if (o.x == 0.0 && o.z == 0.0) return 0.0; /* on the axis: no azimuth, pick a fixed one */
-    double a = atan2(o.x, o.z) * 180.0 / SELECT_PI;
-    if (a < 0.0) a += 360.0;
-    if (a >= 360.0) a -= 360.0; /* -tiny + 360 rounds to 360 */
-    return a;
+    return ang_wrap(atan2(o.x, o.z) * 180.0 / LDIR_PI, 360.0);
 }
 
 int select_circle(const dataset *ds, const cam *c)
@@ -79,7 +69,7 @@ int select_refs(const dataset *ds, int set, const cam *c, double window_deg, int
     for (int i = 0; i < ds->nviews; i++) {
         const dataset_view *v = &ds->views[i];
         if (v->circle != circ || (set == SELECT_SPARSE && !v->sparse)) continue;
-        cand[m].dist = select_ang_dist(v->azimuth, az);
+        cand[m].dist = ang_dist(v->azimuth, az, 360.0);
         cand[m].id = i;
         m++;
     }

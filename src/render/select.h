@@ -37,8 +37,6 @@ enum { SELECT_SPARSE = 0, SELECT_DENSE = 1 };
 /* Most views one selection may return (a whole dense circle of the largest rig fits). */
 #define SELECT_MAX 4096
 
-/* Angular distance of two azimuths in degrees, in [0, 180]. */
-double select_ang_dist(double a_deg, double b_deg);
 /* The camera's azimuth atan2(x, z) in degrees, in [0, 360). */
 double select_cam_azimuth(const cam *c);
 /* The circle nearest the camera (rule 1), or -1 if the dataset has none. */

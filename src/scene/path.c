@@ -72,18 +72,11 @@ static int path_reserve(path_parser *P, long n, int line, ldir_err *e)
     if (n > PATH_MAX_FRAMES - p->nframes)
         return err_set(e, LDIR_ERANGE, p->path, line, "the path has more than %ld frames",
                        PATH_MAX_FRAMES);
-    long need = p->nframes + n;
-    if (need <= P->cap) return 0;
-    long ncap = P->cap ? P->cap : 64;
-    while (ncap < need) ncap *= 2;
-    if (ncap > PATH_MAX_FRAMES) ncap = PATH_MAX_FRAMES;
-    size_t bytes;
-    if (alloc_size3((size_t)ncap, sizeof(path_frame), 1, &bytes))
-        return err_set(e, LDIR_ERANGE, p->path, line, "too many frames");
-    path_frame *f = ldir_realloc(p->frames, bytes);
-    if (!f) return err_set(e, LDIR_ENOMEM, p->path, line, "out of memory for %ld frames", ncap);
-    p->frames = f;
-    P->cap = ncap;
+    size_t need = (size_t)(p->nframes + n), cap = (size_t)P->cap;
+    int rc = ldir_grow((void **)&p->frames, &cap, need, sizeof(path_frame), 64);
+    if (rc == LDIR_GROW_RANGE) return err_set(e, LDIR_ERANGE, p->path, line, "too many frames");
+    if (rc) return err_set(e, LDIR_ENOMEM, p->path, line, "out of memory for %zu frames", need);
+    P->cap = (long)cap;
     return 0;
 }
 
@@ -269,13 +262,10 @@ static int path_dir_key(path_parser *P, ldir_err *e)
     if (!has_look) k.look = v3_make(0, k.eye.y, 0);
     if (P->nkeys >= PATH_MAX_KEYS)
         return lex_err(L, e, LDIR_ERANGE, "more than %d keys in one spline", PATH_MAX_KEYS);
-    if (P->nkeys == P->cap_keys) {
-        int ncap = P->cap_keys ? P->cap_keys * 2 : 16;
-        path_key *nk = ldir_realloc(P->keys, (size_t)ncap * sizeof *nk);
-        if (!nk) return lex_err(L, e, LDIR_ENOMEM, "out of memory");
-        P->keys = nk;
-        P->cap_keys = ncap;
-    }
+    size_t cap = (size_t)P->cap_keys; /* <= 2 * PATH_MAX_KEYS */
+    if (ldir_grow((void **)&P->keys, &cap, (size_t)P->nkeys + 1, sizeof *P->keys, 16))
+        return lex_err(L, e, LDIR_ENOMEM, "out of memory");
+    P->cap_keys = (int)cap;
     P->keys[P->nkeys++] = k;
     return 0;
 }

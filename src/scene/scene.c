@@ -1,6 +1,7 @@
 /* scene.c: the `.scene` parser (docs/scene-format.md); everything is validated here, once. */
 #include "scene/scene.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -122,18 +123,14 @@ static int scene_use_material(const scene_parser *P, int i, int *out, ldir_err *
     return 0;
 }
 
-/* Grow an array of n items of size sz to hold one more; *cap doubles. */
+/* Grow an array of n items of size sz to hold one more (ldir_grow: *cap doubles from 16). */
 static int scene_grow(void **arr, int n, int *cap, size_t sz, const lex *L, ldir_err *e)
 {
-    if (n < *cap) return 0;
-    int ncap = *cap ? *cap * 2 : 16;
-    size_t bytes;
-    if (alloc_size3((size_t)ncap, sz, 1, &bytes))
-        return lex_err(L, e, LDIR_ERANGE, "too many items");
-    void *p = ldir_realloc(*arr, bytes);
-    if (!p) return lex_err(L, e, LDIR_ENOMEM, "out of memory");
-    *arr = p;
-    *cap = ncap;
+    size_t c = (size_t)*cap;
+    int rc = c > INT_MAX / 2 ? LDIR_GROW_RANGE : ldir_grow(arr, &c, (size_t)n + 1, sz, 16);
+    if (rc == LDIR_GROW_RANGE) return lex_err(L, e, LDIR_ERANGE, "too many items");
+    if (rc) return lex_err(L, e, LDIR_ENOMEM, "out of memory");
+    *cap = (int)c;
     return 0;
 }
 

@@ -1,5 +1,6 @@
 /* test_core.c: lexer, checked sizes, fault-injecting allocator, file helpers. */
 #include <errno.h>
+#include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -14,6 +15,7 @@
 #include "core/alloc.h"
 #include "core/fsutil.h"
 #include "core/lex.h"
+#include "core/vmath.h"
 
 static void test_lex_lines_and_comments(void **st)
 {
@@ -234,6 +236,59 @@ static void test_alloc_sizes_and_faults(void **st)
     }
 }
 
+static void test_grow(void **st)
+{
+    (void)st;
+    int *a = NULL;
+    size_t cap = 0;
+    assert_int_equal(ldir_grow((void **)&a, &cap, 0, sizeof *a, 16), 0); /* no-op */
+    assert_null(a);
+    assert_int_equal(ldir_grow((void **)&a, &cap, 1, sizeof *a, 16), 0);
+    assert_true(a && cap == 16);
+    for (int i = 0; i < 16; i++) a[i] = i;
+    assert_int_equal(ldir_grow((void **)&a, &cap, 40, sizeof *a, 16), 0); /* 16 -> 32 -> 64 */
+    assert_true(cap == 64);
+    for (int i = 0; i < 16; i++) assert_int_equal(a[i], i); /* content kept */
+    int *old = a;
+    assert_int_equal(ldir_grow((void **)&a, &cap, 64, sizeof *a, 16), 0); /* fits: no call */
+    assert_ptr_equal(a, old);
+    /* a size past LDIR_ALLOC_MAX, or one whose doubling would overflow, is refused untouched */
+    assert_int_equal(ldir_grow((void **)&a, &cap, LDIR_ALLOC_MAX, sizeof *a, 16), LDIR_GROW_RANGE);
+    assert_int_equal(ldir_grow((void **)&a, &cap, SIZE_MAX, 1, 16), LDIR_GROW_RANGE);
+    assert_true(a == old && cap == 64);
+    alloc_fail_at(1);
+    assert_int_equal(ldir_grow((void **)&a, &cap, 65, sizeof *a, 16), LDIR_GROW_NOMEM);
+    alloc_fail_at(0);
+    assert_true(a == old && cap == 64);
+    ldir_free(a);
+}
+
+static void test_angles(void **st)
+{
+    (void)st;
+    const double P = 2.0 * LDIR_PI;
+    /* ang_wrap: [0, p) */
+    assert_true(ang_wrap(-90.0, 360.0) == 270.0);
+    assert_true(ang_wrap(360.0, 360.0) == 0.0);
+    assert_true(ang_wrap(725.0, 360.0) == 5.0);
+    assert_true(ang_wrap(-1e-300, P) == 0.0); /* -tiny + 2 pi rounds to 2 pi: mapped to 0 */
+    assert_true(ang_wrap(-1e-300, 360.0) == 0.0);
+    assert_true(isnan(ang_wrap(NAN, 360.0)));
+    /* ang_wrap_signed: (-p/2, p/2]; both half turns land on +p/2 */
+    assert_true(ang_wrap_signed(180.0, 360.0) == 180.0);
+    assert_true(ang_wrap_signed(-180.0, 360.0) == 180.0);
+    assert_true(ang_wrap_signed(540.0, 360.0) == 180.0);
+    assert_true(ang_wrap_signed(190.0, 360.0) == -170.0);
+    assert_true(ang_wrap_signed(-190.0, 360.0) == 170.0);
+    assert_true(ang_wrap_signed(-1e-300, 360.0) == -1e-300); /* exact: no rounding to 0 */
+    /* ang_dist: [0, p/2], symmetric */
+    assert_true(ang_dist(359.0, 1.0, 360.0) == 2.0);
+    assert_true(ang_dist(1.0, 359.0, 360.0) == 2.0);
+    assert_true(ang_dist(10.0, 190.0, 360.0) == 180.0);
+    assert_true(ang_dist(-30.0, 30.0, 360.0) == 60.0);
+    assert_true(fabs(ang_dist(0.1, P - 0.1, P) - 0.2) < 1e-12);
+}
+
 static void test_tmp_names(void **st)
 {
     (void)st;
@@ -302,6 +357,8 @@ int main(void)
         cmocka_unit_test(test_writers_refuse_non_regular),
         cmocka_unit_test(test_err_place),
         cmocka_unit_test(test_alloc_sizes_and_faults),
+        cmocka_unit_test(test_grow),
+        cmocka_unit_test(test_angles),
         cmocka_unit_test(test_tmp_names),
         cmocka_unit_test(test_atomic_write),
         cmocka_unit_test(test_swap_dir),

@@ -49,11 +49,11 @@ static void test_azimuth_convention(void **st)
     ldir_err e = {0};
     for (int a = 0; a < 360; a += 45) {
         assert_int_equal(cam_turntable(&c, 2, 0.3, a, 30, 8, 6, &e), 0);
-        assert_true(select_ang_dist(select_cam_azimuth(&c), a) < 1e-9);
+        assert_true(ang_dist(select_cam_azimuth(&c), a, 360.0) < 1e-9);
     }
-    assert_true(fabs(select_ang_dist(359, 1) - 2) < 1e-12);
-    assert_true(fabs(select_ang_dist(10, 190) - 180) < 1e-12);
-    assert_true(fabs(select_ang_dist(-30, 30) - 60) < 1e-12);
+    assert_true(fabs(ang_dist(359, 1, 360.0) - 2) < 1e-12);
+    assert_true(fabs(ang_dist(10, 190, 360.0) - 180) < 1e-12);
+    assert_true(fabs(ang_dist(-30, 30, 360.0) - 60) < 1e-12);
 }
 
 static void test_window(void **st)
