@@ -42,6 +42,9 @@ PLUGIN  := $(BUILD)/ldir-oiio.so
 
 TEST_SRC := $(sort $(wildcard tests/unit/test_*.c))
 TEST_BIN := $(TEST_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+# Helpers the unit tests share (tests/unit/helpers_*.h): one archive linked into every test.
+TEST_HELP_OBJ := $(patsubst %.c,$(BUILD)/obj/%.o,$(sort $(wildcard tests/unit/helpers_*.c)))
+TEST_HELP := $(BUILD)/libtesthelp.a
 
 .PHONY: all deps test unit demo clean golden fuzz behaviour corpus blender-fixture
 all: $(BIN)
@@ -81,9 +84,13 @@ $(BIN): $(BUILD)/obj/src/cli/main.o $(BUILD)/obj/src/image/img_load.o $(LIB) $(P
 $(PLUGIN): $(BUILD)/obj/src/image/oiio.pic.o
 	$(CXX) $(SANFLAGS) -shared -Wl,-Bsymbolic-functions -o $@ $< $(OIIO_LIBS)
 
-$(BUILD)/tests/%: tests/unit/%.c $(LIB) $(IMG_OBJ) $(BUILD)/deps.mk
+$(TEST_HELP): $(TEST_HELP_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/tests/%: tests/unit/%.c $(TEST_HELP) $(LIB) $(IMG_OBJ) $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -Itests -o $@ $< $(IMG_OBJ) $(LIB) $(CMOCKA_LIBS) $(LDLIBS) $(OIIO_LIBS) -lstdc++
+	$(CC) $(CFLAGS) -Itests -o $@ $< $(TEST_HELP) $(IMG_OBJ) $(LIB) $(CMOCKA_LIBS) $(LDLIBS) $(OIIO_LIBS) -lstdc++
 
 unit: $(TEST_BIN)
 

@@ -1,5 +1,5 @@
-/* synth_dataset.h: the synthetic datasets the dataset, prep, frame and adaptive tests share (was
- * written out in each of test_dataset.c, test_prep.c, test_frame.c and test_adaptive.c).
+/* synth_dataset.h: the synthetic datasets the unit tests share (test_dataset.c, test_prep.c,
+ * test_frame.c, test_adaptive.c, test_faults.c, test_vcache.c).
  *
  * A dataset is one turntable circle of nv views at w x h: views.txt plus dense/NNNN.exr, each
  * view's pixels made by a fill callback. Two kinds of callback:

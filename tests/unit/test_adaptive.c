@@ -21,6 +21,7 @@
 #include "render/adaptive.h"
 #include "render/cache.h"
 #include "render/frame.h"
+#include "helpers_frame.h"
 #include "synth_dataset.h"
 #include "synth_render.h"
 
@@ -150,33 +151,6 @@ static void test_select_visible(void **st)
     adaptive_close(&a);
 }
 
-static void load_path(campath *p, const char *text)
-{
-    ldir_err e = {0};
-    if (path_parse("test.path", text, strlen(text), p, &e)) fprintf(stderr, "%s\n", e.msg);
-    assert_int_equal(e.code, 0);
-}
-
-typedef struct shot {
-    float rgb[3 * W * H], a[W * H], z[W * H];
-    long key;
-    int regen, loaded;
-} shot;
-
-static void render_into(frame_renderer *r, long k, warp_out *f, shot *s)
-{
-    ldir_err e = {0};
-    frame_stats st;
-    if (frame_render(r, k, f, &st, &e)) fprintf(stderr, "%s\n", e.msg);
-    assert_int_equal(e.code, 0);
-    memcpy(s->rgb, f->rgb, sizeof s->rgb);
-    memcpy(s->a, f->a, sizeof s->a);
-    memcpy(s->z, f->z, sizeof s->z);
-    s->key = st.key;
-    s->regen = st.regenerated;
-    s->loaded = st.loaded;
-}
-
 /* 3 degrees a frame, then a radius jump. */
 static const char *PATH12 =
     "res 96 72\nfov 40\n"
@@ -203,11 +177,7 @@ static void test_adaptive_schedule_and_cache(void **st)
     campath p;
     load_path(&p, PATH12);
     const long N = 9;
-    shot *all = calloc((size_t)N, sizeof *all), *tiny = calloc((size_t)N, sizeof *tiny);
-    shot *part = calloc(1, sizeof *part);
-    assert_non_null(all);
-    assert_non_null(tiny);
-    assert_non_null(part);
+    shot *all = shots_new(N, W, H), *tiny = shots_new(N, W, H), *part = shots_new(1, W, H);
     frame_opts o = {.mode = FRAME_ADAPTIVE};
     render_all(&o, &p, all, N);
     int nregen = 0, nkeep = 0;
@@ -238,9 +208,7 @@ static void test_adaptive_schedule_and_cache(void **st)
             long k = orders[t][i];
             render_into(&r, k, &f, part);
             assert_int_equal(part->key, all[k].key);
-            assert_memory_equal(part->rgb, all[k].rgb, sizeof part->rgb);
-            assert_memory_equal(part->a, all[k].a, sizeof part->a);
-            assert_memory_equal(part->z, all[k].z, sizeof part->z);
+            shot_assert_same(part, &all[k]);
         }
         warp_out_free(&f);
         frame_free(&r);
@@ -251,14 +219,12 @@ static void test_adaptive_schedule_and_cache(void **st)
     render_all(&ot, &p, tiny, N);
     for (long k = 0; k < N; k++) {
         loads_tiny += tiny[k].loaded;
-        assert_memory_equal(tiny[k].rgb, all[k].rgb, sizeof all[k].rgb);
-        assert_memory_equal(tiny[k].a, all[k].a, sizeof all[k].a);
-        assert_memory_equal(tiny[k].z, all[k].z, sizeof all[k].z);
+        shot_assert_same(&tiny[k], &all[k]);
     }
     assert_true(loads_tiny > loads_all);
-    free(all);
-    free(tiny);
-    free(part);
+    shots_free(all, N);
+    shots_free(tiny, N);
+    shots_free(part, 1);
     path_free(&p);
 }
 

@@ -27,6 +27,7 @@
 #include "prep/store.h"
 #include "scene/path.h"
 #include "scene/scene.h"
+#include "synth_dataset.h"
 
 #define W 6
 #define H 5
@@ -44,40 +45,25 @@ static int write_text(const char *path, const char *text)
     return fs_write_atomic(path, text, strlen(text), &e);
 }
 
+/* Two of three pixels valid, one flat colour and depth. */
+static void fill_view(dataset_pixels *px, const dataset_view *v, const void *ctx)
+{
+    (void)v, (void)ctx;
+    for (int k = 0; k < W * H; k++)
+        if (k % 3) {
+            px->valid[k] = 1;
+            px->rgb[3 * k] = 0.5f;
+            px->depth[k] = 2.5f;
+            px->pos[3 * k + 1] = 0.5f;
+        }
+}
+
 static int make_dataset(const char *dir)
 {
-    ldir_err e = {0};
-    dataset ds;
-    char path[1024];
-    if (fs_mkdirs(dir, &e) || dataset_alloc(&ds, NV, &e)) return -1;
-    ds.ncircles = 1;
-    ds.circles[0] = (dataset_circle){3.0, 0.5, NV, 1};
-    int rc = 0;
-    for (int i = 0; i < NV && !rc; i++) {
-        dataset_view *v = &ds.views[i];
-        v->id = i;
-        v->sparse = 1;
-        v->azimuth = i * 180.0;
-        dataset_pixels px;
-        rc = cam_turntable(&v->cam, 3.0, 0.5, v->azimuth, 30.0, W, H, &e) ||
-             dataset_pixels_alloc(&px, W, H, 0, &e);
-        if (rc) break;
-        for (int k = 0; k < W * H; k++)
-            if (k % 3) {
-                px.valid[k] = 1;
-                px.rgb[3 * k] = 0.5f;
-                px.depth[k] = 2.5f;
-                px.pos[3 * k + 1] = 0.5f;
-            }
-        snprintf(v->file, sizeof v->file, "dense/%04d.exr", i);
-        rc = fs_join(v->path, sizeof v->path, dir, v->file, &e) ||
-             dataset_write_view(v->path, &px, NULL, &e);
-        dataset_pixels_free(&px);
-    }
-    snprintf(path, sizeof path, "%s/%s", dir, DATASET_INDEX);
-    if (!rc) rc = dataset_write_index(path, DATASET_MAGIC, &ds, &e);
-    dataset_close(&ds);
-    return rc ? -1 : 0;
+    const synth_opts o = {.nv = NV, .w = W, .h = H, .radius = 3.0, .height = 0.5, .fov = 30.0,
+                          .sparse_every = 1, .fill = fill_view};
+    synth_dataset_write(dir, &o); /* its assertions fail the group setup */
+    return 0;
 }
 
 static int make_store(const char *dir)

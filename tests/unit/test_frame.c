@@ -15,6 +15,7 @@
 #include "core/fsutil.h"
 #include "render/frame.h"
 #include "render/select.h"
+#include "helpers_frame.h"
 #include "synth_dataset.h"
 #include "synth_render.h"
 
@@ -70,32 +71,6 @@ static int teardown(void **st)
     return synth_dataset_done(&ds, tmpdir);
 }
 
-static void load_path(campath *p, const char *text)
-{
-    ldir_err e = {0};
-    if (path_parse("test.path", text, strlen(text), p, &e)) fprintf(stderr, "%s\n", e.msg);
-    assert_int_equal(e.code, 0);
-}
-
-typedef struct shot {
-    float rgb[3 * W * H], a[W * H], z[W * H];
-    long key;
-    int regen;
-} shot;
-
-static void render_into(frame_renderer *r, long k, warp_out *f, shot *s)
-{
-    ldir_err e = {0};
-    frame_stats st;
-    if (frame_render(r, k, f, &st, &e)) fprintf(stderr, "%s\n", e.msg);
-    assert_int_equal(e.code, 0);
-    memcpy(s->rgb, f->rgb, sizeof s->rgb);
-    memcpy(s->a, f->a, sizeof s->a);
-    memcpy(s->z, f->z, sizeof s->z);
-    s->key = st.key;
-    s->regen = st.regenerated;
-}
-
 /* An orbit at 3 degrees a frame with a radius step: runs of 2 (5-degree threshold), reference
  * changes as views leave the window, and a distance jump. */
 static const char *PATH10 =
@@ -111,9 +86,7 @@ static void test_schedule_pure(void **st)
         load_path(&p, PATH10);
         frame_opts o = {.mode = mode};
         ldir_err e = {0};
-        shot *all = calloc(10, sizeof *all), *part = calloc(1, sizeof *part);
-        assert_non_null(all);
-        assert_non_null(part);
+        shot *all = shots_new(10, W, H), *part = shots_new(1, W, H);
         frame_renderer r;
         warp_out f = {0};
         assert_int_equal(frame_init(&r, &ds, &p, &o, &e), 0);
@@ -139,9 +112,7 @@ static void test_schedule_pure(void **st)
                 long k = orders[t][i];
                 render_into(&r, k, &f, part);
                 assert_int_equal(part->key, all[k].key);
-                assert_memory_equal(part->rgb, all[k].rgb, sizeof part->rgb);
-                assert_memory_equal(part->a, all[k].a, sizeof part->a);
-                assert_memory_equal(part->z, all[k].z, sizeof part->z);
+                shot_assert_same(part, &all[k]);
             }
             frame_free(&r);
         }
@@ -150,8 +121,8 @@ static void test_schedule_pure(void **st)
         for (int i = 0; i < W * H; i++) cov += all[7].a[i] > 0;
         assert_true(cov > W * H / 10);
         warp_out_free(&f);
-        free(all);
-        free(part);
+        shots_free(all, 10);
+        shots_free(part, 1);
         path_free(&p);
     }
 }

@@ -9,19 +9,10 @@
 #include <string.h>
 
 #include "core/camera.h"
+#include "helpers_raycast.h"
 #include "prep/normals.h"
 
-/* ---- a tiny CPU ray caster of analytic shapes (no GL) ---- */
-
-enum { SH_SPHERE, SH_BOX, SH_CAPSULE, SH_RECT };
-
-typedef struct shape {
-    int kind;
-    v3 a, b;     /* sphere: centre a; box: min a, max b; capsule: segment a-b; rect: centre a */
-    double r;    /* sphere, capsule radius */
-    v3 n, u, v;  /* rect: normal, unit tangents; half sizes hu, hv */
-    double hu, hv;
-} shape;
+/* ---- views ray-cast through helpers_raycast.h ---- */
 
 typedef struct view_buf {
     prep_view v;
@@ -29,106 +20,6 @@ typedef struct view_buf {
     uint8_t *valid;
     int *shape_id;              /* -1 = background */
 } view_buf;
-
-#define RAY_EPS 1e-9
-
-static int hit_sphere(v3 o, v3 d, v3 c, double r, double *t, v3 *n)
-{
-    v3 oc = v3_sub(o, c);
-    double b = v3_dot(oc, d), cc = v3_dot(oc, oc) - r * r, disc = b * b - cc;
-    if (disc < 0) return 0;
-    double s = -b - sqrt(disc);
-    if (s <= RAY_EPS) return 0;
-    *t = s;
-    *n = v3_scale(v3_sub(v3_add(o, v3_scale(d, s)), c), 1.0 / r);
-    return 1;
-}
-
-static int hit_box(v3 o, v3 d, v3 lo, v3 hi, double *t, v3 *n)
-{
-    double tmin = -1e300, tmax = 1e300;
-    int axis = -1;
-    double oo[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z}, l[3] = {lo.x, lo.y, lo.z},
-           h[3] = {hi.x, hi.y, hi.z};
-    double sign = 0;
-    for (int k = 0; k < 3; k++) {
-        if (fabs(dd[k]) < 1e-300) {
-            if (oo[k] < l[k] || oo[k] > h[k]) return 0;
-            continue;
-        }
-        double t0 = (l[k] - oo[k]) / dd[k], t1 = (h[k] - oo[k]) / dd[k];
-        double sg = -1;
-        if (t0 > t1) {
-            double tmp = t0;
-            t0 = t1;
-            t1 = tmp;
-            sg = 1;
-        }
-        if (t0 > tmin) {
-            tmin = t0;
-            axis = k;
-            sign = sg;
-        }
-        if (t1 < tmax) tmax = t1;
-    }
-    if (tmin > tmax || tmin <= RAY_EPS || axis < 0) return 0;
-    *t = tmin;
-    double nn[3] = {0, 0, 0};
-    nn[axis] = sign;
-    *n = v3_make(nn[0], nn[1], nn[2]);
-    return 1;
-}
-
-static int hit_capsule(v3 o, v3 d, v3 a, v3 b, double r, double *t, v3 *n)
-{
-    double best = 1e300;
-    v3 bn = {0, 0, 0};
-    double tt;
-    v3 nn;
-    if (hit_sphere(o, d, a, r, &tt, &nn) && tt < best) best = tt, bn = nn;
-    if (hit_sphere(o, d, b, r, &tt, &nn) && tt < best) best = tt, bn = nn;
-    /* body: |(p - a) - ((p - a).w) w| = r with p = o + t d, w the unit axis */
-    v3 ax = v3_sub(b, a);
-    double len = v3_len(ax);
-    v3 w = v3_scale(ax, 1.0 / len);
-    v3 oa = v3_sub(o, a);
-    v3 dp = v3_sub(d, v3_scale(w, v3_dot(d, w))), op = v3_sub(oa, v3_scale(w, v3_dot(oa, w)));
-    double qa = v3_dot(dp, dp), qb = 2 * v3_dot(dp, op), qc = v3_dot(op, op) - r * r;
-    double disc = qb * qb - 4 * qa * qc;
-    if (qa > 0 && disc >= 0) {
-        double s = (-qb - sqrt(disc)) / (2 * qa);
-        double h = v3_dot(v3_add(oa, v3_scale(d, s)), w);
-        if (s > RAY_EPS && h >= 0 && h <= len && s < best) {
-            best = s;
-            v3 q = v3_sub(v3_add(oa, v3_scale(d, s)), v3_scale(w, h));
-            bn = v3_scale(q, 1.0 / r);
-        }
-    }
-    if (best >= 1e300) return 0;
-    *t = best;
-    *n = bn;
-    return 1;
-}
-
-static int hit_rect(v3 o, v3 d, const shape *s, double *t, v3 *n)
-{
-    double den = v3_dot(d, s->n);
-    if (fabs(den) < 1e-12) return 0;
-    double tt = v3_dot(v3_sub(s->a, o), s->n) / den;
-    if (tt <= RAY_EPS) return 0;
-    v3 q = v3_sub(v3_add(o, v3_scale(d, tt)), s->a);
-    if (fabs(v3_dot(q, s->u)) > s->hu || fabs(v3_dot(q, s->v)) > s->hv) return 0;
-    *t = tt;
-    *n = den < 0 ? s->n : v3_scale(s->n, -1);
-    return 1;
-}
-
-static shape rect_shape(v3 c, v3 n, v3 u, double hu, double hv)
-{
-    shape s = {.kind = SH_RECT, .a = c, .n = v3_norm(n), .u = v3_norm(u), .hu = hu, .hv = hv};
-    s.v = v3_norm(v3_cross(s.n, s.u));
-    return s;
-}
 
 static uint64_t rng_state = 88172645463325252ull;
 static double rng_uniform(void)
@@ -144,7 +35,7 @@ static double rng_gauss(void)
 }
 
 /* Ray-cast shapes through camera c; sigma > 0 moves each hit along its ray by N(0, sigma). */
-static void view_make(view_buf *vb, const cam *c, const shape *sh, int nsh, double sigma)
+static void view_make(view_buf *vb, const cam *c, const rc_shape *sh, int nsh, double sigma)
 {
     int w = c->w, h = c->h;
     memset(vb, 0, sizeof *vb);
@@ -163,19 +54,10 @@ static void view_make(view_buf *vb, const cam *c, const shape *sh, int nsh, doub
         for (int i = 0; i < w; i++) {
             int idx = j * w + i;
             v3 d = cam_ray_dir(c, i + 0.5, j + 0.5);
-            double best = 1e300;
+            double best = 0;
             v3 bn = {0, 0, 0};
-            int id = -1;
-            for (int k = 0; k < nsh; k++) {
-                double t;
-                v3 n;
-                int hit = 0;
-                if (sh[k].kind == SH_SPHERE) hit = hit_sphere(o, d, sh[k].a, sh[k].r, &t, &n);
-                if (sh[k].kind == SH_BOX) hit = hit_box(o, d, sh[k].a, sh[k].b, &t, &n);
-                if (sh[k].kind == SH_CAPSULE) hit = hit_capsule(o, d, sh[k].a, sh[k].b, sh[k].r, &t, &n);
-                if (sh[k].kind == SH_RECT) hit = hit_rect(o, d, &sh[k], &t, &n);
-                if (hit && t < best) best = t, bn = n, id = k;
-            }
+            int face;
+            int id = rc_cast(sh, nsh, o, d, &best, &bn, &face);
             vb->shape_id[idx] = id;
             if (id < 0) continue;
             if (sigma > 0) best += sigma * rng_gauss();
@@ -269,11 +151,11 @@ static cam turntable(double height, double az)
     return c;
 }
 
-static void scene_sphere(shape *s) { *s = (shape){.kind = SH_SPHERE, .a = {0, 0, 0}, .r = 0.3}; }
-static void scene_box(shape *s) { *s = (shape){.kind = SH_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}}; }
-static void scene_capsule(shape *s)
+static void scene_sphere(rc_shape *s) { *s = (rc_shape){.kind = RC_SPHERE, .a = {0, 0, 0}, .r = 0.3}; }
+static void scene_box(rc_shape *s) { *s = (rc_shape){.kind = RC_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}}; }
+static void scene_capsule(rc_shape *s)
 {
-    *s = (shape){.kind = SH_CAPSULE, .a = {-0.15, -0.35, -0.05}, .b = {0.1, 0.3, 0.1}, .r = 0.18};
+    *s = (rc_shape){.kind = RC_CAPSULE, .a = {-0.15, -0.35, -0.05}, .b = {0.1, 0.3, 0.1}, .r = 0.18};
 }
 
 /* ---- tests ---- */
@@ -284,10 +166,10 @@ static void test_clean_shapes(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    void (*mk[3])(shape *) = {scene_sphere, scene_box, scene_capsule};
+    void (*mk[3])(rc_shape *) = {scene_sphere, scene_box, scene_capsule};
     const char *names[3] = {"sphere", "box", "capsule"};
     for (int s = 0; s < 3; s++) {
-        shape sh;
+        rc_shape sh;
         mk[s](&sh);
         cam c = turntable(0.45, 37.0); /* above the box top: its three faces show */
         view_buf vb;
@@ -318,12 +200,12 @@ static void test_noisy_shapes(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    void (*mk[3])(shape *) = {scene_sphere, scene_box, scene_capsule};
+    void (*mk[3])(rc_shape *) = {scene_sphere, scene_box, scene_capsule};
     const char *names[3] = {"sphere", "box", "capsule"};
     const double sigmas[2] = {0.0005, 0.001};
     for (int q = 0; q < 2; q++)
         for (int s = 0; s < 3; s++) {
-            shape sh;
+            rc_shape sh;
             mk[s](&sh);
             cam c = turntable(0.45, 37.0);
             view_buf vb;
@@ -345,7 +227,7 @@ static void test_eq41_equivalence(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    shape sh;
+    rc_shape sh;
     scene_capsule(&sh);
     cam c = turntable(0.2, 123.0);
     view_buf vb;
@@ -392,9 +274,9 @@ static void test_depth_discontinuity(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    shape sh[2];
+    rc_shape sh[2];
     scene_sphere(&sh[0]);
-    sh[1] = rect_shape(v3_make(0, 0, -0.6), v3_make(0, 0, 1), v3_make(1, 0, 0), 3, 3);
+    sh[1] = rc_rect(v3_make(0, 0, -0.6), v3_make(0, 0, 1), v3_make(1, 0, 0), 3, 3);
     cam c = turntable(0.0, 0.0);
     view_buf vb;
     view_make(&vb, &c, sh, 2, 0);
@@ -453,7 +335,7 @@ static void test_grazing(void **st)
         /* normal tilted about the vertical axis by `tilt` from the camera direction +Z; the rect
          * stays 2 m or more from the camera */
         v3 n = v3_make(sin(a), 0, cos(a));
-        shape sh = rect_shape(v3_make(0, 0, 0), n, v3_make(0, 1, 0), 0.3, 1.0);
+        rc_shape sh = rc_rect(v3_make(0, 0, 0), n, v3_make(0, 1, 0), 0.3, 1.0);
         view_buf vb;
         view_make(&vb, &c, &sh, 1, 0);
         nres r;

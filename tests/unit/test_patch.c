@@ -11,103 +11,22 @@
 
 #include "core/alloc.h"
 #include "core/camera.h"
+#include "helpers_raycast.h"
 #include "prep/normals.h"
 #include "prep/patch.h"
 #include "prep/rect.h"
 #include <time.h>
 
-/* ---- a tiny CPU ray caster: boxes, vertical cylinders (body only), rectangles, spheres ---- */
-
-enum { SH_BOX, SH_CYL, SH_RECT, SH_SPHERE };
-
-typedef struct shape {
-    int kind;
-    v3 a, b;          /* box: min a, max b; cylinder: axis x = a.x, z = a.z, y in [a.y, b.y];
-                       * sphere: centre a */
-    double r;         /* cylinder, sphere radius */
-    v3 n, u, v;       /* rect: centre a, unit normal, tangents, half sizes */
-    double hu, hv;
-} shape;
+/* ---- views ray-cast through helpers_raycast.h ---- */
 
 typedef struct view_buf {
     prep_view v;
     float *pos, *depth, *nrm;
     uint8_t *valid, *has_n;
-    int *face;        /* shape * 8 + face (boxes: 0..5 by axis and sign), -1 background */
+    int *face;        /* rc_shape * 8 + face (boxes: 0..5 by axis and sign), -1 background */
 } view_buf;
 
-#define RAY_EPS 1e-9
-
-static int hit_box(v3 o, v3 d, v3 lo, v3 hi, double *t, int *face)
-{
-    double oo[3] = {o.x, o.y, o.z}, dd[3] = {d.x, d.y, d.z}, l[3] = {lo.x, lo.y, lo.z},
-           h[3] = {hi.x, hi.y, hi.z};
-    double tmin = -1e300, tmax = 1e300;
-    int f = -1;
-    for (int k = 0; k < 3; k++) {
-        if (fabs(dd[k]) < 1e-300) {
-            if (oo[k] < l[k] || oo[k] > h[k]) return 0;
-            continue;
-        }
-        double t0 = (l[k] - oo[k]) / dd[k], t1 = (h[k] - oo[k]) / dd[k];
-        int side = 0; /* entering through the min face */
-        if (t0 > t1) {
-            double tmp = t0;
-            t0 = t1;
-            t1 = tmp;
-            side = 1;
-        }
-        if (t0 > tmin) tmin = t0, f = 2 * k + side;
-        if (t1 < tmax) tmax = t1;
-    }
-    if (tmin > tmax || tmin <= RAY_EPS || f < 0) return 0;
-    *t = tmin;
-    *face = f;
-    return 1;
-}
-
-static int hit_cyl(v3 o, v3 d, const shape *s, double *t)
-{
-    double ox = o.x - s->a.x, oz = o.z - s->a.z;
-    double qa = d.x * d.x + d.z * d.z, qb = 2 * (ox * d.x + oz * d.z), qc = ox * ox + oz * oz - s->r * s->r;
-    double disc = qb * qb - 4 * qa * qc;
-    if (qa <= 0 || disc < 0) return 0;
-    double tt = (-qb - sqrt(disc)) / (2 * qa);
-    double y = o.y + tt * d.y;
-    if (tt <= RAY_EPS || y < s->a.y || y > s->b.y) return 0;
-    *t = tt;
-    return 1;
-}
-
-static int hit_rect(v3 o, v3 d, const shape *s, double *t)
-{
-    double den = v3_dot(d, s->n);
-    if (fabs(den) < 1e-12) return 0;
-    double tt = v3_dot(v3_sub(s->a, o), s->n) / den;
-    if (tt <= RAY_EPS) return 0;
-    v3 q = v3_sub(v3_add(o, v3_scale(d, tt)), s->a);
-    if (fabs(v3_dot(q, s->u)) > s->hu || fabs(v3_dot(q, s->v)) > s->hv) return 0;
-    *t = tt;
-    return 1;
-}
-
-static int hit_sphere(v3 o, v3 d, const shape *s, double *t)
-{
-    v3 oc = v3_sub(o, s->a);
-    double b = v3_dot(oc, d), disc = b * b - (v3_dot(oc, oc) - s->r * s->r);
-    if (disc < 0 || -b - sqrt(disc) <= RAY_EPS) return 0;
-    *t = -b - sqrt(disc);
-    return 1;
-}
-
-static shape rect_shape(v3 c, v3 n, v3 u, double hu, double hv)
-{
-    shape s = {.kind = SH_RECT, .a = c, .n = v3_norm(n), .u = v3_norm(u), .hu = hu, .hv = hv};
-    s.v = v3_norm(v3_cross(s.n, s.u));
-    return s;
-}
-
-static void view_make(view_buf *vb, const cam *c, const shape *sh, int nsh, const prep_params *p)
+static void view_make(view_buf *vb, const cam *c, const rc_shape *sh, int nsh, const prep_params *p)
 {
     int w = c->w, h = c->h;
     memset(vb, 0, sizeof *vb);
@@ -123,16 +42,11 @@ static void view_make(view_buf *vb, const cam *c, const shape *sh, int nsh, cons
         for (int i = 0; i < w; i++) {
             int idx = j * w + i, id = -1;
             v3 d = cam_ray_dir(c, i + 0.5, j + 0.5);
-            double best = 1e300;
-            for (int k = 0; k < nsh; k++) {
-                double t;
-                int f = 0, hit = 0;
-                if (sh[k].kind == SH_BOX) hit = hit_box(o, d, sh[k].a, sh[k].b, &t, &f);
-                if (sh[k].kind == SH_CYL) hit = hit_cyl(o, d, &sh[k], &t);
-                if (sh[k].kind == SH_RECT) hit = hit_rect(o, d, &sh[k], &t);
-                if (sh[k].kind == SH_SPHERE) hit = hit_sphere(o, d, &sh[k], &t);
-                if (hit && t < best) best = t, id = k * 8 + f;
-            }
+            double best = 0;
+            v3 n;
+            int f;
+            int k = rc_cast(sh, nsh, o, d, &best, &n, &f);
+            if (k >= 0) id = k * 8 + f;
             vb->face[idx] = id;
             if (id < 0) continue;
             v3 q = v3_add(o, v3_scale(d, best));
@@ -199,7 +113,7 @@ static void box_faces(const cam *c, int nfaces)
 {
     prep_params p;
     params_defaults(&p);
-    shape box = {.kind = SH_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}};
+    rc_shape box = {.kind = RC_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}};
     view_buf vb;
     view_make(&vb, c, &box, 1, &p);
     patch_set ps;
@@ -300,7 +214,7 @@ static void test_cylinder_size_bound(void **st)
     p.patch_fov_v_deg = 10;
     p.patch_spread_theta_deg = 180; /* only (d) may split it */
     p.patch_spread_phi_deg = 360;
-    shape cyl = {.kind = SH_CYL, .a = {0, -0.5, 0}, .b = {0, 0.5, 0}, .r = 0.3};
+    rc_shape cyl = {.kind = RC_CYL, .a = {0, -0.5, 0}, .b = {0, 0.5, 0}, .r = 0.3};
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.0, 20.0, FOV, W, H, &e), 0);
@@ -357,7 +271,7 @@ static void test_plane_splits(void **st)
     params_defaults(&p);
     double a = DEG2RAD(60.0);
     plane_n = v3_make(sin(a), 0, cos(a));
-    shape pl = rect_shape(v3_make(0, 0, 0), plane_n, v3_make(0, 1, 0), 0.4, 6.0);
+    rc_shape pl = rc_rect(v3_make(0, 0, 0), plane_n, v3_make(0, 1, 0), 0.4, 6.0);
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.0, 0.0, FOV, W, H, &e), 0);
@@ -384,8 +298,8 @@ static void test_depth_step_separates(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    shape sh[2] = {rect_shape(v3_make(-0.1, 0, 0), v3_make(0, 0, 1), v3_make(1, 0, 0), 0.25, 0.25),
-                   rect_shape(v3_make(0.15, 0, 0.3), v3_make(0, 0, 1), v3_make(1, 0, 0), 0.2, 0.2)};
+    rc_shape sh[2] = {rc_rect(v3_make(-0.1, 0, 0), v3_make(0, 0, 1), v3_make(1, 0, 0), 0.25, 0.25),
+                   rc_rect(v3_make(0.15, 0, 0.3), v3_make(0, 0, 1), v3_make(1, 0, 0), 0.2, 0.2)};
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.0, 0.0, FOV, W, H, &e), 0);
@@ -428,7 +342,7 @@ static void test_normal_spread(void **st)
     params_defaults(&p);
     p.patch_spread_theta_deg = 20;
     p.patch_spread_phi_deg = 25;
-    shape sph = {.kind = SH_SPHERE, .a = {0, 0, 0}, .r = 0.4};
+    rc_shape sph = {.kind = RC_SPHERE, .a = {0, 0, 0}, .r = 0.4};
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.1, 30.0, FOV, W, H, &e), 0);
@@ -481,10 +395,10 @@ static void test_stages_1_to_3(void **st)
     params_defaults(&p);
     p.patch_spread_theta_deg = 20;
     p.patch_spread_phi_deg = 20;
-    shape sh[4] = {{.kind = SH_SPHERE, .a = {-0.45, 0.1, 0.2}, .r = 0.3},
-                   {.kind = SH_BOX, .a = {0.2, -0.4, -0.1}, .b = {0.6, 0.0, 0.3}},
-                   {.kind = SH_CYL, .a = {0.35, 0.0, 0.1}, .b = {0.35, 0.5, 0.1}, .r = 0.15},
-                   rect_shape(v3_make(0, 0, -0.8), v3_make(0.2, 0, 1), v3_make(0, 1, 0), 2, 2)};
+    rc_shape sh[4] = {{.kind = RC_SPHERE, .a = {-0.45, 0.1, 0.2}, .r = 0.3},
+                   {.kind = RC_BOX, .a = {0.2, -0.4, -0.1}, .b = {0.6, 0.0, 0.3}},
+                   {.kind = RC_CYL, .a = {0.35, 0.0, 0.1}, .b = {0.35, 0.5, 0.1}, .r = 0.15},
+                   rc_rect(v3_make(0, 0, -0.8), v3_make(0.2, 0, 1), v3_make(0, 1, 0), 2, 2)};
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.0, 10.0, FOV, W, H, &e), 0);
@@ -566,7 +480,7 @@ static void test_out_of_memory(void **st)
     (void)st;
     prep_params p;
     params_defaults(&p);
-    shape box = {.kind = SH_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}};
+    rc_shape box = {.kind = RC_BOX, .a = {-0.2, -0.2, -0.2}, .b = {0.2, 0.2, 0.2}};
     cam c;
     ldir_err e = {0};
     assert_int_equal(cam_turntable(&c, RADIUS, 0.0, 45.0, FOV, W, H, &e), 0);

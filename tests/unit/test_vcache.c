@@ -12,6 +12,7 @@
 #include "capture/dataset.h"
 #include "core/fsutil.h"
 #include "prep/vcache.h"
+#include "synth_dataset.h"
 
 #define W 7
 #define H 5
@@ -45,37 +46,26 @@ static void assert_same(const dataset_pixels *a, const dataset_pixels *b)
     assert_memory_equal(a->pos, b->pos, 3 * n * sizeof(float));
 }
 
+/* synth_dataset_write's fill: view v salted by 0.5 v, with normals in the file (not cached). */
+static void fill_view(dataset_pixels *px, const dataset_view *v, const void *ctx)
+{
+    (void)ctx;
+    fill(px, 0.5f * (float)v->id);
+    for (int k = 0; k < W * H; k++)
+        if (px->valid[k]) px->nrm[3 * k + 2] = 1.0f;
+}
+
 /* Written to an EXR, read back by dataset_load_view, cached and expanded: the same bytes. */
 static void test_roundtrip_matches_load(void **st)
 {
     (void)st;
     ldir_err e = {0};
     dataset ds;
-    char dir[512], path[700];
+    char dir[512];
     snprintf(dir, sizeof dir, "%s/ds", tmpdir);
-    assert_int_equal(fs_mkdirs(dir, &e), 0);
-    assert_int_equal(dataset_alloc(&ds, 2, &e), 0);
-    ds.ncircles = 1;
-    ds.circles[0] = (dataset_circle){2.0, 0.5, 2, 1};
-    for (int v = 0; v < 2; v++) {
-        dataset_view *dv = &ds.views[v];
-        dv->id = v;
-        dv->sparse = 1;
-        dv->azimuth = 180.0 * v;
-        assert_int_equal(cam_turntable(&dv->cam, 2.0, 0.5, dv->azimuth, 40.0, W, H, &e), 0);
-        snprintf(dv->file, sizeof dv->file, "dense/%04d.exr", v);
-        assert_int_equal(fs_join(dv->path, sizeof dv->path, dir, dv->file, &e), 0);
-        dataset_pixels px;
-        assert_int_equal(dataset_pixels_alloc(&px, W, H, 1, &e), 0);
-        fill(&px, 0.5f * v);
-        for (int k = 0; k < W * H; k++)
-            if (px.valid[k]) px.nrm[3 * k + 2] = 1.0f; /* the file's normals: not cached */
-        assert_int_equal(dataset_write_view(dv->path, &px, NULL, &e), 0);
-        dataset_pixels_free(&px);
-    }
-    snprintf(path, sizeof path, "%s/views.txt", dir);
-    assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &ds, &e), 0);
-    dataset_close(&ds);
+    const synth_opts o = {.nv = 2, .w = W, .h = H, .radius = 2.0, .height = 0.5, .fov = 40.0,
+                          .sparse_every = 1, .normals = 1, .fill = fill_view};
+    synth_dataset_write(dir, &o);
 
     assert_int_equal(dataset_open(dir, &ds, &e), 0);
     vcache vc;
