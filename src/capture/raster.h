@@ -20,8 +20,8 @@
  * are ray-cast in float in the fragment shader over their bounding box, meshes rasterised, one
  * linear z-buffer, and an id buffer (primitive, triangle) is read back. The CPU then intersects
  * each pixel-centre ray with that primitive or triangle in double (capture/hit.h) and shades the
- * exact point, so P, Z and the normal do not depend on GPU precision (measured: P on a sphere
- * within ~6e-8 m, i.e. float storage). A grazing ray the float pass hits and the double pass
+ * exact point, so P, Z and the normal do not depend on GPU precision: they are exact up to their
+ * float storage. A grazing ray the float pass hits and the double pass
  * misses (within ~1e-6 px of a silhouette) is left empty. The raster copies the scene (the
  * caller may free it after raster_create); the GL context and the id buffer are per raster and
  * resized lazily to each camera's resolution. Meshes: scene/mesh.h.

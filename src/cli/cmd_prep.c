@@ -81,8 +81,8 @@ int cmd_prep(int argc, char **argv)
 #ifdef __GLIBC__
     /* Each view allocates and frees a few MB (pixels, normals, labels, OpenImageIO's buffers). In
      * worker threads glibc's per-thread arenas hand that memory back to the kernel after every view
-     * and fault it in again: with 2 threads twice the page faults and 60% more CPU time on
-     * mannequin_rods. Fixed thresholds keep it in the process (docs/prep-pipeline.md). */
+     * and fault it in again. Fixed thresholds keep it in the process (docs/prep-pipeline.md,
+     * docs/decisions.md). */
     mallopt(M_MMAP_THRESHOLD, 32 << 20);
     mallopt(M_TRIM_THRESHOLD, 256 << 20);
 #endif

@@ -5,13 +5,12 @@
  *     size_t adv = hugeheap_reserve(HUGEHEAP_DEFAULT_BYTES, &why);  // once, before big allocations
  *     if (!adv) log_verbose("no huge pages: %s", why);
  *
- * Why (docs/render.md, "Huge pages"): the adaptive renderer reads ~1300 cached patches per LDI build
- * (17 MB on the mannequin orbit, 160 bytes of surface data a pixel) in an order no prefetcher
- * follows, and its first frame allocates and touches all of them. On 4 KiB pages that is a TLB
- * miss per read and a page fault per 4 KiB, and both are dear in a virtual machine (nested page
- * walks, paravirtual faults): measured on this project's 2-core VM (mannequin orbit, adaptive),
- * frame 0 about 78 -> 23 ms and the mean frame about 3.05 -> 2.5 ms on 2 MiB pages, the same pixels
- * (docs/render.md, "Huge pages").
+ * Why: the adaptive renderer reads a thousand or more cached patches per LDI build (their pixels:
+ * render/cache.h; surface data is not cached) in an order no prefetcher follows, and its first
+ * frame allocates and touches all of them. On 4 KiB pages that is a TLB miss per read and a page
+ * fault per 4 KiB, and both are dear in a virtual machine (nested page walks, paravirtual
+ * faults). The pixels do not change (docs/render.md, "Huge pages"; the figures in
+ * docs/decisions.md).
  *
  * How: glibc takes no such option at run time (its glibc.malloc.hugetlb tunable is read from the
  * environment before main), so this grows the main heap once by `bytes` (in blocks below the mmap

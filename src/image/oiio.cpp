@@ -371,7 +371,7 @@ static int read_image(const char *path, img *out, size_t max_pixels, bool linear
         out->px = (float *)ldir_malloc(n);
         if (!out->px) return err_set(e, LDIR_ENOMEM, path, 0, "out of memory");
         // Already float everywhere: ask for the native format, so OpenImageIO reads straight into
-        // our buffer instead of converting through a temporary (halves a view load: 17.7 -> 9.2 ms).
+        // our buffer instead of converting through a temporary copy of the whole image.
         bool all_float = spec.format == TypeDesc::FLOAT;
         for (const TypeDesc &t : spec.channelformats) all_float = all_float && t == TypeDesc::FLOAT;
         TypeDesc want = all_float ? TypeDesc(TypeDesc::UNKNOWN) : TypeDesc(TypeDesc::FLOAT);

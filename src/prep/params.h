@@ -55,7 +55,7 @@
     /* --- merging, selection, coverage, lookup (prep.h) --- */                                     \
     X(D, merge_voxel_scale, 0.7, 0.25, 16.0,                                                        \
       "surface voxel edge (merging 3.2.4, completeness) as a multiple of the pixel footprint "     \
-      "(0.7: holes < 0.1 % in adaptive renders at 30 % less data and LDI work than 0.5)")          \
+      "(smaller keeps more samples and fewer holes; docs/decisions.md has the choice of 0.7)")     \
     X(I, merge_overlap_px, 2, 0, 8,                                                                 \
       "merging 3.2.4: a view's kept pixels grow this many pixels (8-neighbourhood) into its "       \
       "redundant ones on the same surface (depth steps within patch_dz), so patches of "            \

@@ -55,9 +55,11 @@
 #define PREP_SOURCE_MAGIC "ldir-source"
 /* At most this many sample points per axis represent a kept patch (re-finding, visibility). */
 #define PREP_PATCH_GRID 12
-/* Default view cache budget: 128 mannequin_rods views at 296x222 take about 40 MB. */
-/* Default 0: one view in memory at a time, never the dense cloud (issue 3's memory rule); the
- * cache is an opt-in speed-up (--cache-mb N: measured 4.5 s -> 3.0 s for mannequin_rods). */
+/* Default view cache budget (prep_opts.cache_mb, --cache-mb), in MB: 0, no cache, so prep holds
+ * one view in memory at a time and never the dense cloud (issue 3's memory rule). A budget lets
+ * the later passes (visibility, cutting) reuse views instead of reading them again
+ * (prep/vcache.h: only valid pixels are kept); it changes how long prep takes, never what it
+ * writes. */
 #define PREP_CACHE_MB 0
 #define PREP_MAX_CACHE_MB (1 << 20)
 #define PREP_MAX_THREADS 64

@@ -1,6 +1,6 @@
 /* vcache.c: compact copies of views for prep's later passes (vcache.h). Only valid pixels are
- * kept: on the shipped scenes they are 15-40% of a frame, and every other pixel of a loaded view
- * is zero by dataset_load_view's contract, so the expansion is exact. */
+ * kept (a turntable view's object covers a minority of its frame), and every other pixel of a
+ * loaded view is zero by dataset_load_view's contract, so the expansion is exact. */
 #include "prep/vcache.h"
 
 #include <string.h>

@@ -52,8 +52,8 @@
  * the cell's list (t->cell, column-major) and id[off[x] .. off[x + 1]) the ids of list li[x] that
  * list li[x - 1] does not hold (b > 0; none for b = 0). The union of bands b0 .. b1 - 1 is list
  * li[b0] and the additions of b0 + 1 .. b1 - 1: each band's list lies in its predecessor's and its
- * additions. A selection so ORs one whole list per cell: the lists as patch bitmaps (session 6,
- * 744 MiB at 1280x720) are gone. */
+ * additions. A selection so ORs one whole list per cell (lists as patch bitmaps would take
+ * hundreds of MB at 1280x720: docs/decisions.md). */
 typedef struct adaptive_bands {
     uint32_t *li;   /* [ncol * nband] */
     uint32_t *off;  /* [ncol * nband + 1] */

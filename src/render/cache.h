@@ -21,10 +21,10 @@
  * index by id: O(1)); not thread-safe: one cache per renderer (thread).
  * Errors: those of dataset_load_view / store_load_patch, LDIR_ERANGE for an id out of range.
  *
- * Surface data (render/ldi.h, ldi_src_surface) is not cached: until session 8 cache_patch_surf
- * computed a patch's for all its pixels at load (64 bytes a pixel), but the build reads it only
- * for kept boxes and occlusion edges, a few of the pixels it lands, and computes those itself
- * (docs/render.md, "Surface data on the fly").
+ * Surface data (render/ldi.h, ldi_src_surface) is not cached: the build reads it only for kept
+ * boxes and occlusion edges, a few of the pixels it lands, and computes those itself (ldi_view.surf
+ * NULL); computing it for every pixel of a patch at load would cost more than it saves
+ * (docs/decisions.md, "Surface data on the fly").
  *
  * Back-face bound (render/ldi.h, ldi_cone): cache_patch_cone(&c, pid, &lv, &k, &e) gives the
  * whole-patch view lv's cone, computed once per load under the same rules (no bytes counted). A

@@ -48,8 +48,8 @@
  *  4. warp into the frame's own camera: RECON_POINTS is warp_frame (the thesis's point warp),
  *     RECON_FOOT warp_frame_recon's crack-free footprints, RECON_BLEND the same footprints of one
  *     surface blended (the adaptive default: patches cut from views at other angles are magnified
- *     in the frame; blending gained 0.16 dB over foot on the mannequin orbit for +0.1 ms a
- *     frame, docs/adaptive-quality.md); FRAME_SPLAT (the sparse set with normals)
+ *     in the frame, and blending their footprints hides the seams; docs/decisions.md);
+ *     FRAME_SPLAT (the sparse set with normals)
  *     draws Shade et al.'s splats (render/splat.h). A pixel nothing reached is a hole (a = 0).
  * FRAME_MESH has no LDI: every frame draws its own proximal sparse views (step 1 at the frame's
  * camera) as depth meshes (render/meshmode.h); key(k) = k, regenerated = 1. Its GL context is the
@@ -184,8 +184,8 @@ typedef struct frame_renderer {
     cache cache;
     frame_ref *tmp_refs;   /* [maxrefs] scratch */
     frame_ref *cand_refs;  /* [maxrefs] scratch: a candidate key's set */
-    ldi_view *bviews;      /* [maxrefs] scratch: an LDI build's views (allocated once: a fresh
-                              zeroed half megabyte per build was ~2 % of a frame) */
+    ldi_view *bviews;      /* [maxrefs] scratch: an LDI build's views (allocated once, not a
+                              fresh zeroed half megabyte per build) */
     cam *bpcams;           /* [maxrefs] scratch: their patch cameras */
     const adaptive_set *ad; /* FRAME_ADAPTIVE: o.adaptive or &own_ad */
     adaptive_set own_ad;

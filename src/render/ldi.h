@@ -12,33 +12,43 @@
  *     ... warp_frame(&L, &out_cam, &frame, NULL, &e) (render/warp.h) as often as wanted ...
  *     ldi_free(&L);                                       // L owns every array below
  * ldi_build on an already built L replaces its content (L must be zeroed or built). Build after
- * build, L keeps its arrays and the build's scratch and only grows them (never per build: a
- * renderer rebuilding its LDI every few frames pays no allocation or page faults once warm);
- * ldi_free releases everything. On error L is freed (off = NULL, n = 0).
+ * build, L keeps its arrays and the build's scratch and only grows them, so a renderer rebuilding
+ * its LDI every few frames pays no allocation or page faults once warm; ldi_free releases
+ * everything. On error L is freed (off = NULL, n = 0).
  *
  * Layout (structure of arrays, no linked lists): the samples of LDI pixel p = y * w + x are
  * k = off[p] .. off[p + 1] - 1, near to far; depth[k] is camera z in the LDI camera (metres, > 0),
  * disp[k] = 1 / depth[k] (McMillan's generalised disparity, what the warp's eq. 3.6 multiplies),
  * rgb[3k .. 3k + 2] the colour. n = off[w * h] samples in all.
  *
- * Each valid input pixel (i, j) is mapped through its centre (i + 0.5, j + 0.5) and lands in the
- * LDI pixel that contains the projected point ([x, x+1) x [y, y+1)); the sample is then stored on that
- * LDI pixel's centre ray at its LDI depth (the usual LDI resampling: a lateral move of up to half an
- * LDI pixel). Samples landing outside the LDI image or behind the LDI camera are dropped and counted;
- * to keep them, give the LDI a guard band (ldi_cam_guard).
+ * The build, stage by stage (ldi.c drives them; ldi_int.h is their shared, private state):
+ *   1. checks (ldi.c): options, resolutions, rectangles, source ids; the shared-pixel map.
+ *   2. landing (ldi_land.c): every valid input pixel through eq. 3.4 into the LDI, back-face cull,
+ *      duplicates of shared pixels skipped; one raw sample per landed input.
+ *   3. merge (ldi_merge.c): per LDI pixel a counting sort by depth, then the near-to-far sweep
+ *      into layers, exact inputs and the carve, the layer cap, normals and disparity gradients.
+ *   4. footprints (ldi_foot.c, ldi_surf.c): the boxes of the samples next to an empty LDI pixel,
+ *      occlusion edges, colour gradients.
+ *   5. the view cone (ldi_cone.c) lets a renderer skip a patch that faces away as a whole.
+ *
+ * Landing: each valid input pixel (i, j) is mapped through its centre (i + 0.5, j + 0.5) and lands
+ * in the LDI pixel that contains the projected point ([x, x+1) x [y, y+1)); the sample is then
+ * stored on that LDI pixel's centre ray at its LDI depth (the usual LDI resampling: a lateral move
+ * of up to half an LDI pixel). Samples landing outside the LDI image or behind the LDI camera are
+ * dropped and counted; to keep them, give the LDI a guard band (ldi_cam_guard).
  *
  * Merging (3.4.2, pixels a, b, c, d): the samples of one LDI pixel are sorted by depth and swept
  * near to far; a sample whose depth is within merge_rel of the current layer's mean depth
  * (|d - mean| <= merge_rel * mean) is averaged into it, otherwise it starts a new layer behind.
  * Depth and normal are equal-weight means of the inputs. Colour is a weighted mean, the weight of
  * an input (1 - r^2 / 0.6)^2 for r the distance in LDI pixels from the pixel centre to where the
- * input landed (LDI_MERGE_FILTER_R2 in ldi.c): a reconstruction filter round the sample's own
+ * input landed (LDI_MERGE_FILTER_R2 in ldi_land.c): a reconstruction filter round the sample's own
  * ray instead of a box over its pixel, since the sample stands for the surface on that ray and
- * every frame that reuses the LDI resamples it again (session 6: mannequin orbit PSNR +0.15 dB,
- * golden pooled mannequin +0.6 dB, bear +0.26 dB, the same for dense and the baselines). Inputs
- * that land on the centre, as a view built in its own camera, keep their colour exactly. Sorting
- * first makes the result independent of the order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones are dropped
- * (counted in stats.dropped_cap): the nearest layers are the ones a nearby output view sees.
+ * every frame that reuses the LDI resamples it again. Inputs that land on the centre, as a view
+ * built in its own camera, keep their colour exactly. Sorting first makes the result independent
+ * of the order of the inputs. Layer cap: at most max_layers layers per pixel; the farthest ones
+ * are dropped (counted in stats.dropped_cap): the nearest layers are the ones a nearby output
+ * view sees.
  *
  * Exact inputs: an input whose point lies on its LDI pixel's centre ray (it lands within
  * LDI_EXACT_TOL of the centre) is the surface on that ray: a layer holding such inputs takes their
@@ -50,21 +60,20 @@
  * (a frame on a view, frame.h) holds that view's pixels as its nearest layers, unresampled, and
  * the point warp into the same camera gives the view back.
  *
- * Centre-ray colour (centre_colour): instead of the landing-weighted mean, a layer's colour is
- * its surface's on the pixel's centre ray. For each input, the ray meets the input's tangent plane
- * (its normal through its point); that point projected into the input's own view is interpolated
- * bilinearly over the four source pixels round it that lie on the input's surface (the slope test
- * of LDI_FOOT_MAX_SLANT_DEG per pixel step), renormalised over those present; the inputs'
- * estimates are averaged with the weights 1 / (r^2 + LDI_CENTRE_EPS2), r the point's distance in
- * source pixels from the input's pixel centre. Exact inputs above still win. One resampling of
- * each view instead of a nearest sample shifted by up to half an LDI pixel; with many views the
- * nearest of their samples dominates. An input with no estimate (grazing, or the point more than a
- * pixel from its own) is left out; a layer none of whose inputs gives one keeps the mean. Off by
- * default (frame.h, docs/decisions.md).
+ * Centre-ray colour (centre_colour; off by default, docs/decisions.md): instead of the
+ * landing-weighted mean, a layer's colour is its surface's on the pixel's centre ray. For each
+ * input, the ray meets the input's tangent plane (its normal through its point); that point
+ * projected into the input's own view is interpolated bilinearly over the four source pixels round
+ * it that lie on the input's surface (the slope test of LDI_FOOT_MAX_SLANT_DEG per pixel step),
+ * renormalised over those present; the inputs' estimates are averaged with the weights
+ * 1 / (r^2 + LDI_CENTRE_EPS2), r the point's distance in source pixels from the input's pixel
+ * centre. Exact inputs above still win. One resampling of each view instead of a nearest sample
+ * shifted by up to half an LDI pixel; with many views the nearest of their samples dominates. An
+ * input with no estimate (grazing, or the point more than a pixel from its own) is left out; a
+ * layer none of whose inputs gives one keeps the mean.
  *
  * Shared pixels: views cut from one image may overlap (the adaptive store's patches are rectangles
- * of their chosen view, and rectangles of different patches chosen from one view overlap: on the
- * mannequin orbit 35 % of the valid pixels an adaptive build is offered are such repeats). A view
+ * of their chosen view, and rectangles of different patches chosen from one view overlap). A view
  * with src_id > 0 names its image; a valid pixel that an earlier view (in the order given) of the
  * same src_id already offered is skipped (stats.dropped_dup), so each captured sample enters the
  * LDI once: the merge's means do not count it twice, and the build does not land it twice.
@@ -88,14 +97,12 @@
  *   ox = 0 is the LDI pixel (the 1-pixel fast path).
  * - gx, gy: the disparity gradient per LDI pixel (disparity is affine on a plane) of the layer's
  *   tangent plane: through its point (its LDI pixel centre's ray at its depth) with its normal
- *   nrm, so parallax is part of the warp's Jacobian. One per layer, from the merged normal (until
- *   session 5 the mean of the inputs' cell-plane gradients: slightly different pixels, measured
- *   as good, and the inputs' surface data was a fifth of a build in cache misses).
+ *   nrm, so parallax is part of the warp's Jacobian. One per layer, from the merged normal.
  * - Merged samples average the sides of the boxes of their first LDI_BOX_INPUTS inputs in depth
  *   order (as depth and colour are averaged); a sample whose two LDI neighbours along an axis hold
  *   its surface gets ex = 1/2, ox = 0 on that axis (its LDI cell tiles with theirs): only samples
  *   next to an empty LDI pixel keep a larger box.
-
+ *
  * Colour gradients (color_grad; render/recon.h, RECON_BLEND): cgrad[12k .. 12k + 11] = the forward
  * and the backward difference of (r, g, b) along x (the neighbour at x + 1 minus sample k, sample k
  * minus the neighbour at x - 1), then the same along y, per LDI pixel, from its LDI neighbours on
@@ -104,48 +111,43 @@
  * above); a difference whose neighbour is missing is 0 (no extrapolation past the surface's edge).
  * A warp that lands the sample off an output pixel centre evaluates its colour there by stepping
  * along the difference toward the side the centre lies on: the linear interpolation between the
- * sample and that neighbour, on each axis. The LDI is a resampling of its inputs, and each frame
- * that reuses it resamples it again. On the mannequin orbit reuse frames were 1.4 dB below key
- * frames; a central-difference Taylor step gained 0.45 dB of it (docs/adaptive-quality.md,
- * session 4); the one-sided differences (session 7) 0.2 dB more, and 0.22 dB on the golden bear,
- * whose shirt stripes are 2.7 output pixels apart at 148x111: a central difference there is
- * nearly 0, an interpolation is not.
-
- * Occlusion edges (edge_cover; docs/adaptive-quality.md, session 4): an LDI pixel claims every
- * surface some input lands in, so where a near surface ends inside the pixel, left of or above its
- * centre, the pixel shows it although its centre sees the surface behind (the wrong-surface
- * pixels at the inner edges of the mannequin's rods). With edge_cover, in a pixel with more than
- * one layer, a layer none of whose inputs covers the pixel centre (LDI_EDGE_DEPTH_REL) is dropped
- * when an input of a layer behind it does: the pixel is point-sampled at its centre like the
- * truth. A layer with nothing behind it is kept (a silhouette against nothing stays covered, so
- * no hole opens), and so is every layer whose inputs cover the centre; the test runs only in
- * pixels with two or more layers.
- * The same option places such edges inside the pixel for the frames that reuse the LDI (session
- * 7): a near sample kept in an edge pixel stands for a surface that may end anywhere between its
- * centre and the next pixel's, and a reuse frame's pixel centre in between (the near surface
- * slides over the far one by parallax) took the near colour from it. So in the footprint (see
- * "Per-sample surface data"), a neighbour counts as on a sample's surface only if no other layer of
- * the sample's own pixel lies nearer the neighbour's depth (else the neighbour's surface goes on
- * behind or before the sample: an occlusion edge, however gentle the depth step; the bear's arm
- * against its body is 2.6 % of the depth, within the slant test); and a side toward a pixel that
- * shows only a farther surface is the union of the cells of the sample's first LDI_EDGE_INPUTS
- * inputs, down to LDI_EDGE_SIDE_MIN instead of 1/2: the inputs are surface points from views
- * denser or offset from the LDI, their cells end where the surface was last seen. The kernels draw
- * such a box without the containing pixel except as weak coverage (render/recon.h). Measured
- * (mannequin orbit): wrong surface 0.767 -> 0.695 %, holes 0.091 -> 0.090 %, PSNR unchanged;
- * golden pooled bear 28.46 -> 28.53 dB, mannequin 25.25 -> 25.29.
-
- * Back-face cull (cull_back; docs/adaptive-quality.md, fix 1): an input pixel with a known normal n
- * (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point: its surface faces
- * away from eye. Patches of a closed surface seen from the far side would otherwise show through
- * the 1-pixel seams between front-facing patches (79% of adaptive's wrong-surface pixels were such
- * back faces). Pixels without a normal are never culled (the normal ldi.c estimates from a patch's
- * neighbours falls back to "facing the source camera" for isolated pixels, which says nothing).
- * The test runs in the landing pass, so culled pixels cost no footprint work. eye is the LDI
- * camera's centre; output frames that reuse the LDI see from up to the regeneration threshold away,
- * and culling against an eye 6 degrees off was measured to cost nothing (same doc). Keeping what
- * faces any eye those frames may have (session 6) closed a quarter of the holes for -0.18 dB and
- * more wrong surface, so the cull stays at the LDI camera's centre.
+ * sample and that neighbour, on each axis. Why: the LDI is a resampling of its inputs, and each
+ * frame that reuses it resamples it again; one-sided differences keep fine texture (stripes a few
+ * pixels apart) that a central difference would flatten.
+ *
+ * Occlusion edges (edge_cover): an LDI pixel claims every surface some input lands in, so where a
+ * near surface ends inside the pixel, left of or above its centre, the pixel shows it although its
+ * centre sees the surface behind (wrong-surface pixels at the inner edges of thin parts). With
+ * edge_cover, in a pixel with more than one layer, a layer none of whose inputs covers the pixel
+ * centre (LDI_EDGE_DEPTH_REL) is dropped when an input of a layer behind it does: the pixel is
+ * point-sampled at its centre like the truth. A layer with nothing behind it is kept (a silhouette
+ * against nothing stays covered, so no hole opens), and so is every layer whose inputs cover the
+ * centre; the test runs only in pixels with two or more layers.
+ * The same option places such edges inside the pixel for the frames that reuse the LDI: a near
+ * sample kept in an edge pixel stands for a surface that may end anywhere between its centre and
+ * the next pixel's, and a reuse frame's pixel centre in between (the near surface slides over the
+ * far one by parallax) would take the near colour from it. So in the footprint (see "Per-sample
+ * surface data"), a neighbour counts as on a sample's surface only if no other layer of the
+ * sample's own pixel lies nearer the neighbour's depth (else the neighbour's surface goes on behind
+ * or before the sample: an occlusion edge, however gentle the depth step, even one within the
+ * slant test); and a side toward a pixel that shows only a farther surface is the union of the
+ * cells of the sample's first LDI_EDGE_INPUTS inputs, down to LDI_EDGE_SIDE_MIN instead of 1/2:
+ * the inputs are surface points from views denser or offset from the LDI, their cells end where
+ * the surface was last seen. The kernels draw such a box without the containing pixel except as
+ * weak coverage (render/recon.h).
+ *
+ * Back-face cull (cull_back; docs/adaptive-quality.md, "Back-face cull"): an input pixel with a
+ * known normal n (ldi_view.normal non-zero) is dropped when n . (eye - P) < 0, P its world point:
+ * its surface faces away from eye. Patches of a closed surface seen from the far side would
+ * otherwise show through the 1-pixel seams between front-facing patches. Pixels without a normal
+ * are never culled (the normal ldi_surf.c estimates from a patch's neighbours falls back to
+ * "facing the source camera" for isolated pixels, which says nothing). The test runs in the
+ * landing pass, so culled pixels cost no footprint work. eye is the LDI camera's centre, although
+ * output frames that reuse the LDI see from up to the regeneration threshold away: a back face
+ * seen from there is a sliver at a silhouette, and keeping what faces any such eye opens fewer
+ * holes than it adds wrong surface (docs/decisions.md).
+ *
+ * Tolerances below: each says what it bounds and why it has its value.
  */
 #ifndef LDIR_LDI_H
 #define LDIR_LDI_H
@@ -173,9 +175,8 @@
 #define LDI_FOOT_MAX_HALF 4.0
 /* A merged sample's box is the mean of the boxes of this many of its inputs, the nearest first. Every
  * input's box is two dozen flops and two cache misses on its surface data, and an LDI sample merges
- * about 7 inputs on the mannequin orbit; the mean of two measured the same as the mean of all
- * (orbit: holes 0.089 % against 0.088 %, PSNR 26.27 against 26.28 dB, wrong surface 0.80 % against
- * 0.81 %; one input: 0.095 % holes) for a fifth off the LDI build (docs/render.md). */
+ * several inputs; the nearest two give the same boxes, to the pixel, as all of them, one gives
+ * more holes (docs/decisions.md, "Footprint inputs"). */
 #define LDI_BOX_INPUTS 2
 /* Occlusion edges in the footprint (edge_cover, "Occlusion edges" above): a side toward an LDI
  * pixel that shows only a farther surface is the union of the cells of the sample's first
@@ -207,13 +208,11 @@
 /* Per source pixel, the part of its footprint (ldi.h, "Per-sample surface data") that depends only
  * on the source image and its camera, not on the LDI, read only for the few samples that keep a
  * box (the occlusion-edge test reads only P). The build computes it for those (ldi_view.surf NULL,
- * what the renderer does since session 8) or reads it precomputed (ldi_src_surface_compute: until
- * session 8 the renderer's cache did that at every patch load, for every pixel, which cost more
- * than it saved: docs/render.md, "Session 8"). One 64-byte line, in source camera space. Stored in float, computed and
- * used in double: each coordinate is within 2^-24 of its double (P: 0.25 um at 4 m; q: a fraction
- * of a micrometre), which moves a box side by about 1e-6 LDI pixel (test_ldi checks P). Until
- * session 5 it also held the cell's normal and the world normal in double (160 bytes): the build
- * now takes the normal from the view's own array, and the box reads one line instead of three. */
+ * what the renderer does) or reads it precomputed (ldi_src_surface_compute; render/cache.h says
+ * why the renderer does not cache it). One 64-byte cache line, in source camera space; the normal
+ * comes from the view's own array, not from here. Stored in float, computed and used in double:
+ * each coordinate is within 2^-24 of its double (P: 0.25 um at 4 m; q: a fraction of a
+ * micrometre), which moves a box side by about 1e-6 LDI pixel (test_ldi checks P). */
 typedef struct ldi_src_surface {
     float P[3];    /* the pixel centre's point d K^-1 (i + 1/2, j + 1/2, 1) */
     float q[4][3]; /* the cell's corners minus P: q[2 sa + sb] = (sa ? af/2 : -ab/2) + (sb ? bf/2 : -bb/2) */
@@ -221,9 +220,8 @@ typedef struct ldi_src_surface {
 } ldi_src_surface;
 
 /* A bound on a view's back-face test (ldi_opts.cull_back), so that a patch whose every pixel faces
- * away from the eye is dropped without visiting its pixels (about a fifth of the patches an
- * adaptive frame lists on the mannequin orbit; half of their pixels face away, most in patches
- * that mix facings). In the view's camera space: every valid
+ * away from the eye is dropped without visiting its pixels (a closed surface's far side is a
+ * good share of the patches an adaptive frame lists). In the view's camera space: every valid
  * pixel's point lies in the ball (c, r), and its unit normal within the angle acos(cos_t) of the
  * unit axis a. usable = 0: no bound (a valid pixel without a normal, which the cull keeps, or a
  * cone of 90 degrees or more). nvalid: the view's valid pixels in its rectangle. */

@@ -67,12 +67,11 @@ static void ldi_cgrad_axis(const ldi *L, uint32_t k, uint32_t a, uint32_t b, flo
  * sampled region: its LDI cell (half-extent 1/2) tiles with theirs, whatever its source cell says.
  * Only samples next to an empty LDI pixel (a crack in the LDI, or the surface's edge) keep the
  * larger extent that bridges the crack. This keeps most samples on the 1-pixel fast path, and it
- * is why the boxes are computed here and only for those samples (ldi_surface_box; the 4 corner
- * projections were ~40 % of a build when every input paid for them). A kept box is the mean of the
- * boxes of its first LDI_BOX_INPUTS inputs in merged (depth) order. Footprint sides are averaged
- * like the point they belong to: the union (max) is the safe bound for coverage but puts a merged
- * silhouette at its outermost input; measured on the mannequin orbit (docs/render.md) the mean
- * gives +0.2 dB and fewer wrong-surface pixels for 0.013 % more holes. With edges (edge_cover,
+ * is why the boxes are computed here and only for those samples (ldi_surface_box: its 4 corner
+ * projections are the dearest part of a sample's footprint). A kept box is the mean of the boxes
+ * of its first LDI_BOX_INPUTS inputs in merged (depth) order. Footprint sides are averaged like
+ * the point they belong to: the union (max) is the safe bound for coverage but puts a merged
+ * silhouette at its outermost input (docs/decisions.md, "Footprint sides"). With edges (edge_cover,
  * ldi.h "Occlusion edges") a neighbour counts only if it is on the sample's own surface
  * (ldi_own_surface), and a side toward a pixel showing only a farther surface is the union of the
  * first LDI_EDGE_INPUTS inputs' cells instead, which may be below 1/2. The same neighbour lookups

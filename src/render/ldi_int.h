@@ -144,7 +144,7 @@ static inline int ldi_cam_px(const cam *lc, v3 q, double *x, double *y)
     return 1;
 }
 
-/* fmin and fmax inline (glibc's are calls: ~5% of a build): NaN in one gives the other. On a tie
+/* fmin and fmax inline (glibc's are calls, in the build's innermost loops): NaN in one gives the other. On a tie
  * either may be returned; every use below subtracts the result from a nonzero number or compares
  * it, so the sign of a zero cannot matter. */
 static inline double ldi_fmin(double a, double b) { return b < a || a != a ? b : a; }

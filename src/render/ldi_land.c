@@ -7,9 +7,9 @@
 
 /* The merge's colour weight of an input landing (ox, oy) LDI pixels from its pixel's centre
  * (ldi.h, "Merging"): (1 - r^2 / R2)^2, r^2 = ox^2 + oy^2, a smooth bump round the sample's ray. A
- * landing inside the pixel has r^2 <= 1/2 < R2, so every weight is positive (>= 1/36). R2 = 0.6
- * measured best of 0.25-1.0 on the mannequin orbit (0.5-0.7 within 0.01 dB), as good as a
- * Gaussian of sigma 0.3 px without the exp. */
+ * landing inside the pixel has r^2 <= 1/2 < R2, so every weight is positive (>= 1/36). The bump
+ * is a Gaussian of sigma about 0.3 px without the exp; R2 = 0.6 is docs/decisions.md's choice
+ * ("Merge colour weight"). */
 #define LDI_MERGE_FILTER_R2 0.6
 static inline float ldi_centre_weight(double ox, double oy)
 {
@@ -55,8 +55,8 @@ static int ldi_is_back(const ldi_view *v, const m4 *R, v3 E, double rx, double r
  * K4 = [[fx, 0, cx, 0], [0, fy, cy, 0], [0, 0, 1, 0], [0, 0, 0, 1]] (cam_proj_matrix): C_i^-1 =
  * c2w K4^-1, so T = K4_L M K4_i^-1 with M = w2c_L c2w_i, the source -> LDI rigid motion the
  * footprints use anyway (ldi_geo.M). Written out, a row and a column operation instead of a
- * general 4x4 inverse and two products per view: the per-view setup of ~1300 patches was ~3 % of
- * a frame. c's focal lengths are nonzero (checked by the caller). */
+ * general 4x4 inverse and two products per view: an adaptive build has a thousand or more views
+ * (patches), so the per-view setup counts. c's focal lengths are nonzero (checked by the caller). */
 static void ldi_warp_matrix(const cam *lc, const cam *c, const m4 *M, m4 *T)
 {
     m4 A; /* K4_L M */

@@ -38,9 +38,9 @@ static void ldi_sift(ldi_key *s, size_t r, size_t n)
 }
 
 /* Sort the k keys of one pixel into ldi_key_cmp3's order: by (depth, input index) with integer
- * compares (insertion sort up to LDI_INSERTION_SORT_MAX keys, heap sort above: no call per
- * compare, as qsort had, which was 7 % of a build), then each run of equal depths (rare) again by
- * colour and input index. */
+ * compares (insertion sort up to LDI_INSERTION_SORT_MAX keys, heap sort above: no function call
+ * per compare, as qsort would make), then each run of equal depths (rare) again by colour and
+ * input index. */
 static void ldi_sort(ldi_key *s, size_t k, const ldi_raw *raw)
 {
     int ties = 0; /* may two keys have equal depths? */
@@ -95,8 +95,8 @@ static int ldi_centre_src(const ldi *L, const ldi_view *views, const ldi_raw *r,
     const ldi_view *v = &views[r->view];
     const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
     const cam *lc = G->lc, *c = v->c;
-    /* only the point of its surface data (ldi_src_surface.P, in float as stored there): the whole
-     * of it, neighbours and corners, was a quarter of the merge at 1280x720 */
+    /* only the point of its surface data (ldi_src_surface.P, in float as stored there): the
+     * neighbours and corners are needed only for kept boxes (ldi_foot.c) */
     v3 P;
     if (v->surf) {
         const float *sp = v->surf[r->pix].P;
@@ -321,8 +321,8 @@ void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_la
         float *fo = L->foot + LDI_FOOT_N * o; /* ldi.h: half-extents, gradient, centre offset */
         fo[0] = fo[1] = 0.5f;             /* the box: ldi_foot_refine */
         /* the disparity gradient of the layer's plane: through its point (the pixel centre's
-         * ray at its depth) with its normal, once per layer instead of once per input (the
-         * inputs' surface data was a fifth of a build in cache misses) */
+         * ray at its depth) with its normal, once per layer instead of once per input (which
+         * would read every input's surface data, scattered in memory) */
         double gx, gy;
         v3 PL = v3_make((qx + 0.5 - L->c.cx) * ifx * d, (qy + 0.5 - L->c.cy) * ify * d, d);
         ldi_plane_grad(ifx, ify, PL, ldi_mdir(&L->c.w2c, v3_make(L->nrm[3 * o], L->nrm[3 * o + 1], L->nrm[3 * o + 2])),

@@ -29,8 +29,8 @@
 #define MESHMODE_LFLOATS 4
 /* glibc heap trim threshold meshmode_create sets (meshmode.h): llvmpipe mallocs megabytes per draw
  * call and frees them; with the default threshold (128 KiB, adapting) glibc gives the top of the
- * heap back to the kernel after each draw and the next draw faults every page in again (measured:
- * 80% of the frame time in page faults at 296 x 222). */
+ * heap back to the kernel after each draw and the next draw faults every page in again, which
+ * then dominates the frame time (docs/decisions.md). */
 #define MESHMODE_TRIM_BYTES (256 << 20)
 
 static const char meshmode_vs[] =

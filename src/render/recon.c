@@ -95,7 +95,7 @@ static inline __attribute__((always_inline)) void recon_geo_box(const recon_geo 
 }
 
 /* 1 when recon_geo_box(g) is the single pixel (fu, fv), decided on the same doubles without the
- * four conversions (the common case: 87 % of the mannequin's samples, and the conversions were the
+ * four conversions (the common case: most samples of a dense LDI, and the conversions are the
  * tail of the kernel's dependency chain). For integer n, ceil(y) >= n iff y > n - 1 and
  * ceil(y) <= n iff y <= n, exactly; fu - 1 and fu + 1 are exact in double. So this is
  * b[0] >= fu && b[1] <= fu + 1 (and v likewise), i.e. b[1] - b[0] == 1 after the union. */
@@ -137,8 +137,8 @@ typedef struct recon_acc {
 } recon_acc;
 
 /* Record that the pass touches pixels [x0, x1) of row y (x0 < x1, inside the frame), so that the
- * resolve visits only the touched part of each row: on the mannequin the object covers ~13 % of
- * the frame, and the per-pixel resolve over the rest cost more than the kernel. */
+ * resolve visits only the touched part of each row: an object usually covers a small part of the
+ * frame, and a per-pixel resolve over the rest would cost more than the kernel. */
 static inline __attribute__((always_inline)) void recon_span_add(const recon_acc *A, long y, long x0, long x1)
 {
     int32_t *s = A->span + 2 * y;
@@ -185,9 +185,8 @@ static inline __attribute__((always_inline)) void recon_blend_add(const recon_ac
 /* RECON_BLEND's colour of sample k at an output pixel (recon.h, "Colour step"): c, or with L->cgrad
  * c + Gx dx + Gy dy, (dx, dy) = J^-1 (pixel centre - (u, v)) clamped to RECON_CG_MAX_STEP LDI
  * pixels, Gx, Gy the differences toward the neighbours on the centre's side, the result clamped to
- * [0, 1]. J^-1 and G come once per sample (recon_tc_make). In double like
- * every kernel here (docs/stability.md: no float arithmetic in the hot loops); float measured only
- * 2 % faster on a reuse frame. */
+ * [0, 1]. J^-1 and G come once per sample (recon_tc_make). In double like every kernel here
+ * (docs/stability.md: no float arithmetic in the hot loops; docs/decisions.md). */
 typedef struct recon_tc {
     const float *c;       /* the sample's colour */
     const float *g;       /* its gradients (ldi.h, LDI_CGRAD_N floats), NULL: no step */
@@ -339,7 +338,7 @@ typedef struct recon_pend {
 
 /* recon_sample for pend[0 .. n-1], in order. A function of its own, so that the walk's loop keeps
  * its state (the row start, eq. 3.7) in registers instead of sharing them with the footprint's
- * two dozen live values: RECON_BLEND measured ~8 % faster on the mannequin orbit than one loop. */
+ * two dozen live values (docs/decisions.md, "Kernel split"). */
 static __attribute__((noinline)) void recon_flush(const warp_plan *P, const ldi *L, const recon_acc *A,
                                                   const recon_pend *pend, int n, int blend)
 {

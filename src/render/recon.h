@@ -82,9 +82,8 @@ enum { RECON_POINTS = 0, RECON_FOOT = 1, RECON_BLEND = 2, RECON_NMODES = 3 };
 #define RECON_PAD 0.02
 /* RECON_BLEND: two contributions are one surface when their output depths differ by at most this
  * (relative to the accumulated mean): the tight wrong-surface test of `ldir eval` (1.8 cm at 3.6 m),
- * which separates the front and the back of a thin part. Measured on the mannequin orbit
- * (docs/render.md): 2 % (eval's loose test) blends the back sides of limbs and rods into the front
- * (-0.3 dB, tight wrong surface 12 -> 26 %); 1 % and 0.5 % gain +0.13 dB; 0.25 % gains less. */
+ * which separates the front and the back of a thin part: eval's loose 2 % blends the back sides of
+ * limbs and rods into the front (docs/decisions.md, "Blend tolerance"). */
 #define RECON_BLEND_REL 0.005
 /* An axis is magnified when the footprint's half-extent exceeds this (px): a box at least 1.5 px
  * wide. Unmagnified footprints (hu = 0.5 |J| + RECON_PAD, about 0.52) get no fringe, so RECON_BLEND
