@@ -32,12 +32,13 @@
 /* Wrong surface: covered in both and |Z - Z_truth| > EVAL_WRONG_SURFACE_REL * Z_truth. 2% of the
  * depth separates a different layer from depth quantisation and warp resampling error. */
 #define EVAL_WRONG_SURFACE_REL 0.02
-/* Tight wrong surface, a second metric beside it (docs/adaptive-quality.md, fix 5): covered in both
- * and |Z - Z_truth| > EVAL_WRONG_TIGHT_REL * Z_truth. 2 % is 7 cm at the mannequin's 3.6 m, wider
- * than a 4 cm rod or a limb, so a render showing the back side of a thin part (the other face of
- * the same object, seen through a seam) counts as the right surface under it and the damage shows
- * only in PSNR. 0.5 % is about 1.8 cm at 3.6 m: the back of a 4 cm rod now counts as wrong, while
- * the warp's depth resampling (a fraction of a 5.4 mm voxel) and float depth stay well inside. */
+/* Tight wrong surface, a second metric beside it (docs/adaptive-quality.md, "How quality is
+ * measured"): covered in both and |Z - Z_truth| > EVAL_WRONG_TIGHT_REL * Z_truth. 2 % is 7 cm at
+ * the mannequin's 3.6 m, wider than a 4 cm rod or a limb, so a render showing the back side of a
+ * thin part (the other face of the same object, seen through a seam) counts as the right surface
+ * under it and the damage shows only in PSNR. 0.5 % is about 1.8 cm at 3.6 m: the back of a 4 cm
+ * rod counts as wrong, while the warp's depth resampling (a fraction of a 5.4 mm voxel) and float
+ * depth stay well inside. */
 #define EVAL_WRONG_TIGHT_REL 0.005
 /* PSNR peak signal: colours are linear floats nominally in [0, 1]. */
 #define EVAL_PSNR_PEAK 1.0

@@ -101,7 +101,7 @@ int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *nrm,
             dep[d] = px->depth[s];
             memcpy(rgb + 3 * d, px->rgb + 3 * s, 3 * sizeof *rgb);
             /* stage 1's world normal of the same view's pixel, for the renderer's back-face cull
-             * (docs/adaptive-quality.md, fix 1); (0, 0, 0) = unknown */
+             * (docs/adaptive-quality.md, "Back-face cull"); (0, 0, 0) = unknown */
             if (px->valid[s] && has_n[s]) memcpy(nw + 3 * d, nrm + 3 * s, 3 * sizeof *nw);
             else nw[3 * d] = nw[3 * d + 1] = nw[3 * d + 2] = 0.0f;
             if (px->valid[s]) {

@@ -1,6 +1,6 @@
-/* crack.h: depth-aware fill of 1-pixel cracks in a warped frame (issue 4, fix 3 of
- * docs/adaptive-quality.md). The thesis (3.4.4) says an adaptively sampled LDI needs no hole
- * filling; in practice neighbouring kept samples sit on different view grids and leave 1-pixel
+/* crack.h: depth-aware fill of 1-pixel cracks in a warped frame (issue 4; docs/adaptive-quality.md,
+ * "Crack fill, blended footprints"). The thesis (3.4.4) says an adaptively sampled LDI needs no
+ * hole filling; in practice neighbouring kept samples sit on different view grids and leave 1-pixel
  * seams along patch borders, through which either nothing or a farther surface shows. This pass is
  * the cheap safety net after the warp: it only closes gaps whose both sides are one surface.
  *

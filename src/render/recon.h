@@ -35,8 +35,8 @@
  * pixels of a footprint take the sample's own output depth. A footprint of one pixel takes the
  * point kernel's path. RECON_BLEND's tents are centred on (uc, vc).
  *
- * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/adaptive-quality.md,
- * sessions 4 and 7): the colour sample k adds at output pixel (i, j) is its colour moved to where
+ * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/render.md,
+ * "The colour step"): the colour sample k adds at output pixel (i, j) is its colour moved to where
  * the pixel centre lies on the LDI, c + Gx dx + Gy dy, (dx, dy) = J^-1 (i + 0.5 - u, j + 0.5 - v)
  * (J the Jacobian above, (u, v) the sample's landing), each of dx, dy clamped to
  * +-RECON_CG_MAX_STEP and the colour to [0, 1] (reflectances); Gx is the forward difference when

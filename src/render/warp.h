@@ -30,7 +30,8 @@
  * up to four sheets. Within one LDI pixel the layers go back to front in *output* depth.
  * Ties (Mark & Bishop 1997): the order is exact for samples on one output ray; two samples that
  * land in the same output pixel from different rays (rounding to pixels) are drawn in scan order, so
- * a farther one may win by a fraction of a pixel near silhouettes. docs/render.md measures it.
+ * a farther one may win by a fraction of a pixel near silhouettes (test_warp bounds it against zref;
+ * docs/render.md, "Ties").
  */
 #ifndef LDIR_WARP_H
 #define LDIR_WARP_H
