@@ -46,9 +46,9 @@
 #define ADAPTIVE_NEAR 1e-3
 
 /* A circle's lists along the bands of each cell column (ir, ith): a selection ORs the lists of a
- * run of consecutive bands, and the list of band b differs from that of band b - 1 by ~10 ids
- * (1280x720 mannequin: 600 000 changes between neighbouring bands, 5.8 M ids added, against 142 M
- * ids in the lists they name). Column col = ir * nth + ith, entry x = col * nband + b: li[x] is
+ * run of consecutive bands, and the list of band b differs from that of band b - 1 by a few ids
+ * (neighbouring bands share nearly all their patches: the additions hold a few percent of the ids
+ * of the lists they name). Column col = ir * nth + ith, entry x = col * nband + b: li[x] is
  * the cell's list (t->cell, column-major) and id[off[x] .. off[x + 1]) the ids of list li[x] that
  * list li[x - 1] does not hold (b > 0; none for b = 0). The union of bands b0 .. b1 - 1 is list
  * li[b0] and the additions of b0 + 1 .. b1 - 1: each band's list lies in its predecessor's and its

@@ -131,8 +131,8 @@ static int crack_border(const crack_row *U, const crack_row *C, const crack_row 
  * accepted pair are covered (a != 0; a NaN coverage counts as covered, as in crack_try). For a
  * covered pixel (rule 2) both are also nearer: zp > max(z1, z2) (1 + tol), and since rounding is
  * monotonic, z1 (1 + tol) < zp and z2 (1 + tol) < zp as computed (a NaN depth compares false, and
- * crack_try rejects it anyway). flag[i] (i in [m0, m1)) is nonzero where the pixel gets through:
- * about 1 pixel in 300 on the mannequin orbit. Four pixels at a time (GCC/Clang vector
+ * crack_try rejects it anyway). flag[i] (i in [m0, m1)) is nonzero where the pixel gets through,
+ * a small minority of the pixels of a rendered frame. Four pixels at a time (GCC/Clang vector
  * extensions: SSE2 on x86-64): the same float compares and products as one at a time. */
 typedef float crack_v4 __attribute__((vector_size(16)));
 typedef int32_t crack_m4 __attribute__((vector_size(16))); /* lane masks: -1 true, 0 false */

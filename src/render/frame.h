@@ -81,7 +81,8 @@ enum { FRAME_SPARSE = 0, FRAME_DENSE = 1, FRAME_SPLAT = 2, FRAME_ADAPTIVE = 3, F
  * its distance changed by more than the ratio, or its optical axis turned by more than the angle,
  * or its focal length changed by more than the ratio (a zoom). 5 degrees is a quarter of the sparse
  * spacing (19.7 degrees): the LDI camera stays close to the frame camera, so few LDI-resampling
- * holes open, while an orbit at 3 degrees per frame rebuilds only every other frame. */
+ * holes open, while an orbit at 3 degrees per frame shares one LDI over a run of three frames
+ * (the key in the middle: the lookahead of the schedule above). */
 #define FRAME_REGEN_ANGLE_DEG 5.0
 #define FRAME_REGEN_DIST_RATIO 1.05
 /* How far the schedule looks ahead for a run's key (frames after its first). Trying key m costs a
