@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "core/alloc.h"
+#include "core/vmath.h"
 #include "prep/contour.h"
 
 #define EPS 1e-12
@@ -161,7 +162,7 @@ static void test_fit_noisy_collinear(void **st)
      * noise up to 0.01, shuffled along t. */
     enum { N = 200 };
     double xz[2 * N];
-    const double ux = cos(M_PI / 6), uz = sin(M_PI / 6), noise = 0.01;
+    const double ux = cos(LDIR_PI / 6), uz = sin(LDIR_PI / 6), noise = 0.01;
     uint32_t s = 12345;
     for (int i = 0; i < N; i++) {
         double t = i == 0 ? -2.0 : i == 1 ? 3.0 : 0.5 + 2.5 * rnd(&s);

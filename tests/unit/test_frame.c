@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "core/fsutil.h"
+#include "core/vmath.h"
 #include "render/frame.h"
 #include "render/select.h"
 #include "helpers_frame.h"
@@ -275,7 +276,7 @@ static void test_moved(void **st)
     assert_int_equal(frame_moved(&o, c, &a, &b), 1);
     /* same position, turned away by 8 degrees: the optical axis test */
     v3 eye = cam_center(&a);
-    double t = 8 * 3.14159265358979323846 / 180;
+    double t = 8 * LDIR_PI / 180;
     v3 fwd = v3_sub(c, eye), side = v3_make(fwd.z, 0, -fwd.x);
     v3 tgt = v3_add(eye, v3_add(v3_scale(fwd, cos(t)), v3_scale(side, sin(t))));
     assert_int_equal(cam_look_at(&b, eye, tgt, 30, W, H, &e), 0);

@@ -11,12 +11,12 @@
 
 #include <cmocka.h>
 
+#include "core/vmath.h"
 #include "render/ldi.h"
 
 #define CW 24
 #define CH 18
 #define CN (CW * CH)
-#define C_PI 3.14159265358979323846
 
 /* A view of part of a sphere (centre s, radius rad) from camera c: depth, colour, world normals;
  * pixels that miss are invalid. Returns the valid count. */
@@ -97,7 +97,7 @@ static void test_cone_sound(void **st)
         if (!random_cap(&seed, &c, depth, rgb, nrm, valid, &k)) continue;
         for (int q = 0; q < 200; q++) {
             /* eyes all around, near and far */
-            double a = 2 * C_PI * urand(&seed), el = C_PI * (urand(&seed) - 0.5), r = 0.5 + 6.0 * urand(&seed);
+            double a = 2 * LDIR_PI * urand(&seed), el = LDIR_PI * (urand(&seed) - 0.5), r = 0.5 + 6.0 * urand(&seed);
             v3 eye = v3_make(r * cos(el) * sin(a), r * sin(el), r * cos(el) * cos(a));
             double ew[3] = {eye.x, eye.y, eye.z};
             int every = 1;
@@ -134,7 +134,7 @@ static void test_cone_front_sound(void **st)
         v3 o = cam_center(&c);
         for (int q = 0; q < 200; q++) {
             /* eyes round the camera, near and far: many see the cap's front only */
-            double a = 2 * C_PI * urand(&seed), el = C_PI * (urand(&seed) - 0.5), r = 3.0 * urand(&seed);
+            double a = 2 * LDIR_PI * urand(&seed), el = LDIR_PI * (urand(&seed) - 0.5), r = 3.0 * urand(&seed);
             v3 eye = v3_add(o, v3_make(r * cos(el) * sin(a), r * sin(el), r * cos(el) * cos(a)));
             double ew[3] = {eye.x, eye.y, eye.z};
             int every = 1;

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "core/fsutil.h"
+#include "core/vmath.h"
 #include "prep/store.h"
 
 static char tmpdir[256], good[512], bad[512];
@@ -294,7 +295,7 @@ static double angle_deg(const double a[3], const float b[3])
     const double b0 = b[0], b1 = b[1], b2 = b[2];
     const double cx = a[1] * b2 - a[2] * b1, cy = a[2] * b0 - a[0] * b2, cz = a[0] * b1 - a[1] * b0;
     const double dot = a[0] * b0 + a[1] * b1 + a[2] * b2;
-    return atan2(sqrt(cx * cx + cy * cy + cz * cz), dot) * 180.0 / M_PI;
+    return atan2(sqrt(cx * cx + cy * cy + cz * cz), dot) * 180.0 / LDIR_PI;
 }
 
 /* A uniformly distributed unit vector (Marsaglia's rejection from the cube). */

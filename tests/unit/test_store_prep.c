@@ -19,6 +19,7 @@
 
 #include "capture/dataset.h"
 #include "core/fsutil.h"
+#include "core/vmath.h"
 #include "prep/prep.h"
 #include "prep/store.h"
 #include "synth_dataset.h"
@@ -140,7 +141,7 @@ static void test_prep_stores_sphere_normals(void **st)
                 const v3 P = cam_unproject(c, sp.x0 + a + 0.5, sp.y0 + b + 0.5, sp.depth[k]);
                 const v3 g = v3_scale(v3_sub(P, v3_make(0, SPH_Y, 0)), 1.0 / SPH_R);
                 const double cosang = (g.x * n[0] + g.y * n[1] + g.z * n[2]) / v3_len(g);
-                const double ang = acos(fmin(1.0, cosang)) * 180.0 / M_PI;
+                const double ang = acos(fmin(1.0, cosang)) * 180.0 / LDIR_PI;
                 if (ang > worst) worst = ang;
                 assert_true(ang < MAX_ANGLE_DEG);
                 known++;
@@ -195,7 +196,7 @@ static void test_prep_rods_normals_every_path(void **st)
                 assert_true(v3_dot(n, v3_sub(eye, P)) > 0); /* faces its own view's camera */
                 v3 g;
                 if (!rods_flat_normal(P, &g)) continue;
-                const double ang = acos(fmin(1.0, v3_dot(g, n))) * 180.0 / M_PI;
+                const double ang = acos(fmin(1.0, v3_dot(g, n))) * 180.0 / LDIR_PI;
                 if (ang > worst) worst = ang;
                 assert_true(ang < MAX_ANGLE_DEG);
                 flat++;
