@@ -1,4 +1,4 @@
-/* crack.c: depth-aware 1-pixel crack fill after the warp (issue 4, fix 3; rules in crack.h).
+/* crack.c: depth-aware 1-pixel crack fill after the warp (issue 4; rules in crack.h).
  *
  * One pass over the rows. Rule 3 (decide on the input only) needs the unmodified values of the
  * row above and of the current row, because the pass writes into both; the row below has not been

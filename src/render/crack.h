@@ -29,8 +29,8 @@
  * averages, a = 1, src = the src of the nearer of the two (equal depths: the smaller src).
  * 3. Every decision reads the input frame only (the pass keeps copies of the unmodified previous
  *    and current rows), so the result does not depend on scan order, and a filled pixel never seeds
- *    another fill: only 1-pixel cracks close. Wider gaps are missing data (prep's business, fix 2)
- *    and stay holes, except that a larger hole's corners, 1-pixel gaps along a diagonal, close (a
+ *    another fill: only 1-pixel cracks close. Wider gaps are missing data (prep's business: its
+ *    patch overlap) and stay holes, except that a larger hole's corners, 1-pixel gaps along a diagonal, close (a
  *    2 x 2 hole closes completely, a 3 x 3 one keeps its plus-shaped middle). A 1-pixel-wide far
  *    feature seen between two agreeing near pixels (a slit of background between fingers) is
  *    indistinguishable from a crack and is replaced too.

@@ -1,7 +1,7 @@
 /* recon.h: crack-free reconstruction of a warped LDI (issue 4): every sample is drawn as the
  * footprint of its source pixel, projected through the local Jacobian of the LDI -> output warp, in
  * McMillan's order (no z-buffer, later samples overwrite). RECON_POINTS is the thesis's point warp;
- * RECON_BLEND (issue 4, fix 4) blends the footprints of one surface instead of overwriting.
+ * RECON_BLEND (issue 4) blends the footprints of one surface instead of overwriting.
  *
  * Usage (L built by ldi_build, which always fills the footprints L->foot; f from warp_out_init):
  *     int mode;
