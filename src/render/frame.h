@@ -48,8 +48,8 @@
  *  4. warp into the frame's own camera: RECON_POINTS is warp_frame (the thesis's point warp),
  *     RECON_FOOT warp_frame_recon's crack-free footprints, RECON_BLEND the same footprints of one
  *     surface blended (the adaptive default: patches cut from views at other angles are magnified
- *     in the frame; blending gained 0.16 dB over foot on the mannequin orbit for +0.1 ms a
- *     frame, docs/adaptive-quality.md); FRAME_SPLAT (the sparse set with normals)
+ *     in the frame, and blending their footprints hides the seams; docs/decisions.md);
+ *     FRAME_SPLAT (the sparse set with normals)
  *     draws Shade et al.'s splats (render/splat.h). A pixel nothing reached is a hole (a = 0).
  * FRAME_MESH has no LDI: every frame draws its own proximal sparse views (step 1 at the frame's
  * camera) as depth meshes (render/meshmode.h); key(k) = k, regenerated = 1. Its GL context is the
@@ -86,7 +86,8 @@ int frame_mode_from_name(const char *name);
  * its distance changed by more than the ratio, or its optical axis turned by more than the angle,
  * or its focal length changed by more than the ratio (a zoom). 5 degrees is a quarter of the sparse
  * spacing (19.7 degrees): the LDI camera stays close to the frame camera, so few LDI-resampling
- * holes open, while an orbit at 3 degrees per frame rebuilds only every other frame. */
+ * holes open, while an orbit at 3 degrees per frame shares one LDI over a run of three frames
+ * (the key in the middle: the lookahead of the schedule above). */
 #define FRAME_REGEN_ANGLE_DEG 5.0
 #define FRAME_REGEN_DIST_RATIO 1.05
 /* How far the schedule looks ahead for a run's key (frames after its first). Trying key m costs a
@@ -189,8 +190,8 @@ typedef struct frame_renderer {
     cache cache;
     frame_ref *tmp_refs;   /* [maxrefs] scratch */
     frame_ref *cand_refs;  /* [maxrefs] scratch: a candidate key's set */
-    ldi_view *bviews;      /* [maxrefs] scratch: an LDI build's views (allocated once: a fresh
-                              zeroed half megabyte per build was ~2 % of a frame) */
+    ldi_view *bviews;      /* [maxrefs] scratch: an LDI build's views (allocated once, not a
+                              fresh zeroed half megabyte per build) */
     cam *bpcams;           /* [maxrefs] scratch: their patch cameras */
     const adaptive_set *ad; /* FRAME_ADAPTIVE: o.adaptive or &own_ad */
     adaptive_set own_ad;

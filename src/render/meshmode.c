@@ -29,8 +29,8 @@
 #define MESHMODE_LFLOATS 4
 /* glibc heap trim threshold meshmode_create sets (meshmode.h): llvmpipe mallocs megabytes per draw
  * call and frees them; with the default threshold (128 KiB, adapting) glibc gives the top of the
- * heap back to the kernel after each draw and the next draw faults every page in again (measured:
- * 80% of the frame time in page faults at 296 x 222). */
+ * heap back to the kernel after each draw and the next draw faults every page in again, which
+ * then dominates the frame time (docs/decisions.md). */
 #define MESHMODE_TRIM_BYTES (256 << 20)
 
 static const char meshmode_vs[] =
@@ -156,14 +156,11 @@ void meshmode_destroy(meshmode *m)
 
 const meshmode_stats *meshmode_last_stats(const meshmode *m) { return &m->st; }
 
-/* Grow a staging buffer to at least n bytes. */
+/* Grow a staging buffer to at least n bytes (its first size is the first request's). */
 static int meshmode_reserve(void **p, size_t *cap, size_t n, ldir_err *e)
 {
-    if (n <= *cap) return 0;
-    void *q = ldir_realloc(*p, n);
-    if (!q) return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for %zu bytes of mesh data", n);
-    *p = q;
-    *cap = n;
+    if (ldir_grow(p, cap, n, 1, n))
+        return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for %zu bytes of mesh data", n);
     return 0;
 }
 

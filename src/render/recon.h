@@ -1,7 +1,7 @@
 /* recon.h: crack-free reconstruction of a warped LDI (issue 4): every sample is drawn as the
  * footprint of its source pixel, projected through the local Jacobian of the LDI -> output warp, in
  * McMillan's order (no z-buffer, later samples overwrite). RECON_POINTS is the thesis's point warp;
- * RECON_BLEND (issue 4, fix 4) blends the footprints of one surface instead of overwriting.
+ * RECON_BLEND (issue 4) blends the footprints of one surface instead of overwriting.
  *
  * Usage (L built by ldi_build, which always fills the footprints L->foot; f from warp_out_init):
  *     int mode;
@@ -35,8 +35,8 @@
  * pixels of a footprint take the sample's own output depth. A footprint of one pixel takes the
  * point kernel's path. RECON_BLEND's tents are centred on (uc, vc).
  *
- * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/adaptive-quality.md,
- * sessions 4 and 7): the colour sample k adds at output pixel (i, j) is its colour moved to where
+ * Colour step (RECON_BLEND with L->cgrad, ldi.h "Colour gradients"; docs/render.md,
+ * "The colour step"): the colour sample k adds at output pixel (i, j) is its colour moved to where
  * the pixel centre lies on the LDI, c + Gx dx + Gy dy, (dx, dy) = J^-1 (i + 0.5 - u, j + 0.5 - v)
  * (J the Jacobian above, (u, v) the sample's landing), each of dx, dy clamped to
  * +-RECON_CG_MAX_STEP and the colour to [0, 1] (reflectances); Gx is the forward difference when
@@ -82,9 +82,8 @@ enum { RECON_POINTS = 0, RECON_FOOT = 1, RECON_BLEND = 2, RECON_NMODES = 3 };
 #define RECON_PAD 0.02
 /* RECON_BLEND: two contributions are one surface when their output depths differ by at most this
  * (relative to the accumulated mean): the tight wrong-surface test of `ldir eval` (1.8 cm at 3.6 m),
- * which separates the front and the back of a thin part. Measured on the mannequin orbit
- * (docs/render.md): 2 % (eval's loose test) blends the back sides of limbs and rods into the front
- * (-0.3 dB, tight wrong surface 12 -> 26 %); 1 % and 0.5 % gain +0.13 dB; 0.25 % gains less. */
+ * which separates the front and the back of a thin part: eval's loose 2 % blends the back sides of
+ * limbs and rods into the front (docs/decisions.md, "Blend tolerance"). */
 #define RECON_BLEND_REL 0.005
 /* An axis is magnified when the footprint's half-extent exceeds this (px): a box at least 1.5 px
  * wide. Unmagnified footprints (hu = 0.5 |J| + RECON_PAD, about 0.52) get no fringe, so RECON_BLEND
