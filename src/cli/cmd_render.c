@@ -328,12 +328,12 @@ static void render_stats_line(FILE *sf, long k, int mode, const render_rec *q, i
     fprintf(sf,
             "{\"frame\":%ld,\"mode\":\"%s\",\"ms_select\":%.3f,\"ms_load\":%.3f,\"ms_ldi\":%.3f,"
             "\"ms_warp\":%.3f,\"ms_total\":%.3f,\"ms_write\":%.3f,\"views\":%d,\"views_loaded\":%d,"
-            "\"patches\":%d,\"listed\":%u,\"culled\":%u,\"cache_bytes\":%zu,"
+            "\"patches\":%d,\"listed\":%u,\"culled\":%u,\"store_patches\":%u,\"cache_bytes\":%zu,"
             "\"samples\":%zu,\"ldi_layers_max\":%d,\"ldi_layers_mean\":%.4f,\"holes\":%zu,"
             "\"holes_bbox\":%zu,\"cracks_filled\":%zu,\"cracks_replaced\":%zu,\"regenerated\":%s,\"key\":%ld,\"thread\":%d,\"w\":%d,\"h\":%d}\n",
             k, render_mode_names[mode], st->ms_select, st->ms_load, st->ms_ldi, st->ms_warp,
             st->ms_total, q->ms_write, st->refs, st->loaded, mode == FRAME_ADAPTIVE ? st->refs : 0,
-            st->listed, st->culled, st->cache_bytes, st->samples, st->layers_max, st->layers_mean,
+            st->listed, st->culled, st->store_patches, st->cache_bytes, st->samples, st->layers_max, st->layers_mean,
             st->holes, st->holes_bbox, st->filled, st->replaced, st->regenerated ? "true" : "false", st->key, q->thread, w, h);
 }
 

@@ -182,7 +182,7 @@ static void bench_result_clear(bench_run_result *res)
     memset(res, 0, sizeof *res);
     res->ms_median = res->ms_min = res->ms_max = res->ms_mean = NAN;
     res->psnr = res->psnr_frame = res->ssim = res->holes = res->wrong = res->extra = res->refs = NAN;
-    res->wrong_tight = NAN;
+    res->wrong_tight = res->listed_share = NAN;
 }
 
 void bench_time_stats(double *ms, long n, bench_run_result *res)
@@ -233,8 +233,8 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
     int rc = warp_out_init(&f, fr.w, fr.h, e);
     if (!rc && !(ms = ldir_malloc((size_t)n * sizeof *ms)))
         rc = err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory");
-    double sum[BENCH_NMETRICS] = {0}, refs = 0;
-    long cnt[BENCH_NMETRICS] = {0};
+    double sum[BENCH_NMETRICS] = {0}, refs = 0, share = 0;
+    long cnt[BENCH_NMETRICS] = {0}, nshare = 0;
     int failed = 0;
     const int sparse_set = fo->mode == FRAME_SPARSE || fo->mode == FRAME_SPLAT || fo->mode == FRAME_MESH;
     res->ang_bin_deg = ds->ncircles > 0 && ds->circles[0].dense > 0
@@ -249,6 +249,7 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
         ms[i] = st.ms_total;
         refs += st.refs;
         res->regens += st.regenerated != 0;
+        if (st.regenerated && st.store_patches) share += (double)st.listed / st.store_patches, nshare++;
         if (!measure) continue;
         char tp[BENCH_PATH_MAX];
         img ri = {0}, ti = {0};
@@ -288,6 +289,7 @@ static int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, c
         res->frames = n;
         bench_time_stats(ms, n, res);
         res->refs = refs / (double)n;
+        if (nshare) res->listed_share = share / (double)nshare;
         double *dst[BENCH_NMETRICS] = {&res->psnr,  &res->psnr_frame,  &res->ssim, &res->holes,
                                        &res->wrong, &res->wrong_tight, &res->extra};
         for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = cnt[k] ? sum[k] / (double)cnt[k] : NAN;

@@ -152,6 +152,9 @@ typedef struct bench_run_result {
     double wrong_tight;            /* mean wrong_surface_tight (metrics.h EVAL_WRONG_TIGHT_REL) */
     double refs;                   /* mean references per frame */
     long regens;                   /* frames that (re)built their LDI (frame_stats.regenerated) */
+    double listed_share;           /* adaptive: mean over the LDI builds of the share of the store's
+                                      patches the lookup listed (frame_stats.listed / store_patches);
+                                      NaN for the other modes */
     /* PSNR covered against the angle to the nearest reference view of the mode's set
      * (eval_ref_angle_deg; the sparse set for sparse, splat and mesh): bin k holds the frames at
      * [k, k + 1) x ang_bin_deg (the last also those beyond), their mean PSNR and count. */

@@ -97,6 +97,9 @@ static void bench_report_table(FILE *f, const bench_results *r)
         if (!q->ok) fprintf(f, " n/a |");
         else fprintf(f, " %ld / %ld |", q->regens, q->frames);
     }
+    fprintf(f, "\n| lookup: mean share of the store's patches listed per LDI |");
+    for (int m = 0; m < BENCH_NMODES; m++)
+        fprintf(f, " %s |", bench_num(a, sizeof a, 100 * r->mode[m].run.listed_share, 1, " %"));
     fprintf(f, "\n| reference view selection (mean references per frame) |");
     for (int m = 0; m < BENCH_NMODES; m++)
         fprintf(f, " %s (%s) |", sel[m], bench_num(a, sizeof a, r->mode[m].run.refs, 1, ""));

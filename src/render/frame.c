@@ -404,6 +404,7 @@ int frame_render(frame_renderer *r, long k, warp_out *f, frame_stats *stp, ldir_
     long key;
     cam c;
     if (r->o.mode == FRAME_MESH) return frame_render_mesh(r, k, f, st, t0, e);
+    if (r->o.mode == FRAME_ADAPTIVE) st->store_patches = r->ad->st.npatch;
     if (frame_key(r, k, &key, e)) return e ? e->code : 1;
     if (frame_camera(r, k, &c, e)) return e ? e->code : 1;
     st->ms_select = (now_seconds() - t0) * 1e3;

@@ -140,6 +140,8 @@ typedef struct frame_stats {
     int refs;              /* references in the LDI drawn (views or patches) */
     int loaded;            /* views or patches read from disk this frame */
     uint32_t listed, culled; /* adaptive, key frame: patches the lookup listed, removed by the cull */
+    uint32_t store_patches;  /* adaptive: the store's patch count (listed / store_patches: the share
+                                of the store the lookup names for this LDI; prep/lookup.h) */
     size_t cache_bytes;    /* bytes resident in the cache after the frame */
     size_t samples;        /* LDI samples warped */
     int layers_max;        /* most layers in one LDI pixel */

@@ -27,6 +27,9 @@ done
 # every row of the table has a cell per mode (6 cells + 2 borders = 7 bars)
 awk '/^\| attribute/ {t=1} t && /^$/ {exit} t && /^\|/ { if (gsub(/\|/, "|") != 7) { print; bad=1 } }
      END { exit bad }' "$R" || fail "a Table 5.1 row does not have a cell per mode"
+# the lookup's share of the store, adaptive only (prep/lookup.h: listed / store_patches per LDI)
+grep -q "^| lookup: mean share of the store's patches listed per LDI | [0-9.]* % | n/a | n/a | n/a | n/a |$" "$R" ||
+  fail "no lookup share row (adaptive a percentage, the others n/a)"
 grep -q 'Pentium 4, 1.6 GHz' "$R" || fail "thesis figures not labelled"
 grep -q '97.3 MB' "$R" && grep -q '15.3 fps' "$R" || fail "thesis figures missing"
 grep -q 'frame rate adaptive / dense' "$R" || fail "no ratios"
