@@ -14,7 +14,9 @@
  * Conservative tables from surface points (what `ldir prep` builds, lookup_set_add_points): a
  * patch is a set of world points with unit normals (as its stored pixels sample it). A point x
  * with true normal m can be seen from a camera centre c only if m.(c - x) >= 0 (an opaque surface
- * hides its back); the estimated normal n is trusted to within normal_tol_deg of m, and the
+ * hides its back); the estimated normal n is trusted to within normal_tol_deg of m (prep passes
+ * the normals the renderer's back-face cull reads and a rounding tolerance, PREP_LOOKUP_TOL_DEG:
+ * its regions are where the cull keeps a pixel; docs/prep-graph.md, stage 9), and the
  * camera's height to [cam_y_lo, cam_y_hi] (or an elevation of at most 45 degrees seen from x). In
  * the top view that leaves a wedge of camera positions with apex x, the half-angle 90 degrees + a
  * widening sigma around n's horizontal direction: exactly the union of two half-planes through x.

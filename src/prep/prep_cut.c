@@ -7,28 +7,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The lookup's points of the stored pixels rr of px (normals nrm/has_n in px's layout): every
- * valid pixel with its own normal, or those it borrows (PREP_BORROW_*), or none. The y-range is
- * the pixels' own, snapped outward to the voxel grid (fewer bands, still holding every point). */
-/* Append point q with normal (nx, ny, nz) (normalised here; skipped if zero or within
- * PREP_NORMAL_SAME_COS of a normal this pixel already has, those from c->lpts[own] on). */
-static int prep_add_normal(prep_ctx *c, const float *q, size_t own, double nx, double ny, double nz,
-                           ldir_err *e)
-{
-    const double l = sqrt(nx * nx + ny * ny + nz * nz);
-    if (!(l > 0)) return 0;
-    nx /= l, ny /= l, nz /= l;
-    for (size_t u = own; u < c->nlpts; u++)
-        if (c->lpts[u].nx * nx + c->lpts[u].ny * ny + c->lpts[u].nz * nz > PREP_NORMAL_SAME_COS) return 0;
-    if (prep_grow((void **)&c->lpts, &c->caplpts, c->nlpts + 1, sizeof *c->lpts, e)) return e->code;
-    c->lpts[c->nlpts++] = (lookup_point){q[0], q[1], q[2], nx, ny, nz};
-    return 0;
-}
-
+/* The lookup's points of the stored pixels rr of px (lookup.h, lookup_set_add_points): every
+ * valid pixel as the renderer's back-face cull reads it (render/ldi.h, cull_back): its world point
+ * unprojected from its depth through the view's camera cm (vr: the rectangle in that view), and
+ * its normal as the store keeps it (store_normal_encode, then decode: the octahedral code the
+ * renderer decodes). The cull drops a pixel unless n . (eye - P) >= 0 at the LDI's eye, so a
+ * camera position no pixel of the patch faces gets no LDI sample from it (3.3.5's visibility
+ * region of the patch as the renderer draws it). A valid pixel without a normal is never culled:
+ * its patch is listed from everywhere. The y-range is the points' own, snapped outward to the voxel
+ * grid (fewer bands, still holding every point). */
 static int prep_lookup_points(prep_ctx *c, const dataset_pixels *px, const float *nrm,
-                              const uint8_t *has_n, const rect *rr, lookup_patch *lp, ldir_err *e)
+                              const uint8_t *has_n, const rect *rr, const rect *vr, const cam *cm,
+                              lookup_patch *lp, ldir_err *e)
 {
-    int rc;
     double ymin = INFINITY, ymax = -INFINITY;
     lp->first = c->nlpts;
     lp->count = 0;
@@ -37,32 +28,24 @@ static int prep_lookup_points(prep_ctx *c, const dataset_pixels *px, const float
         for (int i = rr->x0; i < rr->x1; i++) {
             const size_t s = (size_t)j * px->w + i;
             if (!px->valid[s]) continue;
-            const float *q = px->pos + 3 * s;
-            ymin = fmin(ymin, q[1]);
-            ymax = fmax(ymax, q[1]);
-            const size_t own = c->nlpts;
-            const int rad = has_n[s] ? PREP_BORROW_RADIUS : PREP_BORROW_RADIUS_NONE;
-            for (int dj = -rad; dj <= rad; dj++)
-                for (int di = -rad; di <= rad; di++) {
-                    const int x = i + di, y = j + dj;
-                    if (x < 0 || y < 0 || x >= px->w || y >= px->h) continue;
-                    const size_t t = (size_t)y * px->w + x;
-                    if (!has_n[t] || !px->valid[t]) continue;
-                    if (fabs(px->depth[t] - px->depth[s]) > PREP_BORROW_DEPTH * px->depth[s]) continue;
-                    const float *m = nrm + 3 * t;
-                    if ((rc = prep_add_normal(c, q, own, m[0], m[1], m[2], e))) return rc;
-                    if (t == s || !has_n[s]) continue;
-                    /* extrapolated: as far beyond the own normal as the neighbour's is before it
-                     * (a silhouette pixel of a rod: its true normal lies past the estimate) */
-                    const float *n0 = nrm + 3 * s;
-                    if ((rc = prep_add_normal(c, q, own, 2 * n0[0] - m[0], 2 * n0[1] - m[1],
-                                              2 * n0[2] - m[2], e)))
-                        return rc;
-                }
-            if (c->nlpts == own) any_unknown = 1;
+            const v3 q = cam_unproject(cm, vr->x0 + (i - rr->x0) + 0.5, vr->y0 + (j - rr->y0) + 0.5, px->depth[s]);
+            ymin = fmin(ymin, q.y);
+            ymax = fmax(ymax, q.y);
+            int16_t code[2];
+            float n[3] = {0, 0, 0};
+            if (has_n[s]) {
+                store_normal_encode(nrm + 3 * s, code);
+                store_normal_decode(code, n);
+            }
+            if (n[0] == 0 && n[1] == 0 && n[2] == 0) {
+                any_unknown = 1;
+                continue;
+            }
+            if (prep_grow((void **)&c->lpts, &c->caplpts, c->nlpts + 1, sizeof *c->lpts, e)) return e->code;
+            c->lpts[c->nlpts++] = (lookup_point){q.x, q.y, q.z, n[0], n[1], n[2]};
         }
     lp->count = c->nlpts - lp->first;
-    if (any_unknown) { /* a point with no direction bound: the patch is visible from everywhere */
+    if (any_unknown) { /* a pixel the cull never drops: the patch is visible from everywhere */
         c->nlpts = lp->first;
         lp->count = 0;
     }
@@ -119,7 +102,8 @@ int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *nrm,
     if ((rc = prep_grow((void **)&c->scircle, &c->capscircle, c->nstored + 1, sizeof *c->scircle, e)))
         goto done;
     LDIR_ASSERT(id == c->nstored);
-    if ((rc = prep_lookup_points(c, px, nrm, has_n, rr, &c->slp[c->nstored], e))) goto done;
+    if ((rc = prep_lookup_points(c, px, nrm, has_n, rr, vr, &c->ds.views[view].cam, &c->slp[c->nstored], e)))
+        goto done;
     c->slp[c->nstored].id = id;
     c->scircle[c->nstored] = c->ds.views[view].circle;
     c->nstored++;

@@ -37,19 +37,13 @@
 /* A mean normal whose horizontal part is shorter than this (within about 78 degrees of vertical)
  * does not give a reliable top-view direction. */
 #define PREP_MIN_HORIZONTAL_NORMAL 0.2
-/* The lookup's direction bound of a stored pixel (lookup.h) comes from its own normal and those of
- * its neighbours on the same surface (depth within PREP_BORROW_DEPTH of its own, relative): within
- * PREP_BORROW_RADIUS pixels with a normal of its own, PREP_BORROW_RADIUS_NONE without. A range-data
- * normal is least sure where it matters, at creases and box edges (a top-face pixel next to an
- * edge gets a normal halfway to the side face's, 30 degrees and more off); the true normal there is
- * one of the neighbours'. Silhouettes and one-pixel coverage patches often lack a normal, their
- * neighbours do not. A pixel with none at all makes its patch visible from everywhere. */
-#define PREP_BORROW_RADIUS 1
-#define PREP_BORROW_RADIUS_NONE 2
-#define PREP_BORROW_DEPTH 0.03
-/* A neighbour's normal this close to one the pixel already has adds nothing (cos of 0.5 degrees;
- * the lookup's normal tolerance absorbs it). */
-#define PREP_NORMAL_SAME_COS 0.99996
+/* The lookup's normal tolerance (lookup_opts.normal_tol_deg) for points that carry the very normal
+ * and position the renderer's back-face cull tests (prep_cut.c, prep_lookup_points): the table and
+ * the cull compute n . (eye - P) from the same float depth and the same decoded normal code, in
+ * world and in camera coordinates, so they differ by double rounding of the camera transforms
+ * (~1e-15 relative). 1e-3 degrees (1.7e-5 rad) covers that a billion times over and is far below a
+ * cell's azimuth span (360 / lookup_nth degrees), so the margin lists no patch a cell cannot use. */
+#define PREP_LOOKUP_TOL_DEG 1e-3
 
 typedef struct kpatch {
     int view, circle;       /* found in */

@@ -37,7 +37,7 @@ int prep_lookup(prep_ctx *c, const char *path, ldir_err *e)
                 if (c->scircle[k] == order[q]) lps[n++] = c->slp[k];
         const lookup_opts o = {.radius = R, .r_in = r->walk_inner, .r_out = r->walk_outer,
                                .nr = (uint32_t)c->p->lookup_nr, .nth = (uint32_t)c->p->lookup_nth,
-                               .has_cam_y = c->walk_has_y, .cam_y_lo = c->walk_ymin,
+                               .normal_tol_deg = PREP_LOOKUP_TOL_DEG, .has_cam_y = c->walk_has_y, .cam_y_lo = c->walk_ymin,
                                .cam_y_hi = c->walk_ymax};
         lookup_build_stats bs;
         if (!(rc = lookup_set_add_points(&L, lps, n, c->lpts, &o, &bs, e))) {

@@ -432,8 +432,10 @@ static void test_lookup_conservative_brute_force(void **st)
                   ncam, (double)nvis / ncam, (double)nlisted / ncam, s.npatch, missed);
     assert_int_equal(missed, 0);
     assert_true(nvis > 0);
-    /* conservative, not everything: the back of the scene is left out */
-    assert_true((double)nlisted / ncam < 0.9 * s.npatch);
+    /* conservative, not everything: the back of the scene is left out. The table lists a patch
+     * only where one of its pixels' stored normals faces the cell (docs/prep-graph.md, stage 9):
+     * about 59 % of this store per camera; a looser criterion than the renderer's cull lists more. */
+    assert_true((double)nlisted / ncam < 0.65 * s.npatch);
     free(vis);
     free(lis);
     free(pts);
