@@ -132,7 +132,7 @@ static void bench_result_clear(bench_run_result *res)
     memset(res, 0, sizeof *res);
     res->ms_median = res->ms_min = res->ms_max = res->ms_mean = NAN;
     res->psnr = res->psnr_frame = res->ssim = res->holes = res->wrong = res->extra = res->refs = NAN;
-    res->wrong_tight = NAN;
+    res->wrong_tight = res->listed_share = NAN;
 }
 
 void bench_time_stats(double *ms, long n, bench_run_result *res)
@@ -252,16 +252,20 @@ int bench_render(bench_ctx *c, const dataset *ds, const frame_opts *fo, const lo
         snprintf(res->note, sizeof res->note, "%s", fe.msg);
         rc = 0;
     } else {
-        double refs = 0;
+        double refs = 0, share = 0;
+        long nshare = 0;
         for (long i = 0; i < n; i++) {
-            refs += rec[i].st.refs;
-            res->regens += rec[i].st.regenerated != 0;
+            const frame_stats *st = &rec[i].st;
+            refs += st->refs;
+            res->regens += st->regenerated != 0;
+            if (st->regenerated && st->store_patches) share += (double)st->listed / st->store_patches, nshare++;
             ms[i] = rec[i].st.ms_total;
         }
         res->ok = 1;
         res->frames = n;
         bench_time_stats(ms, n, res);
         res->refs = refs / (double)n;
+        if (nshare) res->listed_share = share / (double)nshare;
         double *dst[BENCH_NMETRICS] = {&res->psnr,  &res->psnr_frame,  &res->ssim, &res->holes,
                                        &res->wrong, &res->wrong_tight, &res->extra};
         for (int k = 0; k < BENCH_NMETRICS; k++) *dst[k] = bm.cnt[k] ? bm.sum[k] / (double)bm.cnt[k] : NAN;
