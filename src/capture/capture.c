@@ -5,7 +5,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/rangemap.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"

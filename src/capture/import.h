@@ -18,7 +18,7 @@
 #ifndef LDIR_IMPORT_H
 #define LDIR_IMPORT_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/turntable.h"
 #include "core/camera.h"
 #include "core/err.h"

@@ -24,7 +24,7 @@
 
 #include <stdint.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 

@@ -16,7 +16,7 @@
 #ifndef LDIR_SRCPATH_H
 #define LDIR_SRCPATH_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
 #include "scene/path.h"
 

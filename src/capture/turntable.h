@@ -31,7 +31,7 @@
 #ifndef LDIR_TURNTABLE_H
 #define LDIR_TURNTABLE_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 

@@ -7,7 +7,7 @@
 #include <string.h>
 
 #include "capture/colmap.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/transforms.h"
 #include "cli/cli.h"
 #include "core/alloc.h"

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/srcpath.h"
 #include "cli/cli.h"
 #include "core/frames.h"

@@ -15,7 +15,7 @@
 #include <unistd.h>
 
 #include "capture/capture.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/alloc.h"
 #include "core/frames.h"
 #include "core/fsutil.h"

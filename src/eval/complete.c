@@ -8,7 +8,7 @@
 #include "core/fsutil.h"
 #include "eval/metrics.h"
 #include "prep/prep.h"
-#include "prep/store.h"
+#include "data/store.h"
 
 double compl_voxel(const dataset *ds)
 {

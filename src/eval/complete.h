@@ -24,7 +24,7 @@
 #ifndef LDIR_EVAL_COMPLETE_H
 #define LDIR_EVAL_COMPLETE_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
 #include "image/image.h"
 #include "prep/merge.h"

@@ -16,7 +16,7 @@
 #include "core/frames.h"
 #include "core/fsutil.h"
 #include "core/log.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "image/image.h"
 
 /* Far more frames than any camera path has; keeps a typo in --frames from allocating GBs. */

@@ -26,7 +26,7 @@
 
 #include <stdio.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
 #include "core/frames.h"
 #include "eval/complete.h"

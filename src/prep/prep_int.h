@@ -8,7 +8,7 @@
 #include <stdint.h>
 
 #include "prep/prep.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
@@ -23,7 +23,7 @@
 #include "prep/rect.h"
 #include "prep/select_view.h"
 #include "prep/sgraph.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "prep/vcache.h"
 #include "prep/vpipe.h"
 

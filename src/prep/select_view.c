@@ -3,7 +3,7 @@
 
 #include <math.h>
 
-#include "prep/store.h"
+#include "data/store.h"
 
 /* Two azimuths closer than this (degrees) are one for tie-breaking. */
 #define SELECT_EPS_AZ 1e-9

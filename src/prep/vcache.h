@@ -26,7 +26,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
 
 /* Bytes one cached valid pixel takes: index (4) + rgb (12) + depth (4) + position (12). */

@@ -1,5 +1,5 @@
 /* adaptive.h: reference selection of the adaptive renderer (thesis 3.4.1): the patches of
- * DATASET/adaptive/ (prep/store.h) that the patch lookup table (prep/lookup.h, 3.3.5) lists for the
+ * DATASET/adaptive/ (data/store.h) that the patch lookup table (prep/lookup.h, 3.3.5) lists for the
  * camera's position and the y-range it sees, culled to the camera's frustum.
  *
  *     adaptive_set a;
@@ -36,11 +36,11 @@
 
 #include <stdint.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 #include "prep/lookup.h"
-#include "prep/store.h"
+#include "data/store.h"
 
 /* Near plane (metres, camera depth): a box corner closer than this counts as at this depth. */
 #define ADAPTIVE_NEAR 1e-3

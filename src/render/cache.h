@@ -1,5 +1,5 @@
 /* cache.h: the renderer's byte-limited cache of reference pixels: dataset views (whole depth
- * images, render/frame.h's baseline modes) and adaptive patches (prep/store.h), least recently used
+ * images, render/frame.h's baseline modes) and adaptive patches (data/store.h), least recently used
  * out first. A dataset larger than memory still renders: only what the current frames reference
  * has to be resident.
  *
@@ -36,9 +36,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "render/ldi.h"
 
 /* Default limit of `ldir render --cache-mb` (MiB). */

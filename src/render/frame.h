@@ -60,7 +60,7 @@
 
 #include <stddef.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 #include "render/adaptive.h"

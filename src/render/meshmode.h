@@ -48,7 +48,7 @@
 #ifndef LDIR_MESHMODE_H
 #define LDIR_MESHMODE_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 #include "render/warp.h"

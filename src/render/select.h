@@ -21,7 +21,7 @@
 #ifndef LDIR_SELECT_H
 #define LDIR_SELECT_H
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
 

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "capture/colmap.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/rangemap.h"
 #include "capture/transforms.h"
 #include "core/alloc.h"
@@ -20,7 +20,7 @@
 #include "core/fsutil.h"
 #include "prep/lookup.h"
 #include "prep/params.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "scene/path.h"
 #include "scene/scene.h"
 

@@ -6,14 +6,14 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/rangemap.h"
 #include "core/alloc.h"
 #include "core/camera.h"
 #include "core/fsutil.h"
 #include "fuzz_entry.h"
 #include "prep/params.h"
-#include "prep/store.h"
+#include "data/store.h"
 
 static const char *gen_root;
 

@@ -13,7 +13,7 @@
 #include <string.h>
 
 #include "capture/capture.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/fsutil.h"
 #include "eval/truth.h"
 

@@ -12,7 +12,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"
 #include "synth_dataset.h"

@@ -15,7 +15,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/rangemap.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"
@@ -24,7 +24,7 @@
 #include "prep/lookup.h"
 #include "prep/params.h"
 #include "prep/prep.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "scene/path.h"
 #include "scene/scene.h"
 

@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/fsutil.h"
 #include "prep/prep.h"
 #include "render/crack.h"

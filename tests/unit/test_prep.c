@@ -15,13 +15,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
 #include "prep/lookup.h"
 #include "prep/prep.h"
 #include "prep/select_view.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "synth_dataset.h"
 
 #define NV 16

@@ -10,7 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "capture/rangemap.h"
 #include "core/alloc.h"
 #include "core/fsutil.h"

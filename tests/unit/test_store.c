@@ -13,7 +13,7 @@
 #include <unistd.h>
 
 #include "core/fsutil.h"
-#include "prep/store.h"
+#include "data/store.h"
 
 static char tmpdir[256], good[512], bad[512];
 static const int VW[3] = {40, 30, 20}, VH[3] = {20, 25, 10};

@@ -17,10 +17,10 @@
 #include <string.h>
 #include <unistd.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/fsutil.h"
 #include "prep/prep.h"
-#include "prep/store.h"
+#include "data/store.h"
 #include "synth_dataset.h"
 
 #define NV 16

@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/fsutil.h"
 #include "prep/vcache.h"
 

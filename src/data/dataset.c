@@ -1,7 +1,7 @@
 /* dataset.c: views.txt and the per-view EXRs, read and written (see dataset.h and
  * docs/dataset-format.md). The index is parsed once here, with every count, range and matrix
  * checked; nothing downstream parses it again. */
-#include "capture/dataset.h"
+#include "data/dataset.h"
 
 #include <errno.h>
 #include <limits.h>

@@ -1,6 +1,6 @@
 /* store.c: the adaptive patch store (store.h has the format). Little-endian encoding is done byte
  * by byte so the file is the same on every host; the reader trusts no number before checking it. */
-#include "prep/store.h"
+#include "data/store.h"
 
 #include <errno.h>
 #include <fcntl.h>
