@@ -1,6 +1,6 @@
 /* adaptive.h: reference selection of the adaptive renderer (thesis 3.4.1): the patches of
- * DATASET/adaptive/ (data/store.h) that the patch lookup table (prep/lookup.h, 3.3.5) lists for the
- * camera's position and the y-range it sees, culled to the camera's frustum.
+ * DATASET/adaptive/ (data/store.h) that the patch lookup table (data/lookup_table.h, 3.3.5) lists
+ * for the camera's position and the y-range it sees, culled to the camera's frustum.
  *
  *     adaptive_set a;
  *     if (adaptive_open(&a, &ds, &e)) ...            // DATASET/adaptive/{patches.bin,lookup.bin}
@@ -39,7 +39,7 @@
 #include "data/dataset.h"
 #include "core/camera.h"
 #include "core/err.h"
-#include "prep/lookup.h"
+#include "data/lookup_table.h"
 #include "data/store.h"
 
 /* Near plane (metres, camera depth): a box corner closer than this counts as at this depth. */

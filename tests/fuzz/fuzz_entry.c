@@ -18,7 +18,7 @@
 #include "core/err.h"
 #include "core/frames.h"
 #include "core/fsutil.h"
-#include "prep/lookup.h"
+#include "data/lookup_table.h"
 #include "prep/params.h"
 #include "data/store.h"
 #include "scene/path.h"

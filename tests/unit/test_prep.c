@@ -18,7 +18,7 @@
 #include "data/dataset.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
-#include "prep/lookup.h"
+#include "data/lookup_table.h"
 #include "prep/prep.h"
 #include "prep/select_view.h"
 #include "data/store.h"
