@@ -30,14 +30,13 @@
 
 #include "core/camera.h"
 #include "core/err.h"
+#include "data/layout.h"
 #include "image/image.h"
 #include "scene/scene.h"
 
 #define DATASET_MAGIC "ldir-views" /* first line: "ldir-views 1" */
 #define DATASET_POSES_MAGIC "ldir-poses" /* poses.txt of a range-map folder, same grammar */
 #define DATASET_VERSION 1
-#define DATASET_INDEX "views.txt"
-#define DATASET_SCENE "scene.scene"
 #define DATASET_MAX_VIEWS ((long)SCENE_MAX_RIGS * SCENE_MAX_DENSE)
 #define DATASET_PATH_MAX 1024
 /* Orthonormality tolerance of a stored rotation: %.17g text round-trips exactly, so only the

@@ -52,16 +52,16 @@
  * "FILE: what is wrong" (LDIR_EIO, LDIR_EMISSING, LDIR_ENOMEM), never a crash.
  * Memory: a loaded patch holds 4 floats + 1 byte a pixel, 7 floats + 1 byte with normals.
  */
-#ifndef LDIR_PREP_STORE_H
-#define LDIR_PREP_STORE_H
+#ifndef LDIR_DATA_STORE_H
+#define LDIR_DATA_STORE_H
 
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 
 #include "core/err.h"
+#include "data/layout.h"
 
-#define STORE_FILE "patches.bin"
 #define STORE_MAGIC "LDIRPST"
 #define STORE_VERSION 1u
 #define STORE_HEADER_BYTES 64u

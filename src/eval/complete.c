@@ -7,7 +7,7 @@
 #include "core/frames.h"
 #include "core/fsutil.h"
 #include "eval/metrics.h"
-#include "prep/prep.h"
+#include "data/layout.h"
 #include "data/store.h"
 
 double compl_voxel(const dataset *ds)

@@ -8,11 +8,14 @@
  *     if (prep_run_ex("out/ds", &p, NULL, &o, &r, &e)) ...         // the same, with options
  *
  * Output, DATASET/adaptive/ (built in DATASET/.adaptive.tmpPID and swapped in whole at the end; on
- * failure an earlier adaptive/ is left as it was):
- *     patches.bin   the kept patches (store.h), patch id = store index
- *     lookup.bin    the patch lookup table (lookup.h), one table per distinct circle radius
+ * failure an earlier adaptive/ is left as it was; names in data/layout.h):
+ *     patches.bin   the kept patches (data/store.h), patch id = store index
+ *     lookup.bin    the patch lookup table (data/lookup_table.h), one table per distinct circle
+ *                   radius
  *     report.json   counts after each stage, bytes against the dense and sparse sets,
  *                   completeness, seconds per stage (the fields of prep_report)
+ *     source.txt    the fingerprint of the dataset it was made from (written last; the renderer
+ *                   refuses an adaptive/ made from another dataset)
  * Memory: the views in flight (2 per thread: pixels, normals, patch labels), the compact surface
  * indices (merge.h), the kept patches' geometry (at most PREP_PATCH_GRID^2 sample points each)
  * and the view cache (vcache.h): pass 1 keeps each view's valid pixels (32 bytes each) until
@@ -44,15 +47,9 @@
 #include <stdint.h>
 
 #include "core/err.h"
+#include "data/layout.h" /* PREP_DIR and the names of the files in it */
 #include "prep/params.h"
 
-#define PREP_DIR "adaptive"
-#define PREP_REPORT "report.json"
-#define PREP_LOOKUP "lookup.bin"
-/* "ldir-source 1 HEX": dataset_fingerprint of the dataset adaptive/ was made from; the renderer
- * refuses an adaptive/ whose fingerprint is not its dataset's (one prepped from another scene). */
-#define PREP_SOURCE "source.txt"
-#define PREP_SOURCE_MAGIC "ldir-source"
 /* At most this many sample points per axis represent a kept patch (re-finding, visibility). */
 #define PREP_PATCH_GRID 12
 /* Default view cache budget: 128 mannequin_rods views at 296x222 take about 40 MB. */

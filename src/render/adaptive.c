@@ -11,7 +11,7 @@
 #include "core/fsutil.h"
 #include "core/lex.h"
 #include "core/log.h"
-#include "prep/prep.h"
+#include "data/layout.h"
 
 #define ADAPTIVE_PI 3.14159265358979323846
 
