@@ -10,6 +10,7 @@
 #include "core/alloc.h"
 #include "core/fsutil.h"
 #include "core/interrupt.h"
+#include "core/le.h"
 #include "core/log.h"
 #include "image/image.h"
 
@@ -174,15 +175,12 @@ static int import_colmap_depth(const char *path, int w, int h, float *depth, ldi
                      dim[0], dim[1], dim[2], w, h);
     const size_t npx = (size_t)w * (size_t)h;
     for (size_t k = 0; k < npx && !rc; k++) { /* row major, like ldir's */
-        unsigned char b[4];
+        uint8_t b[4];
         if (fread(b, 1, 4, f) != 4) {
             rc = err_set(e, LDIR_EFORMAT, path, 0, "file ends after %zu of %zu depths (truncated)", k, npx);
             break;
         }
-        const uint32_t u = (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-        float d;
-        memcpy(&d, &u, sizeof d);
-        depth[k] = d;
+        depth[k] = le_get_f32(b);
     }
     if (!rc && fgetc(f) != EOF)
         rc = err_set(e, LDIR_EFORMAT, path, 0, "unexpected bytes after the %dx%d depths", w, h);

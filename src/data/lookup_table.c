@@ -1,6 +1,7 @@
 /* lookup_table.c: the patch lookup table's query and its file codec (lookup_table.h has the
- * format and the contract). Bytes are encoded one by one, so the file is the same on every host;
- * the reader checks every size and offset against the file before it allocates or follows one. */
+ * format and the contract). Bytes are encoded one by one (core/le.h), so the file is the same on
+ * every host; the reader checks every size and offset against the file before it allocates or
+ * follows one. */
 #include "data/lookup_table.h"
 
 #include <errno.h>
@@ -11,6 +12,7 @@
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "core/le.h"
 #include "core/vmath.h"
 
 #define LOOKUP_TWO_PI (2.0 * LDIR_PI)
@@ -120,41 +122,7 @@ const uint32_t *lookup_list(const lookup_set *L, const lookup_result *q, uint32_
 }
 
 /* ------------------------------------------------------------------------------------------ */
-/* File format (lookup.h): byte-wise little-endian, independent of the host. */
-
-static void lookup_put_u32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void lookup_put_u64(uint8_t *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void lookup_put_f64(uint8_t *p, double d)
-{
-    uint64_t v;
-    memcpy(&v, &d, sizeof v);
-    lookup_put_u64(p, v);
-}
-static uint32_t lookup_get_u32(const uint8_t *p)
-{
-    uint32_t v = 0;
-    for (int i = 0; i < 4; i++) v |= (uint32_t)p[i] << (8 * i);
-    return v;
-}
-static uint64_t lookup_get_u64(const uint8_t *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-static double lookup_get_f64(const uint8_t *p)
-{
-    uint64_t v = lookup_get_u64(p);
-    double d;
-    memcpy(&d, &v, sizeof d);
-    return d;
-}
+/* File format (lookup_table.h): byte-wise little-endian (core/le.h), independent of the host. */
 
 static int lookup_encode_v1(const lookup_set *L, uint8_t **buf, size_t *len, ldir_err *e)
 {
@@ -170,33 +138,33 @@ static int lookup_encode_v1(const lookup_set *L, uint8_t **buf, size_t *len, ldi
     uint8_t *p = ldir_calloc(1, (size_t)total);
     if (!p) return err_set(e, LDIR_ENOMEM, NULL, 0, "lookup table: out of memory");
     memcpy(p, LOOKUP_MAGIC, 8); /* the literal's NUL is the eighth byte */
-    lookup_put_u32(p + 8, 1);
-    lookup_put_u32(p + 12, L->npatch);
-    lookup_put_u32(p + 16, L->ncircle);
-    lookup_put_u32(p + 20, 0);
-    lookup_put_u64(p + 24, total);
+    le_put_u32(p + 8, 1);
+    le_put_u32(p + 12, L->npatch);
+    le_put_u32(p + 16, L->ncircle);
+    le_put_u32(p + 20, 0);
+    le_put_u64(p + 24, total);
     uint64_t off = LOOKUP_HEADER_SIZE + (uint64_t)L->ncircle * LOOKUP_RECORD_SIZE;
     for (uint32_t c = 0; c < L->ncircle; c++) {
         const lookup_table *t = &L->circles[c];
         uint8_t *r = p + LOOKUP_HEADER_SIZE + (size_t)c * LOOKUP_RECORD_SIZE;
         size_t ncell = (size_t)t->nband * t->nr * t->nth, nids = t->list_off[t->nlist];
-        lookup_put_f64(r + 0, t->radius);
-        lookup_put_f64(r + 8, t->r_in);
-        lookup_put_f64(r + 16, t->r_out);
-        lookup_put_u32(r + 24, t->nband);
-        lookup_put_u32(r + 28, t->nr);
-        lookup_put_u32(r + 32, t->nth);
-        lookup_put_u32(r + 36, t->nlist);
-        lookup_put_u64(r + 40, nids);
-        lookup_put_u64(r + 48, off);
-        for (size_t b = 0; b < 2 * (size_t)t->nband; b++, off += 8) lookup_put_f64(p + off, t->band_y[b]);
-        lookup_put_u64(r + 56, off);
-        for (size_t k = 0; k < ncell; k++, off += 4) lookup_put_u32(p + off, t->cell[k]);
-        lookup_put_u64(r + 64, off);
-        for (size_t k = 0; k <= t->nlist; k++, off += 4) lookup_put_u32(p + off, t->list_off[k]);
-        lookup_put_u64(r + 72, off);
-        for (size_t k = 0; k < nids; k++, off += 4) lookup_put_u32(p + off, t->ids[k]);
-        lookup_put_u64(r + 80, 0);
+        le_put_f64(r + 0, t->radius);
+        le_put_f64(r + 8, t->r_in);
+        le_put_f64(r + 16, t->r_out);
+        le_put_u32(r + 24, t->nband);
+        le_put_u32(r + 28, t->nr);
+        le_put_u32(r + 32, t->nth);
+        le_put_u32(r + 36, t->nlist);
+        le_put_u64(r + 40, nids);
+        le_put_u64(r + 48, off);
+        for (size_t b = 0; b < 2 * (size_t)t->nband; b++, off += 8) le_put_f64(p + off, t->band_y[b]);
+        le_put_u64(r + 56, off);
+        for (size_t k = 0; k < ncell; k++, off += 4) le_put_u32(p + off, t->cell[k]);
+        le_put_u64(r + 64, off);
+        for (size_t k = 0; k <= t->nlist; k++, off += 4) le_put_u32(p + off, t->list_off[k]);
+        le_put_u64(r + 72, off);
+        for (size_t k = 0; k < nids; k++, off += 4) le_put_u32(p + off, t->ids[k]);
+        le_put_u64(r + 80, 0);
     }
     LDIR_ASSERT(off == total);
     *buf = p;
@@ -204,7 +172,7 @@ static int lookup_encode_v1(const lookup_set *L, uint8_t **buf, size_t *len, ldi
     return 0;
 }
 
-/* Version 2 (lookup.h): a growable byte buffer, varints (LEB128) and the list references. */
+/* Version 2 (lookup_table.h): a growable byte buffer, varints (LEB128) and the list references. */
 typedef struct lookup_out {
     uint8_t *p;
     size_t n, cap;
@@ -329,7 +297,7 @@ int lookup_encode_version(const lookup_set *L, uint32_t version, uint8_t **buf, 
         offs[0] = o.n;
         for (size_t b = 0; b < 2 * (size_t)t->nband; b++) {
             uint8_t *q = lookup_out_reserve(&o, 8);
-            if (q) lookup_put_f64(q, t->band_y[b]);
+            if (q) le_put_f64(q, t->band_y[b]);
         }
         offs[1] = o.n;
         int64_t prev = 0; /* cells: zigzag deltas of the list index, neighbours share lists */
@@ -343,16 +311,16 @@ int lookup_encode_version(const lookup_set *L, uint32_t version, uint8_t **buf, 
         offs[3] = o.n;
         if (o.bad) break;
         uint8_t *r = o.p + LOOKUP_HEADER_SIZE + (size_t)c * LOOKUP_RECORD_SIZE;
-        lookup_put_f64(r + 0, t->radius);
-        lookup_put_f64(r + 8, t->r_in);
-        lookup_put_f64(r + 16, t->r_out);
-        lookup_put_u32(r + 24, t->nband);
-        lookup_put_u32(r + 28, t->nr);
-        lookup_put_u32(r + 32, t->nth);
-        lookup_put_u32(r + 36, t->nlist);
-        lookup_put_u64(r + 40, t->list_off[t->nlist]);
-        for (int k = 0; k < 4; k++) lookup_put_u64(r + 48 + 8 * k, offs[k]);
-        lookup_put_u64(r + 80, 0);
+        le_put_f64(r + 0, t->radius);
+        le_put_f64(r + 8, t->r_in);
+        le_put_f64(r + 16, t->r_out);
+        le_put_u32(r + 24, t->nband);
+        le_put_u32(r + 28, t->nr);
+        le_put_u32(r + 32, t->nth);
+        le_put_u32(r + 36, t->nlist);
+        le_put_u64(r + 40, t->list_off[t->nlist]);
+        for (int k = 0; k < 4; k++) le_put_u64(r + 48 + 8 * k, offs[k]);
+        le_put_u64(r + 80, 0);
     }
     ldir_free(tmp);
     if (!tmp || o.bad) {
@@ -360,11 +328,11 @@ int lookup_encode_version(const lookup_set *L, uint32_t version, uint8_t **buf, 
         return err_set(e, LDIR_ENOMEM, NULL, 0, "lookup table: out of memory");
     }
     memcpy(o.p, LOOKUP_MAGIC, 8);
-    lookup_put_u32(o.p + 8, 2);
-    lookup_put_u32(o.p + 12, L->npatch);
-    lookup_put_u32(o.p + 16, L->ncircle);
-    lookup_put_u32(o.p + 20, 0);
-    lookup_put_u64(o.p + 24, o.n);
+    le_put_u32(o.p + 8, 2);
+    le_put_u32(o.p + 12, L->npatch);
+    le_put_u32(o.p + 16, L->ncircle);
+    le_put_u32(o.p + 20, 0);
+    le_put_u64(o.p + 24, o.n);
     *buf = o.p;
     *len = o.n;
     return 0;
@@ -403,7 +371,7 @@ static int lookup_get_varint(const uint8_t *buf, uint64_t *pos, uint64_t end, ui
     return -1;
 }
 
-/* Version 2 blocks of circle c (lookup.h): checked against the file before anything is allocated,
+/* Version 2 blocks of circle c (lookup_table.h): checked against the file before anything is allocated,
  * then decoded with every value checked. */
 /* The band y-ranges of one circle (both file versions store them alike: nband pairs of f64 at p),
  * each non-empty and in order. The caller has checked that the bytes are in the file. */
@@ -411,7 +379,7 @@ static int lookup_decode_bands(const uint8_t *p, lookup_table *t, uint32_t c, co
                                ldir_err *e)
 {
     for (uint32_t b = 0; b < t->nband; b++) {
-        double y0 = lookup_get_f64(p + 16ull * b), y1 = lookup_get_f64(p + 16ull * b + 8);
+        double y0 = le_get_f64(p + 16ull * b), y1 = le_get_f64(p + 16ull * b + 8);
         if (!(isfinite(y0) && isfinite(y1) && y0 < y1) || (b > 0 && !(t->band_y[2 * b - 1] <= y0)))
             return err_set(e, LDIR_EFORMAT, name, 0,
                            "circle %u, band %u: y-range [%g, %g) empty or out of order", c, b, y0, y1);
@@ -521,15 +489,15 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
         return err_set(e, LDIR_EFORMAT, name, 0, "truncated header (%zu bytes, need %u)", len, LOOKUP_HEADER_SIZE);
     if (memcmp(buf, LOOKUP_MAGIC, 8))
         return err_set(e, LDIR_EFORMAT, name, 0, "not a patch lookup table (bad magic)");
-    uint32_t ver = lookup_get_u32(buf + 8);
+    uint32_t ver = le_get_u32(buf + 8);
     if (ver != 1 && ver != LOOKUP_VERSION)
         return err_set(e, LDIR_EFORMAT, name, 0, "unsupported version %u (expected 1 or %u)", ver, LOOKUP_VERSION);
-    uint32_t npatch = lookup_get_u32(buf + 12), ncircle = lookup_get_u32(buf + 16);
-    uint64_t fsize = lookup_get_u64(buf + 24);
+    uint32_t npatch = le_get_u32(buf + 12), ncircle = le_get_u32(buf + 16);
+    uint64_t fsize = le_get_u64(buf + 24);
     if (fsize != len)
         return err_set(e, LDIR_EFORMAT, name, 0, "header says %llu bytes but the file has %zu (truncated?)",
                        (unsigned long long)fsize, len);
-    if (lookup_get_u32(buf + 20) != 0) return err_set(e, LDIR_EFORMAT, name, 0, "reserved header field is not 0");
+    if (le_get_u32(buf + 20) != 0) return err_set(e, LDIR_EFORMAT, name, 0, "reserved header field is not 0");
     if (npatch_known && npatch != npatch_known)
         return err_set(e, LDIR_EFORMAT, name, 0, "made for %u patches, the dataset has %u", npatch, npatch_known);
     if (ncircle < 1 || ncircle > LOOKUP_MAX_CIRCLES)
@@ -548,16 +516,16 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
         const uint8_t *r = buf + LOOKUP_HEADER_SIZE + (size_t)c * LOOKUP_RECORD_SIZE;
         lookup_table *t = &S.circles[c];
         S.ncircle = c + 1; /* so cleanup frees what this circle allocates */
-        t->radius = lookup_get_f64(r);
-        t->r_in = lookup_get_f64(r + 8);
-        t->r_out = lookup_get_f64(r + 16);
-        t->nband = lookup_get_u32(r + 24);
-        t->nr = lookup_get_u32(r + 28);
-        t->nth = lookup_get_u32(r + 32);
-        uint32_t nlist = lookup_get_u32(r + 36);
-        uint64_t nids = lookup_get_u64(r + 40);
-        uint64_t ob = lookup_get_u64(r + 48), oc = lookup_get_u64(r + 56), ol = lookup_get_u64(r + 64),
-                 oi = lookup_get_u64(r + 72);
+        t->radius = le_get_f64(r);
+        t->r_in = le_get_f64(r + 8);
+        t->r_out = le_get_f64(r + 16);
+        t->nband = le_get_u32(r + 24);
+        t->nr = le_get_u32(r + 28);
+        t->nth = le_get_u32(r + 32);
+        uint32_t nlist = le_get_u32(r + 36);
+        uint64_t nids = le_get_u64(r + 40);
+        uint64_t ob = le_get_u64(r + 48), oc = le_get_u64(r + 56), ol = le_get_u64(r + 64),
+                 oi = le_get_u64(r + 72);
         if (!(isfinite(t->radius) && t->radius > 0 && isfinite(t->r_in) && isfinite(t->r_out) &&
               t->r_in >= 0 && t->r_in < t->r_out)) {
             rc = err_set(e, LDIR_EFORMAT, name, 0, "circle %u: bad radius or annulus (%g; %g to %g)", c,
@@ -573,7 +541,7 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
                          t->nr, t->nth, LOOKUP_MAX_CELLS_PER_BAND);
             goto fail;
         }
-        if (lookup_get_u64(r + 80) != 0) {
+        if (le_get_u64(r + 80) != 0) {
             rc = err_set(e, LDIR_EFORMAT, name, 0, "circle %u: reserved field is not 0", c);
             goto fail;
         }
@@ -602,7 +570,7 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
         t->nlist = nlist;
         if ((rc = lookup_decode_bands(buf + ob, t, c, name, e))) goto fail;
         for (uint64_t k = 0; k < ncell; k++) {
-            t->cell[k] = lookup_get_u32(buf + oc + 4 * k);
+            t->cell[k] = le_get_u32(buf + oc + 4 * k);
             if (t->cell[k] >= nlist) {
                 rc = err_set(e, LDIR_EFORMAT, name, 0, "circle %u, cell %llu: list %u out of range (%u lists)", c,
                              (unsigned long long)k, t->cell[k], nlist);
@@ -610,7 +578,7 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
             }
         }
         for (uint64_t k = 0; k <= nlist; k++) {
-            t->list_off[k] = lookup_get_u32(buf + ol + 4 * k);
+            t->list_off[k] = le_get_u32(buf + ol + 4 * k);
             if ((k == 0 && t->list_off[k] != 0) || (k > 0 && t->list_off[k] < t->list_off[k - 1]) ||
                 t->list_off[k] > nids || (k == nlist && t->list_off[k] != nids)) {
                 rc = err_set(e, LDIR_EFORMAT, name, 0, "circle %u: list offset %llu is %u, out of order or range",
@@ -620,7 +588,7 @@ int lookup_decode(const uint8_t *buf, size_t len, const char *name, uint32_t npa
         }
         for (uint32_t li = 0; li < nlist; li++)
             for (uint32_t k = t->list_off[li]; k < t->list_off[li + 1]; k++) {
-                t->ids[k] = lookup_get_u32(buf + oi + 4ull * k);
+                t->ids[k] = le_get_u32(buf + oi + 4ull * k);
                 if (t->ids[k] >= npatch) {
                     rc = err_set(e, LDIR_EFORMAT, name, 0, "circle %u, list %u: patch id %u out of range (%u patches)",
                                  c, li, t->ids[k], npatch);

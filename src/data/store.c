@@ -1,5 +1,6 @@
 /* store.c: the adaptive patch store (store.h has the format). Little-endian encoding is done byte
- * by byte so the file is the same on every host; the reader trusts no number before checking it. */
+ * by byte (core/le.h) so the file is the same on every host; the reader trusts no number before
+ * checking it. */
 #include "data/store.h"
 
 #include <errno.h>
@@ -11,42 +12,7 @@
 
 #include "core/alloc.h"
 #include "core/fsutil.h"
-
-static void store_put32(uint8_t *b, uint32_t v)
-{
-    for (int k = 0; k < 4; k++) b[k] = (uint8_t)(v >> (8 * k));
-}
-static void store_put64(uint8_t *b, uint64_t v)
-{
-    for (int k = 0; k < 8; k++) b[k] = (uint8_t)(v >> (8 * k));
-}
-static void store_putf64(uint8_t *b, double d)
-{
-    uint64_t v;
-    memcpy(&v, &d, 8);
-    store_put64(b, v);
-}
-static uint32_t store_get32(const uint8_t *b)
-{
-    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-}
-/* i16 little-endian, two's complement, without an implementation-defined cast */
-static int16_t store_get16s(const uint8_t *b)
-{
-    const int v = b[0] | b[1] << 8;
-    return (int16_t)(v >= 0x8000 ? v - 0x10000 : v);
-}
-static uint64_t store_get64(const uint8_t *b)
-{
-    return (uint64_t)store_get32(b) | (uint64_t)store_get32(b + 4) << 32;
-}
-static double store_getf64(const uint8_t *b)
-{
-    uint64_t v = store_get64(b);
-    double d;
-    memcpy(&d, &v, 8);
-    return d;
-}
+#include "core/le.h"
 
 /* ---- normals: octahedral snorm16 (Cigolle et al. 2014, section 3.1 "oct") ---- */
 
@@ -175,10 +141,10 @@ int store_open_file(const char *path, store *s, ldir_err *e)
         rc = err_set(e, LDIR_EFORMAT, path, 0, "bad magic (not an ldir patch store)");
         goto fail;
     }
-    const uint32_t version = store_get32(h + 8), flags = store_get32(h + 12);
-    const uint32_t nview = store_get32(h + 16), npatch = store_get32(h + 20);
-    const uint64_t fsize = store_get64(h + 24), off_data = store_get64(h + 32);
-    const uint64_t off_views = store_get64(h + 40), off_index = store_get64(h + 48);
+    const uint32_t version = le_get_u32(h + 8), flags = le_get_u32(h + 12);
+    const uint32_t nview = le_get_u32(h + 16), npatch = le_get_u32(h + 20);
+    const uint64_t fsize = le_get_u64(h + 24), off_data = le_get_u64(h + 32);
+    const uint64_t off_views = le_get_u64(h + 40), off_index = le_get_u64(h + 48);
     if (version != STORE_VERSION) {
         rc = err_set(e, LDIR_EFORMAT, path, 0, "version %u, expected %u", version, STORE_VERSION);
         goto fail;
@@ -210,7 +176,7 @@ int store_open_file(const char *path, store *s, ldir_err *e)
     }
     /* every byte after the header against the checksum (0: a file from before it, not checked):
      * a patch with flipped bytes would otherwise render a different picture */
-    const uint64_t want_sum = store_get64(h + 56);
+    const uint64_t want_sum = le_get_u64(h + 56);
     if (want_sum) {
         uint8_t chunk[16384];
         uint64_t sum = STORE_FNV_OFFSET;
@@ -238,8 +204,8 @@ int store_open_file(const char *path, store *s, ldir_err *e)
     }
     if ((rc = store_pread(fd, tab, tab_bytes, off_views, path, e))) goto fail;
     for (uint32_t v = 0; v < nview; v++) {
-        s->view_w[v] = store_get32(tab + 8 * v);
-        s->view_h[v] = store_get32(tab + 8 * v + 4);
+        s->view_w[v] = le_get_u32(tab + 8 * v);
+        s->view_h[v] = le_get_u32(tab + 8 * v + 4);
         if (s->view_w[v] < 1 || s->view_h[v] < 1 || s->view_w[v] > 16384 || s->view_h[v] > 16384) {
             rc = err_set(e, LDIR_EFORMAT, path, 0, "view %u: resolution %ux%u out of range", v,
                          s->view_w[v], s->view_h[v]);
@@ -249,18 +215,18 @@ int store_open_file(const char *path, store *s, ldir_err *e)
     const uint8_t *rec = tab + 8ull * nview;
     for (uint32_t i = 0; i < npatch; i++, rec += STORE_RECORD_BYTES) {
         store_entry *en = &s->index[i];
-        en->id = store_get32(rec);
-        en->view = store_get32(rec + 4);
-        en->found_view = store_get32(rec + 8);
-        en->x0 = store_get32(rec + 12);
-        en->y0 = store_get32(rec + 16);
-        en->x1 = store_get32(rec + 20);
-        en->y1 = store_get32(rec + 24);
-        en->flags = store_get32(rec + 28);
-        en->y_min = store_getf64(rec + 32);
-        en->y_max = store_getf64(rec + 40);
-        en->offset = store_get64(rec + 48);
-        en->size = store_get64(rec + 56);
+        en->id = le_get_u32(rec);
+        en->view = le_get_u32(rec + 4);
+        en->found_view = le_get_u32(rec + 8);
+        en->x0 = le_get_u32(rec + 12);
+        en->y0 = le_get_u32(rec + 16);
+        en->x1 = le_get_u32(rec + 20);
+        en->y1 = le_get_u32(rec + 24);
+        en->flags = le_get_u32(rec + 28);
+        en->y_min = le_get_f64(rec + 32);
+        en->y_max = le_get_f64(rec + 40);
+        en->offset = le_get_u64(rec + 48);
+        en->size = le_get_u64(rec + 56);
         if (en->id != i) {
             rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: id field is %u", i, en->id);
             goto fail;
@@ -333,9 +299,7 @@ int store_load_patch(const store *s, uint32_t i, store_patch *p, ldir_err *e)
     if ((rc = store_pread(s->fd, raw, (size_t)en->size, en->offset, s->path, e))) goto fail;
     const uint8_t *c = raw, *z = raw + 3 * n, *m = raw + 7 * n, *q = raw + 8 * n;
     for (size_t k = 0; k < n; k++) {
-        float d;
-        uint32_t bits = store_get32(z + 4 * k);
-        memcpy(&d, &bits, 4);
+        const float d = le_get_f32(z + 4 * k);
         if (m[k] > 1 || (m[k] && !(isfinite(d) && d > 0))) {
             rc = err_set(e, LDIR_EFORMAT, s->path, 0, "patch %u pixel %zu: bad valid flag or depth",
                          i, k);
@@ -349,7 +313,7 @@ int store_load_patch(const store *s, uint32_t i, store_patch *p, ldir_err *e)
         int16_t code[2] = {STORE_NORMAL_NONE, STORE_NORMAL_NONE};
         if (m[k])
             for (int t = 0; t < 2; t++)
-                code[t] = store_get16s(q + 4 * k + 2 * t);
+                code[t] = le_get_i16(q + 4 * k + 2 * t);
         store_normal_decode(code, p->normal + 3 * k);
     }
     ldir_free(raw);
@@ -465,17 +429,11 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
             x = x < 0 ? 0 : x > 1 ? 1 : x;
             c[3 * k + ch] = (uint8_t)lround(x * 255.0);
         }
-        float d = ok ? depth[k] : 0.0f;
-        uint32_t bits;
-        memcpy(&bits, &d, 4);
-        store_put32(z + 4 * k, bits);
+        le_put_f32(z + 4 * k, ok ? depth[k] : 0.0f);
         v[k] = (uint8_t)ok;
         int16_t code[2] = {STORE_NORMAL_NONE, STORE_NORMAL_NONE}; /* invalid pixels: none */
         if (ok && m->normal) store_normal_encode(m->normal + 3 * k, code);
-        for (int t = 0; t < 2; t++) {
-            q[4 * k + 2 * t] = (uint8_t)((uint16_t)code[t] & 0xffu);
-            q[4 * k + 2 * t + 1] = (uint8_t)((uint16_t)code[t] >> 8);
-        }
+        for (int t = 0; t < 2; t++) le_put_i16(q + 4 * k + 2 * t, code[t]);
     }
     if (store_put(w, w->buf, bytes))
         return err_set(e, LDIR_EIO, w->path, 0, "write failed: %s", strerror(errno));
@@ -506,37 +464,37 @@ int store_writer_close(store_writer *w, ldir_err *e)
     const uint64_t fsize = off_index + (uint64_t)STORE_RECORD_BYTES * w->npatch;
     uint8_t b[STORE_RECORD_BYTES];
     for (uint32_t v = 0; v < w->nview && !rc; v++) {
-        store_put32(b, w->view_w[v]);
-        store_put32(b + 4, w->view_h[v]);
+        le_put_u32(b, w->view_w[v]);
+        le_put_u32(b + 4, w->view_h[v]);
         if (store_put(w, b, 8)) rc = 1;
     }
     for (uint32_t i = 0; i < w->npatch && !rc; i++) {
         const store_entry *en = &w->index[i];
-        store_put32(b, en->id);
-        store_put32(b + 4, en->view);
-        store_put32(b + 8, en->found_view);
-        store_put32(b + 12, en->x0);
-        store_put32(b + 16, en->y0);
-        store_put32(b + 20, en->x1);
-        store_put32(b + 24, en->y1);
-        store_put32(b + 28, en->flags);
-        store_putf64(b + 32, en->y_min);
-        store_putf64(b + 40, en->y_max);
-        store_put64(b + 48, en->offset);
-        store_put64(b + 56, en->size);
+        le_put_u32(b, en->id);
+        le_put_u32(b + 4, en->view);
+        le_put_u32(b + 8, en->found_view);
+        le_put_u32(b + 12, en->x0);
+        le_put_u32(b + 16, en->y0);
+        le_put_u32(b + 20, en->x1);
+        le_put_u32(b + 24, en->y1);
+        le_put_u32(b + 28, en->flags);
+        le_put_f64(b + 32, en->y_min);
+        le_put_f64(b + 40, en->y_max);
+        le_put_u64(b + 48, en->offset);
+        le_put_u64(b + 56, en->size);
         if (store_put(w, b, STORE_RECORD_BYTES)) rc = 1;
     }
     uint8_t h[STORE_HEADER_BYTES] = {0};
     memcpy(h, STORE_MAGIC, 8);
-    store_put32(h + 8, STORE_VERSION);
-    store_put32(h + 12, STORE_FLAG_NORMALS);
-    store_put32(h + 16, w->nview);
-    store_put32(h + 20, w->npatch);
-    store_put64(h + 24, fsize);
-    store_put64(h + 32, STORE_HEADER_BYTES);
-    store_put64(h + 40, off_views);
-    store_put64(h + 48, off_index);
-    store_put64(h + 56, w->sum ? w->sum : 1); /* 0 would mean "no checksum" */
+    le_put_u32(h + 8, STORE_VERSION);
+    le_put_u32(h + 12, STORE_FLAG_NORMALS);
+    le_put_u32(h + 16, w->nview);
+    le_put_u32(h + 20, w->npatch);
+    le_put_u64(h + 24, fsize);
+    le_put_u64(h + 32, STORE_HEADER_BYTES);
+    le_put_u64(h + 40, off_views);
+    le_put_u64(h + 48, off_index);
+    le_put_u64(h + 56, w->sum ? w->sum : 1); /* 0 would mean "no checksum" */
     if (!rc && (fseek(w->f, 0, SEEK_SET) != 0 || fwrite(h, 1, sizeof h, w->f) != sizeof h)) rc = 1;
     if (fclose(w->f) != 0) rc = 1;
     w->f = NULL;

@@ -11,6 +11,7 @@
 #include "core/alloc.h"
 #include "core/camera.h"
 #include "core/fsutil.h"
+#include "core/le.h"
 #include "fuzz_entry.h"
 #include "prep/params.h"
 #include "data/store.h"
@@ -48,21 +49,6 @@ static int gen_params(void)
                                                                   sizeof small - 1);
 }
 
-static void put32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void put64(uint8_t *p, uint64_t v)
-{
-    for (int i = 0; i < 8; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static void putf64(uint8_t *p, double d)
-{
-    uint64_t v;
-    memcpy(&v, &d, 8);
-    put64(p, v);
-}
-
 /* lookup: ncircle circles of 2 bands x 2 x 3 cells, lists {}, {1}, {0, 2, 4} over 5 patches,
  * laid out as lookup.h's format says (header, records, then each circle's four blocks). */
 static int gen_lookup(uint32_t ncircle, const char *name)
@@ -75,33 +61,33 @@ static int gen_lookup(uint32_t ncircle, const char *name)
     if (len > sizeof buf) return 1;
     memset(buf, 0, len);
     memcpy(buf, "LDIRLUT", 8);
-    put32(buf + 8, 1);
-    put32(buf + 12, 5);
-    put32(buf + 16, ncircle);
-    put64(buf + 24, len);
+    le_put_u32(buf + 8, 1);
+    le_put_u32(buf + 12, 5);
+    le_put_u32(buf + 16, ncircle);
+    le_put_u64(buf + 24, len);
     size_t off = 32 + 88 * (size_t)ncircle;
     for (uint32_t c = 0; c < ncircle; c++) {
         uint8_t *r = buf + 32 + 88 * c;
-        putf64(r, 2.5 + c);
-        putf64(r + 8, 2.5 + c);
-        putf64(r + 16, 6 + c);
-        put32(r + 24, NB);
-        put32(r + 28, NR);
-        put32(r + 32, NTH);
-        put32(r + 36, NLIST);
-        put64(r + 40, NIDS);
-        put64(r + 48, off);
+        le_put_f64(r, 2.5 + c);
+        le_put_f64(r + 8, 2.5 + c);
+        le_put_f64(r + 16, 6 + c);
+        le_put_u32(r + 24, NB);
+        le_put_u32(r + 28, NR);
+        le_put_u32(r + 32, NTH);
+        le_put_u32(r + 36, NLIST);
+        le_put_u64(r + 40, NIDS);
+        le_put_u64(r + 48, off);
         for (int b = 0; b < NB; b++) {
-            putf64(buf + off, -0.5 + b);
-            putf64(buf + off + 8, 0.5 + b);
+            le_put_f64(buf + off, -0.5 + b);
+            le_put_f64(buf + off + 8, 0.5 + b);
             off += 16;
         }
-        put64(r + 56, off);
-        for (int k = 0; k < NB * NR * NTH; k++, off += 4) put32(buf + off, (uint32_t)(k % NLIST));
-        put64(r + 64, off);
-        for (int k = 0; k <= NLIST; k++, off += 4) put32(buf + off, list_off[k]);
-        put64(r + 72, off);
-        for (int k = 0; k < NIDS; k++, off += 4) put32(buf + off, ids[k]);
+        le_put_u64(r + 56, off);
+        for (int k = 0; k < NB * NR * NTH; k++, off += 4) le_put_u32(buf + off, (uint32_t)(k % NLIST));
+        le_put_u64(r + 64, off);
+        for (int k = 0; k <= NLIST; k++, off += 4) le_put_u32(buf + off, list_off[k]);
+        le_put_u64(r + 72, off);
+        for (int k = 0; k < NIDS; k++, off += 4) le_put_u32(buf + off, ids[k]);
     }
     return gen_bytes("lookup", name, buf, len);
 }

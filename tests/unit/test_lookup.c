@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include "core/alloc.h"
+#include "core/le.h"
 #include "core/vmath.h"
 #include "prep/lookup.h"
 
@@ -388,17 +389,6 @@ static void test_file_round_trip(void **st)
     lookup_set_free(&L);
 }
 
-static void put32(uint8_t *p, uint32_t v)
-{
-    for (int i = 0; i < 4; i++) p[i] = (uint8_t)(v >> (8 * i));
-}
-static uint64_t get64(const uint8_t *p)
-{
-    uint64_t v = 0;
-    for (int i = 0; i < 8; i++) v |= (uint64_t)p[i] << (8 * i);
-    return v;
-}
-
 /* Decode a copy of buf with one change; expect LDIR_EFORMAT and words in the message. */
 static void expect_bad_n(const uint8_t *buf, size_t len, size_t at, const uint8_t *patch, size_t plen,
                          const char *word, uint32_t npatch)
@@ -441,11 +431,11 @@ static void test_corrupt_files(void **st)
     expect_bad(buf, 10, 0, NULL, 0, "truncated");
     expect_bad(buf, len - 1, 0, NULL, 0, "truncated");
     expect_bad(buf, len, 0, (const uint8_t *)"LDIRLUX", 7, "magic");
-    put32(w, 3);
+    le_put_u32(w, 3);
     expect_bad(buf, len, 8, w, 4, "version");
-    put32(w, 0);
+    le_put_u32(w, 0);
     expect_bad(buf, len, 16, w, 4, "circles");
-    put32(w, 100000);
+    le_put_u32(w, 100000);
     expect_bad(buf, len, 16, w, 4, "circles");
     /* offsets of circle 1's blocks: bands at +48, cells +56, lists +64, ids +72 */
     size_t rec1 = 32 + 88;
@@ -453,17 +443,17 @@ static void test_corrupt_files(void **st)
     expect_bad(buf, len, rec1 + 56, big, 8, "outside the file");
     uint8_t zero[8] = {0};
     expect_bad(buf, len, rec1 + 72, zero, 8, "outside the file"); /* into the header */
-    put32(w, 0x40000000u); /* nband so large the cells cannot fit */
+    le_put_u32(w, 0x40000000u); /* nband so large the cells cannot fit */
     expect_bad(buf, len, rec1 + 24, w, 4, "outside the file");
     /* a patch id out of range given the known patch count: the first id of circle 0 */
-    uint64_t off_ids0 = get64(buf + 32 + 72), off_cells0 = get64(buf + 32 + 56);
-    uint64_t off_lists0 = get64(buf + 32 + 64);
-    assert_true(get64(buf + 32 + 40) > 0); /* circle 0 stores some ids; the first belongs to a list */
-    put32(w, 12);
+    uint64_t off_ids0 = le_get_u64(buf + 32 + 72), off_cells0 = le_get_u64(buf + 32 + 56);
+    uint64_t off_lists0 = le_get_u64(buf + 32 + 64);
+    assert_true(le_get_u64(buf + 32 + 40) > 0); /* circle 0 stores some ids; the first belongs to a list */
+    le_put_u32(w, 12);
     expect_bad(buf, len, (size_t)off_ids0, w, 4, "patch id 12 out of range");
-    put32(w, 100000);
+    le_put_u32(w, 100000);
     expect_bad(buf, len, (size_t)off_cells0, w, 4, "list 100000 out of range");
-    put32(w, 1);
+    le_put_u32(w, 1);
     expect_bad(buf, len, (size_t)off_lists0, w, 4, "list offset");
     /* radius not finite, annulus inverted */
     uint8_t nanb[8] = {0, 0, 0, 0, 0, 0, 0xf8, 0x7f};
@@ -473,7 +463,7 @@ static void test_corrupt_files(void **st)
     /* the second circle's radius not above the first's */
     expect_bad(buf, len, rec1, buf + 32, 8, "not above");
     /* a nonzero reserved field */
-    put32(w, 1);
+    le_put_u32(w, 1);
     expect_bad(buf, len, 20, w, 4, "reserved");
     ldir_free(buf);
     lookup_set_free(&L);
@@ -811,7 +801,7 @@ static void test_v2_compact_and_checked(void **st)
     assert_true(n2 * 3 < n1);
     /* corrupt version 2: every block offset of circle 0 (record at 32: bands +48, cells +56,
      * lists +64, end +72) */
-    const uint64_t oc = get64(b2 + 32 + 56), ol = get64(b2 + 32 + 64), oe = get64(b2 + 32 + 72);
+    const uint64_t oc = le_get_u64(b2 + 32 + 56), ol = le_get_u64(b2 + 32 + 64), oe = le_get_u64(b2 + 32 + 72);
     expect_bad_n(b2, n2, 32 + 72, (const uint8_t *)"\xff\xff\xff\xff\x00\x00\x00\x00", 8, "outside the file", NP);
     expect_bad_n(b2, n2, 32 + 56, b2 + 32 + 64, 8, "outside the file", NP); /* no room for the cells */
     /* the first cell's delta: -1 (zigzag 1), before list 0 */
@@ -832,7 +822,7 @@ static void test_v2_compact_and_checked(void **st)
     assert_non_null(strstr(e.msg, "out of range"));
     /* the declared id count, too small and absurdly large */
     memcpy(b, b2, n2);
-    const uint64_t nids = get64(b2 + 32 + 40);
+    const uint64_t nids = le_get_u64(b2 + 32 + 40);
     for (int k = 0; k < 8; k++) b[32 + 40 + k] = (uint8_t)((nids - 1) >> (8 * k));
     assert_int_equal(lookup_decode(b, n2, "bad.lut", NP, &R, &e), LDIR_EFORMAT);
     assert_non_null(strstr(e.msg, "declared"));

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "core/fsutil.h"
+#include "core/le.h"
 #include "data/store.h"
 
 static char tmpdir[256], good[512], bad[512];
@@ -134,28 +135,6 @@ static void file_write(const char *path, const uint8_t *buf, long n)
     fclose(f);
 }
 
-static void put32(uint8_t *b, uint32_t v)
-{
-    for (int k = 0; k < 4; k++) b[k] = (uint8_t)(v >> (8 * k));
-}
-
-static void put64(uint8_t *b, uint64_t v)
-{
-    for (int k = 0; k < 8; k++) b[k] = (uint8_t)(v >> (8 * k));
-}
-
-static uint32_t get32(const uint8_t *b)
-{
-    return (uint32_t)b[0] | (uint32_t)b[1] << 8 | (uint32_t)b[2] << 16 | (uint32_t)b[3] << 24;
-}
-
-static uint64_t get64(const uint8_t *b)
-{
-    uint64_t v = 0;
-    for (int k = 7; k >= 0; k--) v = v << 8 | b[k];
-    return v;
-}
-
 /* The header's checksum made right for the bytes after it (FNV-1a 64, store.h), so that a test
  * of one field's check reaches that check instead of stopping at the checksum. */
 static void restamp(uint8_t *b, long n)
@@ -163,7 +142,7 @@ static void restamp(uint8_t *b, long n)
     if (n < 64) return;
     uint64_t h = 14695981039346656037ULL;
     for (long i = 64; i < n; i++) h = (h ^ b[i]) * 1099511628211ULL;
-    put64(b + 56, h ? h : 1);
+    le_put_u64(b + 56, h ? h : 1);
 }
 
 /* Open a corrupted copy (checksum restamped); returns the error code and checks the message
@@ -190,7 +169,7 @@ static void test_corrupt(void **st)
     uint8_t *orig, *b;
     const long n = file_read(good, &orig);
     b = malloc((size_t)n);
-    const uint64_t off_index = get64(orig + 48);
+    const uint64_t off_index = le_get_u64(orig + 48);
     uint8_t *rec1;
 
     memcpy(b, orig, (size_t)n); /* unmodified copy opens */
@@ -201,49 +180,49 @@ static void test_corrupt(void **st)
     b[0] = 'X';                                                    /* bad magic */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
-    put32(b + 8, 2); /* version */
+    le_put_u32(b + 8, 2); /* version */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
-    put32(b + 20, 0x7fffffff); /* absurd patch count */
+    le_put_u32(b + 20, 0x7fffffff); /* absurd patch count */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
-    assert_int_equal(get32(orig + 12), STORE_FLAG_NORMALS); /* the writer always sets it */
+    assert_int_equal(le_get_u32(orig + 12), STORE_FLAG_NORMALS); /* the writer always sets it */
     memcpy(b, orig, (size_t)n);
-    put32(b + 12, STORE_FLAG_NORMALS | 2u); /* an unknown flag bit */
+    le_put_u32(b + 12, STORE_FLAG_NORMALS | 2u); /* an unknown flag bit */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
-    put32(b + 12, 0x80000000u);
+    le_put_u32(b + 12, 0x80000000u);
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
-    put32(b + 12, 0); /* flags 0 says 8 w h per patch, the records say 12 w h */
+    le_put_u32(b + 12, 0); /* flags 0 says 8 w h per patch, the records say 12 w h */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
 
     memcpy(b, orig, (size_t)n);
     rec1 = b + off_index + STORE_RECORD_BYTES;
-    put32(rec1 + 48, 0xfffffff0u); /* offset out of range */
+    le_put_u32(rec1 + 48, 0xfffffff0u); /* offset out of range */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
-    put32(rec1 + 56, 8 * 200 + 8); /* size does not match the rectangle */
+    le_put_u32(rec1 + 56, 8 * 200 + 8); /* size does not match the rectangle */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
-    assert_int_equal(get64(rec1 + 56), 12 * 200);
-    put32(rec1 + 56, 8 * 200); /* the size without normals, in a file that has them */
-    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
-
-    memcpy(b, orig, (size_t)n);
-    put32(rec1 + 20, 21); /* x1 = 21 > width 20 of view 2 */
-    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
-    memcpy(b, orig, (size_t)n);
-    put32(rec1 + 12, 20); /* x0 = x1: empty */
+    assert_int_equal(le_get_u64(rec1 + 56), 12 * 200);
+    le_put_u32(rec1 + 56, 8 * 200); /* the size without normals, in a file that has them */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
 
     memcpy(b, orig, (size_t)n);
-    put32(rec1 + 4, 3); /* view id 3, only 3 views */
+    le_put_u32(rec1 + 20, 21); /* x1 = 21 > width 20 of view 2 */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
     memcpy(b, orig, (size_t)n);
-    put32(rec1 + 8, 99); /* found view out of range */
+    le_put_u32(rec1 + 12, 20); /* x0 = x1: empty */
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+
+    memcpy(b, orig, (size_t)n);
+    le_put_u32(rec1 + 4, 3); /* view id 3, only 3 views */
+    assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
+    memcpy(b, orig, (size_t)n);
+    le_put_u32(rec1 + 8, 99); /* found view out of range */
     assert_int_equal(open_bad(b, n), LDIR_EFORMAT);
 
     /* a bad valid byte is caught when the patch loads */
     memcpy(b, orig, (size_t)n);
-    const uint64_t off0 = get64(b + off_index + 48);
+    const uint64_t off0 = le_get_u64(b + off_index + 48);
     b[off0 + 7 * 35] = 7;
     restamp(b, n);
     file_write(bad, b, n);
@@ -261,12 +240,12 @@ static void test_corrupt(void **st)
     /* 48 inverted bytes in a patch's pixels, the header untouched: the checksum refuses the file
      * (without it the patch loaded and rendered a different picture) */
     memcpy(b, orig, (size_t)n);
-    assert_true(get64(orig + 56) != 0); /* the writer always sets it */
+    assert_true(le_get_u64(orig + 56) != 0); /* the writer always sets it */
     for (int k = 0; k < 48; k++) b[off0 + k] ^= 0xff;
     file_write(bad, b, n);
     assert_int_equal(store_open_file(bad, &s, &e), LDIR_EFORMAT);
     assert_non_null(strstr(e.msg, "the file is damaged"));
-    put64(b + 56, 0); /* a file from before the checksum: opened, not checked */
+    le_put_u64(b + 56, 0); /* a file from before the checksum: opened, not checked */
     file_write(bad, b, n);
     assert_int_equal(store_open_file(bad, &s, &e), 0);
     store_close(&s);
@@ -439,7 +418,7 @@ static void test_normals_round_trip(void **st)
     const long n = file_read(good, &buf);
     int inv = 0;
     while (valid[inv]) inv++;
-    put32(buf + off0 + 8 * N + 4 * inv, 0x12340567u);
+    le_put_u32(buf + off0 + 8 * N + 4 * inv, 0x12340567u);
     restamp(buf, n);
     file_write(bad, buf, n);
     assert_int_equal(store_open_file(bad, &s, &e), 0);
@@ -459,32 +438,32 @@ static void test_old_layout(void **st)
            SIZE = INDEX + 64 };
     uint8_t f[SIZE] = {0};
     memcpy(f, STORE_MAGIC, 8);
-    put32(f + 8, STORE_VERSION);
-    put32(f + 12, 0);
-    put32(f + 16, 1);    /* one view */
-    put32(f + 20, 1);    /* one patch */
-    put64(f + 24, SIZE);
-    put64(f + 32, 64);
-    put64(f + 40, VIEWS);
-    put64(f + 48, INDEX);
+    le_put_u32(f + 8, STORE_VERSION);
+    le_put_u32(f + 12, 0);
+    le_put_u32(f + 16, 1);    /* one view */
+    le_put_u32(f + 20, 1);    /* one patch */
+    le_put_u64(f + 24, SIZE);
+    le_put_u64(f + 32, 64);
+    le_put_u64(f + 40, VIEWS);
+    le_put_u64(f + 48, INDEX);
     uint8_t *px = f + 64;
     for (int k = 0; k < N; k++) {
         for (int c = 0; c < 3; c++) px[3 * k + c] = (uint8_t)(40 * k + c);
         const float d = 1.0f + k;
         uint32_t bits;
         memcpy(&bits, &d, 4);
-        put32(px + 3 * N + 4 * k, bits);
+        le_put_u32(px + 3 * N + 4 * k, bits);
         px[7 * N + k] = (uint8_t)(k != 4);
     }
-    put32(f + VIEWS, 10);
-    put32(f + VIEWS + 4, 8);
+    le_put_u32(f + VIEWS, 10);
+    le_put_u32(f + VIEWS + 4, 8);
     uint8_t *r = f + INDEX; /* id 0, view 0, found 0, rectangle [2, 5) x [1, 3) */
-    put32(r + 12, 2);
-    put32(r + 16, 1);
-    put32(r + 20, 2 + PW);
-    put32(r + 24, 1 + PH);
-    put64(r + 48, 64);
-    put64(r + 56, 8 * N);
+    le_put_u32(r + 12, 2);
+    le_put_u32(r + 16, 1);
+    le_put_u32(r + 20, 2 + PW);
+    le_put_u32(r + 24, 1 + PH);
+    le_put_u64(r + 48, 64);
+    le_put_u64(r + 56, 8 * N);
     file_write(bad, f, SIZE);
     store s;
     store_patch p;
@@ -503,7 +482,7 @@ static void test_old_layout(void **st)
     }
     store_patch_free(&p);
     store_close(&s);
-    put32(f + 12, STORE_FLAG_NORMALS); /* records of 8 w h cannot hold normals */
+    le_put_u32(f + 12, STORE_FLAG_NORMALS); /* records of 8 w h cannot hold normals */
     assert_int_equal(open_bad(f, SIZE), LDIR_EFORMAT);
 }
 
