@@ -23,7 +23,7 @@ double compl_voxel(const dataset *ds)
     return v;
 }
 
-int compl_add_truth(merge_index *t, const img *truth, const char *name, ldir_err *e)
+int compl_add_truth(voxset *t, const img *truth, const char *name, ldir_err *e)
 {
     static const char *const need[] = {"A", "P.X", "P.Y", "P.Z"};
     int ch[4];
@@ -38,8 +38,8 @@ int compl_add_truth(merge_index *t, const img *truth, const char *name, ldir_err
         const float *px = truth->px + p * (size_t)truth->nch;
         if (!(px[ch[0]] > EVAL_COVER_THRESH)) continue;
         uint64_t key;
-        if (merge_voxel_key(t, px[ch[1]], px[ch[2]], px[ch[3]], &key)) continue; /* not finite */
-        if (merge_index_put(t, key, NULL, e) < 0) return LDIR_ENOMEM;
+        if (voxset_key(t, px[ch[1]], px[ch[2]], px[ch[3]], &key)) continue; /* not finite */
+        if (voxset_put(t, key, NULL, e) < 0) return LDIR_ENOMEM;
     }
     return 0;
 }
@@ -47,8 +47,8 @@ int compl_add_truth(merge_index *t, const img *truth, const char *name, ldir_err
 int compl_sampler_init(compl_sampler *s, double voxel, ldir_err *e)
 {
     memset(s, 0, sizeof *s);
-    int rc = merge_index_init(&s->exact, voxel, e);
-    if (!rc) rc = merge_index_init(&s->dilated, voxel, e);
+    int rc = voxset_init(&s->exact, voxel, e);
+    if (!rc) rc = voxset_init(&s->dilated, voxel, e);
     if (rc) compl_sampler_free(s);
     return rc;
 }
@@ -57,22 +57,22 @@ int compl_sampler_add(compl_sampler *s, double x, double y, double z, ldir_err *
 {
     s->samples++;
     uint64_t key;
-    if (merge_voxel_key(&s->exact, x, y, z, &key)) return 0;
-    const int fresh = merge_index_put(&s->exact, key, NULL, e);
+    if (voxset_key(&s->exact, x, y, z, &key)) return 0;
+    const int fresh = voxset_put(&s->exact, key, NULL, e);
     if (fresh < 0) return LDIR_ENOMEM;
     if (!fresh) return 0; /* its neighbourhood is in already: one dilation per voxel */
     const float p[3] = {(float)x, (float)y, (float)z};
-    return merge_index_add_dilated(&s->dilated, p, e);
+    return voxset_add_dilated(&s->dilated, p, e);
 }
 
 void compl_sampler_free(compl_sampler *s)
 {
-    merge_index_free(&s->exact);
-    merge_index_free(&s->dilated);
+    voxset_free(&s->exact);
+    voxset_free(&s->dilated);
     s->samples = 0;
 }
 
-void compl_sampler_score(const compl_sampler *s, const merge_index *t, compl_set *out)
+void compl_sampler_score(const compl_sampler *s, const voxset *t, compl_set *out)
 {
     LDIR_ASSERT(s->dilated.voxel == t->voxel);
     memset(out, 0, sizeof *out);
@@ -80,12 +80,12 @@ void compl_sampler_score(const compl_sampler *s, const merge_index *t, compl_set
     out->samples = s->samples;
     out->voxels = (long)s->exact.n;
     for (size_t k = 0; k < t->cap; k++)
-        if (t->keys[k] && merge_index_find(&s->dilated, t->keys[k]) >= 0) out->present++;
+        if (t->keys[k] && voxset_find(&s->dilated, t->keys[k]) >= 0) out->present++;
     out->share = t->n ? (double)out->present / (double)t->n : NAN;
 }
 
 /* The stored patches, unprojected with the camera of the view each was cut from. */
-static int compl_adaptive(const dataset *ds, const merge_index *t, compl_set *out, ldir_err *e)
+static int compl_adaptive(const dataset *ds, const voxset *t, compl_set *out, ldir_err *e)
 {
     char dir[DATASET_PATH_MAX + 16], file[DATASET_PATH_MAX + 32];
     memset(out, 0, sizeof *out);
@@ -126,7 +126,7 @@ static int compl_adaptive(const dataset *ds, const merge_index *t, compl_set *ou
     return rc;
 }
 
-int compl_measure(const dataset *ds, const merge_index *t, compl_report *r, ldir_err *e)
+int compl_measure(const dataset *ds, const voxset *t, compl_report *r, ldir_err *e)
 {
     memset(r, 0, sizeof *r);
     r->voxel = t->voxel;
@@ -166,8 +166,8 @@ int compl_run(const dataset *ds, const char *truth_pattern, const long *frames, 
     memset(r, 0, sizeof *r);
     const double vox = compl_voxel(ds);
     if (!(vox > 0)) return err_set(e, LDIR_EFORMAT, ds->dir, 0, "dataset has no views");
-    merge_index t;
-    int rc = merge_index_init(&t, vox, e);
+    voxset t;
+    int rc = voxset_init(&t, vox, e);
     if (rc) return rc;
     for (long i = 0; i < n && !rc; i++) {
         char name[DATASET_PATH_MAX];
@@ -177,6 +177,6 @@ int compl_run(const dataset *ds, const char *truth_pattern, const long *frames, 
         img_free(&im);
     }
     if (!rc) rc = compl_measure(ds, &t, r, e);
-    merge_index_free(&t);
+    voxset_free(&t);
     return rc;
 }

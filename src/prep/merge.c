@@ -6,153 +6,6 @@
 
 #include "core/alloc.h"
 
-#define MERGE_INIT_CAP 4096
-/* Grow when more than this share of the slots is used: linear probing stays short. */
-#define MERGE_MAX_LOAD 0.5
-
-static uint64_t merge_hash(uint64_t k)
-{
-    /* splitmix64 finaliser: neighbouring voxels land far apart */
-    k ^= k >> 30;
-    k *= 0xbf58476d1ce4e5b9ull;
-    k ^= k >> 27;
-    k *= 0x94d049bb133111ebull;
-    return k ^ (k >> 31);
-}
-
-int merge_index_init(merge_index *m, double voxel, ldir_err *e)
-{
-    memset(m, 0, sizeof *m);
-    if (!(voxel > 0) || !isfinite(voxel))
-        return err_set(e, LDIR_ERANGE, NULL, 0, "merge: voxel size %g must be positive", voxel);
-    m->voxel = voxel;
-    m->cap = MERGE_INIT_CAP;
-    m->keys = ldir_calloc(m->cap, sizeof *m->keys);
-    m->val = ldir_calloc(m->cap, sizeof *m->val);
-    m->score = ldir_calloc(m->cap, sizeof *m->score);
-    if (!m->keys || !m->val || !m->score) {
-        merge_index_free(m);
-        return err_set(e, LDIR_ENOMEM, NULL, 0, "merge: out of memory");
-    }
-    return 0;
-}
-
-void merge_index_free(merge_index *m)
-{
-    if (!m) return;
-    ldir_free(m->keys);
-    ldir_free(m->val);
-    ldir_free(m->score);
-    memset(m, 0, sizeof *m);
-}
-
-static uint64_t merge_pack(int64_t ix, int64_t iy, int64_t iz)
-{
-    const int64_t off = (int64_t)1 << (MERGE_COORD_BITS - 1);
-    const uint64_t mask = ((uint64_t)1 << MERGE_COORD_BITS) - 1;
-    /* +1 on x keeps every key nonzero (0 marks an empty slot); ix + off + 1 < 2^21 is ensured */
-    return ((uint64_t)(ix + off + 1) & mask) | ((uint64_t)(iy + off) & mask) << MERGE_COORD_BITS |
-           ((uint64_t)(iz + off) & mask) << (2 * MERGE_COORD_BITS);
-}
-
-static int merge_coord(double x, double voxel, int64_t *out)
-{
-    const double lim = (double)(((int64_t)1 << (MERGE_COORD_BITS - 1)) - 3); /* room for the dilation */
-    double q = floor(x / voxel);
-    if (!(q >= -lim && q <= lim)) return -1; /* also false for NaN */
-    *out = (int64_t)q;
-    return 0;
-}
-
-int merge_voxel_key(const merge_index *m, double x, double y, double z, uint64_t *key)
-{
-    int64_t ix, iy, iz;
-    if (merge_coord(x, m->voxel, &ix) || merge_coord(y, m->voxel, &iy) ||
-        merge_coord(z, m->voxel, &iz))
-        return -1;
-    *key = merge_pack(ix, iy, iz);
-    return 0;
-}
-
-long merge_index_find(const merge_index *m, uint64_t key)
-{
-    const size_t mask = m->cap - 1;
-    for (size_t s = merge_hash(key) & mask;; s = (s + 1) & mask) {
-        if (m->keys[s] == key) return (long)s;
-        if (m->keys[s] == 0) return -1;
-    }
-}
-
-static int merge_grow(merge_index *m, ldir_err *e)
-{
-    const size_t nc = 2 * m->cap;
-    uint64_t *nk = ldir_calloc(nc, sizeof *nk);
-    uint32_t *nv = ldir_calloc(nc, sizeof *nv);
-    float *ns = ldir_calloc(nc, sizeof *ns);
-    if (!nk || !nv || !ns) {
-        ldir_free(nk);
-        ldir_free(nv);
-        ldir_free(ns);
-        return err_set(e, LDIR_ENOMEM, NULL, 0, "merge: out of memory (%zu voxels)", m->n);
-    }
-    for (size_t s = 0; s < m->cap; s++) {
-        if (!m->keys[s]) continue;
-        size_t t = merge_hash(m->keys[s]) & (nc - 1);
-        while (nk[t]) t = (t + 1) & (nc - 1);
-        nk[t] = m->keys[s];
-        nv[t] = m->val[s];
-        ns[t] = m->score[s];
-    }
-    ldir_free(m->keys);
-    ldir_free(m->val);
-    ldir_free(m->score);
-    m->keys = nk;
-    m->val = nv;
-    m->score = ns;
-    m->cap = nc;
-    return 0;
-}
-
-int merge_index_put(merge_index *m, uint64_t key, long *slot, ldir_err *e)
-{
-    LDIR_ASSERT(key != 0);
-    if ((double)(m->n + 1) > MERGE_MAX_LOAD * (double)m->cap && merge_grow(m, e)) return -1;
-    const size_t mask = m->cap - 1;
-    size_t s = merge_hash(key) & mask;
-    for (; m->keys[s]; s = (s + 1) & mask)
-        if (m->keys[s] == key) {
-            if (slot) *slot = (long)s;
-            return 0;
-        }
-    m->keys[s] = key;
-    m->val[s] = 0;
-    m->score[s] = 0;
-    m->n++;
-    if (slot) *slot = (long)s;
-    return 1;
-}
-
-int merge_index_has_point(const merge_index *m, const float *p)
-{
-    uint64_t k;
-    if (merge_voxel_key(m, p[0], p[1], p[2], &k)) return 0;
-    return merge_index_find(m, k) >= 0;
-}
-
-int merge_index_add_dilated(merge_index *m, const float *p, ldir_err *e)
-{
-    int64_t ix, iy, iz;
-    if (merge_coord(p[0], m->voxel, &ix) || merge_coord(p[1], m->voxel, &iy) ||
-        merge_coord(p[2], m->voxel, &iz))
-        return 0;
-    for (int dz = -1; dz <= 1; dz++)
-        for (int dy = -1; dy <= 1; dy++)
-            for (int dx = -1; dx <= 1; dx++)
-                if (merge_index_put(m, merge_pack(ix + dx, iy + dy, iz + dz), NULL, e) < 0)
-                    return LDIR_ENOMEM;
-    return 0;
-}
-
 /* States of a view pixel during merge_view. */
 enum { MERGE_PX_OUT = 0, /* in none of the view's rectangles */
        MERGE_PX_HELD,    /* in a rectangle, redundant */
@@ -217,7 +70,7 @@ static void merge_grow_kept(const prep_view *v, uint8_t *state, int32_t *queue, 
 /* 3.2.4: "redundant patch areas can be found and dropped ... the section of the patch that is not
  * redundant ... can be merged": the non-redundant part (grown by the overlap) is re-rectangularised
  * here, so what is kept still consists of the rectangles the later stages expect. */
-int merge_view(const prep_view *v, const rect_list *rects, merge_index *held, const prep_params *p,
+int merge_view(const prep_view *v, const rect_list *rects, voxset *held, const prep_params *p,
                rect_list *kept, merge_stats *st, ldir_err *e)
 {
     LDIR_ASSERT(v && rects && held && p && kept && p->rect_min_area >= 1);
@@ -244,7 +97,7 @@ int merge_view(const prep_view *v, const rect_list *rects, merge_index *held, co
             for (int i = r->x0; i < r->x1; i++) {
                 const size_t q = (size_t)j * w + i;
                 LDIR_ASSERT(state[q] == MERGE_PX_OUT); /* rectangles of one view are disjoint */
-                const int h = merge_index_has_point(held, v->pos + 3 * q);
+                const int h = voxset_has_point(held, v->pos + 3 * q);
                 state[q] = h ? MERGE_PX_HELD : MERGE_PX_NEW;
                 local.px_redundant += h;
             }
@@ -311,7 +164,7 @@ int merge_view(const prep_view *v, const rect_list *rects, merge_index *held, co
             for (int i = r->x0; i < r->x1; i++) {
                 const size_t k = (size_t)j * w + i;
                 local.px_overlap += state[k] == MERGE_PX_GROWN;
-                if ((rc = merge_index_add_dilated(held, v->pos + 3 * k, e))) goto done;
+                if ((rc = voxset_add_dilated(held, v->pos + 3 * k, e))) goto done;
             }
     }
 done:

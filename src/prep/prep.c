@@ -180,8 +180,8 @@ static int prep_p1_done(void *ctx, int vi, void *slot, ldir_err *e)
         const float *q = px.pos + 3 * k;
         uint64_t key;
         long slotk;
-        if (merge_voxel_key(&c->dense, q[0], q[1], q[2], &key)) continue;
-        if (merge_index_put(&c->dense, key, &slotk, e) < 0) { rc = e->code; goto done; }
+        if (voxset_key(&c->dense, q[0], q[1], q[2], &key)) continue;
+        if (voxset_put(&c->dense, key, &slotk, e) < 0) { rc = e->code; goto done; }
         float cosi = PREP_NO_NORMAL_COS;
         if (has_n[k]) {
             v3 ray = v3_norm(v3_sub(eye, v3_make(q[0], q[1], q[2])));
@@ -502,7 +502,7 @@ static double prep_completeness(const prep_ctx *c)
     if (!c->dense.n) return 1.0;
     long hit = 0;
     for (size_t s = 0; s < c->dense.cap; s++)
-        if (c->dense.keys[s] && merge_index_find(&c->cover, c->dense.keys[s]) >= 0) hit++;
+        if (c->dense.keys[s] && voxset_find(&c->cover, c->dense.keys[s]) >= 0) hit++;
     return (double)hit / (double)c->dense.n;
 }
 
@@ -526,9 +526,9 @@ static int prep_coverage_done(void *ctx, int item, void *slot, ldir_err *e)
         if (!px.valid[k]) continue;
         const float *q = px.pos + 3 * k;
         uint64_t key;
-        if (merge_voxel_key(&c->dense, q[0], q[1], q[2], &key)) continue;
-        const long sl = merge_index_find(&c->dense, key);
-        if (sl >= 0 && c->dense.val[sl] == (uint32_t)vi + 1 && merge_index_find(&c->cover, key) < 0)
+        if (voxset_key(&c->dense, q[0], q[1], q[2], &key)) continue;
+        const long sl = voxset_find(&c->dense, key);
+        if (sl >= 0 && c->dense.val[sl] == (uint32_t)vi + 1 && voxset_find(&c->cover, key) < 0)
             mask[k] = 1;
     }
     if (!(rc = rect_cut(mask, px.w, px.h, 1, -1, &rl, e))) {
@@ -559,7 +559,7 @@ static int prep_coverage(prep_ctx *c, ldir_err *e)
     unsigned char *need = ldir_calloc((size_t)nv, 1);
     if (!need) return err_set(e, LDIR_ENOMEM, NULL, 0, "prep: out of memory");
     for (size_t s = 0; s < c->dense.cap; s++)
-        if (c->dense.keys[s] && c->dense.val[s] && merge_index_find(&c->cover, c->dense.keys[s]) < 0)
+        if (c->dense.keys[s] && c->dense.val[s] && voxset_find(&c->cover, c->dense.keys[s]) < 0)
             need[c->dense.val[s] - 1] = 1;
     const int nitems = prep_need_items(c, need);
     progress_begin(&c->pg, "prep 3/3 coverage", nitems);
@@ -665,8 +665,8 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
         voxel = fmin(voxel, c.ds.circles[dv->circle].radius / dv->cam.fx);
     }
     c.voxel = r->voxel = voxel * p->merge_voxel_scale;
-    if ((rc = merge_index_init(&c.held, c.voxel, e)) || (rc = merge_index_init(&c.dense, c.voxel, e)) ||
-        (rc = merge_index_init(&c.cover, c.voxel, e)) ||
+    if ((rc = voxset_init(&c.held, c.voxel, e)) || (rc = voxset_init(&c.dense, c.voxel, e)) ||
+        (rc = voxset_init(&c.cover, c.voxel, e)) ||
         (rc = vcache_init(&c.vc, c.ds.nviews, cache_bytes, e)))
         goto done;
     prep_walk(&c);
@@ -746,9 +746,9 @@ done:
     ldir_free(c.nrm);
     ldir_free(c.has_n);
     ldir_free(c.scircle);
-    merge_index_free(&c.held);
-    merge_index_free(&c.dense);
-    merge_index_free(&c.cover);
+    voxset_free(&c.held);
+    voxset_free(&c.dense);
+    voxset_free(&c.cover);
     dataset_close(&c.ds);
     return rc;
 }

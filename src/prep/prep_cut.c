@@ -106,7 +106,7 @@ int prep_store_rect(prep_ctx *c, const dataset_pixels *px, const float *nrm,
             else nw[3 * d] = nw[3 * d + 1] = nw[3 * d + 2] = 0.0f;
             if (px->valid[s]) {
                 nvalid++;
-                if ((rc = merge_index_add_dilated(&c->cover, px->pos + 3 * s, e))) goto done;
+                if ((rc = voxset_add_dilated(&c->cover, px->pos + 3 * s, e))) goto done;
             }
         }
     store_meta m = {.view = (uint32_t)view, .found_view = (uint32_t)found, .flags = flags,

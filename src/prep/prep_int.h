@@ -73,7 +73,7 @@ typedef struct prep_ctx {
     dataset ds;
     prep_report *r;
     double voxel;
-    merge_index held, dense, cover;
+    voxset held, dense, cover;
     kpatch *kp;
     size_t nkp, capkp;
     float *pts;

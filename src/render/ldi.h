@@ -163,7 +163,7 @@
 /* Hard bound on max_layers (a layer count fits comfortably in any loop counter). */
 #define LDI_MAX_LAYERS_LIMIT 1024
 /* Neighbouring source pixels are on one surface when their depth step is no steeper than a surface
- * this far from the line of sight (the test of prep/normals.h). */
+ * this far from the line of sight (the same test as prep's normal estimation, normals.h). */
 #define LDI_FOOT_MAX_SLANT_DEG 85.0
 /* Bound on |gx|, |gy| relative to the disparity: a depth change of 25% per LDI pixel (a surface
  * within ~1 degree of edge-on in the LDI at 300 px focal length). Keeps footprints finite. */

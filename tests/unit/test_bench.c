@@ -212,8 +212,8 @@ static void test_completeness_known_share(void **st)
 {
     (void)st;
     ldir_err e = {0};
-    merge_index t;
-    assert_int_equal(merge_index_init(&t, 1.0, &e), 0);
+    voxset t;
+    assert_int_equal(voxset_init(&t, 1.0, &e), 0);
     img truth = {0};
     make_plane_truth(&truth);
     assert_int_equal(compl_add_truth(&t, &truth, "plane", &e), 0);
@@ -243,13 +243,13 @@ static void test_completeness_known_share(void **st)
     assert_true(cs.share == 0.0);
     compl_sampler_free(&s);
     /* an empty truth gives NaN, not a share */
-    merge_index t0;
-    assert_int_equal(merge_index_init(&t0, 1.0, &e), 0);
+    voxset t0;
+    assert_int_equal(voxset_init(&t0, 1.0, &e), 0);
     assert_int_equal(compl_sampler_init(&s, 1.0, &e), 0);
     compl_sampler_score(&s, &t0, &cs);
     assert_true(isnan(cs.share));
     compl_sampler_free(&s);
-    merge_index_free(&t0);
+    voxset_free(&t0);
     /* a truth frame without P.* is refused, with its name */
     static const char *const rgbaz[] = {"R", "G", "B", "A", "Z"};
     img bad = {0};
@@ -259,7 +259,7 @@ static void test_completeness_known_share(void **st)
     assert_non_null(strstr(e.msg, "P.X"));
     img_free(&bad);
     img_free(&truth);
-    merge_index_free(&t);
+    voxset_free(&t);
 }
 
 static void set_px(img *im, int i, float r, float a, float z)

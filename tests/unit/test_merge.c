@@ -54,25 +54,25 @@ static rect_list one_rect(int x0, int y0, int x1, int y1)
 static void test_index_put_find_grow(void **st)
 {
     (void)st;
-    merge_index m;
+    voxset m;
     ldir_err e = {0};
-    assert_int_equal(merge_index_init(&m, 0.01, &e), 0);
+    assert_int_equal(voxset_init(&m, 0.01, &e), 0);
     for (int k = 0; k < 20000; k++) {
         uint64_t key;
-        assert_int_equal(merge_voxel_key(&m, k * 0.01 + 0.005, -0.3, 0.7, &key), 0);
-        assert_int_equal(merge_index_put(&m, key, NULL, &e), 1);
+        assert_int_equal(voxset_key(&m, k * 0.01 + 0.005, -0.3, 0.7, &key), 0);
+        assert_int_equal(voxset_put(&m, key, NULL, &e), 1);
     }
     assert_int_equal((long)m.n, 20000);
     uint64_t key;
-    assert_int_equal(merge_voxel_key(&m, 12.345 + 0.001, -0.3, 0.7, &key), 0);
-    assert_true(merge_index_find(&m, key) >= 0);
-    assert_int_equal(merge_index_put(&m, key, NULL, &e), 0); /* already present */
-    assert_int_equal(merge_voxel_key(&m, 0.005, -0.31, 0.7, &key), 0); /* another y voxel */
-    assert_true(merge_index_find(&m, key) < 0);
-    assert_int_equal(merge_voxel_key(&m, NAN, 0, 0, &key), -1);
-    assert_int_equal(merge_voxel_key(&m, 1e9, 0, 0, &key), -1);
-    assert_int_equal(merge_index_init(&(merge_index){0}, 0.0, &e), LDIR_ERANGE);
-    merge_index_free(&m);
+    assert_int_equal(voxset_key(&m, 12.345 + 0.001, -0.3, 0.7, &key), 0);
+    assert_true(voxset_find(&m, key) >= 0);
+    assert_int_equal(voxset_put(&m, key, NULL, &e), 0); /* already present */
+    assert_int_equal(voxset_key(&m, 0.005, -0.31, 0.7, &key), 0); /* another y voxel */
+    assert_true(voxset_find(&m, key) < 0);
+    assert_int_equal(voxset_key(&m, NAN, 0, 0, &key), -1);
+    assert_int_equal(voxset_key(&m, 1e9, 0, 0, &key), -1);
+    assert_int_equal(voxset_init(&(voxset){0}, 0.0, &e), LDIR_ERANGE);
+    voxset_free(&m);
 }
 
 /* A rectangle fully seen by an earlier view is dropped; one half seen keeps only its new part,
@@ -84,10 +84,10 @@ static void test_drop_and_keep_new_part(void **st)
     static uint8_t valid[W * H];
     prep_view v;
     plane_view(&v, pos, valid, depth);
-    merge_index held;
+    voxset held;
     ldir_err e = {0};
     /* voxel = the pixel footprint on the plane */
-    assert_int_equal(merge_index_init(&held, 3.0 / v.c.fx, &e), 0);
+    assert_int_equal(voxset_init(&held, 3.0 / v.c.fx, &e), 0);
 
     prep_params pp;
     params_defaults(&pp);
@@ -138,7 +138,7 @@ static void test_drop_and_keep_new_part(void **st)
     rect_list_free(&k3);
     rect_list_free(&k4);
     rect_list_free(&k5);
-    merge_index_free(&held);
+    voxset_free(&held);
 }
 
 /* ---- the overlap (merge_overlap_px) ---- */
@@ -169,13 +169,13 @@ static void grid_view(prep_view *v, float *pos, uint8_t *valid, float *depth)
 }
 
 /* Hold exactly pixel (i, j)'s voxel (no 26-neighbour dilation). */
-static void hold_px(merge_index *m, const prep_view *v, int i, int j)
+static void hold_px(voxset *m, const prep_view *v, int i, int j)
 {
     ldir_err e = {0};
     const float *q = v->pos + 3 * (j * W + i);
     uint64_t key;
-    assert_int_equal(merge_voxel_key(m, q[0], q[1], q[2], &key), 0);
-    assert_true(merge_index_put(m, key, NULL, &e) >= 0);
+    assert_int_equal(voxset_key(m, q[0], q[1], q[2], &key), 0);
+    assert_true(voxset_put(m, key, NULL, &e) >= 0);
 }
 
 static rect_list rects_of(const rect *r, int n)
@@ -192,11 +192,11 @@ static rect_list rects_of(const rect *r, int n)
  * stats against the output: px_kept is its pixel count, px_overlap the held pixels among them,
  * and each pixel is in at most one output rectangle, of the patch of the input rectangle it lies
  * in. held_before (W*H) says which pixels were held before the call. */
-static void run_overlap(const prep_view *v, const rect_list *in, merge_index *held, int k,
+static void run_overlap(const prep_view *v, const rect_list *in, voxset *held, int k,
                         uint8_t *out, merge_stats *ms)
 {
     static uint8_t held_before[W * H];
-    for (int q = 0; q < W * H; q++) held_before[q] = (uint8_t)merge_index_has_point(held, v->pos + 3 * q);
+    for (int q = 0; q < W * H; q++) held_before[q] = (uint8_t)voxset_has_point(held, v->pos + 3 * q);
     prep_params pp;
     params_defaults(&pp);
     pp.merge_overlap_px = k;
@@ -260,9 +260,9 @@ static void test_overlap_grows_k_pixels(void **st)
             for (int j = 0; j < H; j++)
                 for (int i = 0; i < W; i++) depth[j * W + i] = (float)exp(0.0125 * (i + j));
         /* everything held except the 4x4 block at columns 12..15, rows 10..13 */
-        merge_index held;
+        voxset held;
         ldir_err e = {0};
-        assert_int_equal(merge_index_init(&held, VOX, &e), 0);
+        assert_int_equal(voxset_init(&held, VOX, &e), 0);
         for (int j = 0; j < 30; j++)
             for (int i = 0; i < 40; i++)
                 if (!(i >= 12 && i < 16 && j >= 10 && j < 14)) hold_px(&held, &v, i, j);
@@ -285,7 +285,7 @@ static void test_overlap_grows_k_pixels(void **st)
         assert_int_equal(ms.px_redundant, 40 * 30 - 16);
         assert_int_equal(ms.px_overlap, expect - 16);
         assert_int_equal(ms.rects_split, 1);
-        merge_index_free(&held);
+        voxset_free(&held);
     }
     rect_list_free(&in);
 }
@@ -303,9 +303,9 @@ static void test_overlap_stops_at_depth_jump_and_invalid(void **st)
     for (int variant = 0; variant < 3; variant++) {
         grid_view(&v, pos, valid, depth);
         /* held: columns 0..19 of the rectangle; new: columns 20..39 */
-        merge_index held;
+        voxset held;
         ldir_err e = {0};
-        assert_int_equal(merge_index_init(&held, VOX, &e), 0);
+        assert_int_equal(voxset_init(&held, VOX, &e), 0);
         for (int j = 0; j < 20; j++)
             for (int i = 0; i < 20; i++) hold_px(&held, &v, i, j);
         int first; /* leftmost column the overlap of 8 may reach */
@@ -330,7 +330,7 @@ static void test_overlap_stops_at_depth_jump_and_invalid(void **st)
             for (int i = 0; i < W; i++)
                 assert_int_equal(out[j * W + i], j < 20 && i >= first && i < 40);
         assert_int_equal(ms.px_overlap, 20 * (20 - first));
-        merge_index_free(&held);
+        voxset_free(&held);
     }
     rect_list_free(&in);
 }
@@ -352,9 +352,9 @@ static void test_overlap_across_rectangles(void **st)
             {0, 0, gap ? 18 : 20, 20, 2},    /* B: held, borders A or lies 2 columns away */
             {0, 30, 30, 40, 3},              /* C: held, far from A */
         };
-        merge_index held;
+        voxset held;
         ldir_err e = {0};
-        assert_int_equal(merge_index_init(&held, VOX, &e), 0);
+        assert_int_equal(voxset_init(&held, VOX, &e), 0);
         for (int j = 0; j < H; j++)
             for (int i = 0; i < 20; i++) hold_px(&held, &v, i, j); /* all left of A */
         for (int j = 30; j < 40; j++)
@@ -370,14 +370,14 @@ static void test_overlap_across_rectangles(void **st)
         assert_int_equal(ms.rects_dropped, gap ? 2 : 1);   /* C, and B behind the gap */
         assert_int_equal(ms.px_overlap, gap ? 0 : 4 * 20);
         rect_list_free(&in);
-        merge_index_free(&held);
+        voxset_free(&held);
     }
 }
 
 /* The merge as it was before the overlap, written out from its definition (3.2.4): per rectangle,
  * held pixels are redundant; none left: dropped; none held: kept; else rect_cut. Then the kept
  * pixels go into held, dilated. */
-static void reference_merge(const prep_view *v, const rect_list *rects, merge_index *held,
+static void reference_merge(const prep_view *v, const rect_list *rects, voxset *held,
                             int min_area, rect_list *kept)
 {
     static uint8_t mask[W * H];
@@ -389,7 +389,7 @@ static void reference_merge(const prep_view *v, const rect_list *rects, merge_in
         int nheld = 0;
         for (int j = 0; j < bh; j++)
             for (int i = 0; i < bw; i++) {
-                int h = merge_index_has_point(held, v->pos + 3 * ((r->y0 + j) * W + r->x0 + i));
+                int h = voxset_has_point(held, v->pos + 3 * ((r->y0 + j) * W + r->x0 + i));
                 mask[j * bw + i] = (uint8_t)!h;
                 nheld += h;
             }
@@ -411,7 +411,7 @@ static void reference_merge(const prep_view *v, const rect_list *rects, merge_in
     for (int q = first; q < kept->n; q++)
         for (int j = kept->r[q].y0; j < kept->r[q].y1; j++)
             for (int i = kept->r[q].x0; i < kept->r[q].x1; i++)
-                assert_int_equal(merge_index_add_dilated(held, v->pos + 3 * (j * W + i), &e), 0);
+                assert_int_equal(voxset_add_dilated(held, v->pos + 3 * (j * W + i), &e), 0);
 }
 
 /* merge_overlap_px 0 is the old merge exactly: three views of a plane from azimuths 0, 3 and 6
@@ -447,11 +447,11 @@ static void test_overlap0_is_the_plain_merge(void **st)
             tiles[b * 4 + a] = (rect){a * 16, b * 16, a * 16 + 16, b * 16 + 16, b * 4 + a};
     rect_list in = rects_of(tiles, 12);
     const double vox = 3.0 / views[0].c.fx;
-    merge_index h_new, h_ref, h_two;
+    voxset h_new, h_ref, h_two;
     ldir_err e = {0};
-    assert_int_equal(merge_index_init(&h_new, vox, &e), 0);
-    assert_int_equal(merge_index_init(&h_ref, vox, &e), 0);
-    assert_int_equal(merge_index_init(&h_two, vox, &e), 0);
+    assert_int_equal(voxset_init(&h_new, vox, &e), 0);
+    assert_int_equal(voxset_init(&h_ref, vox, &e), 0);
+    assert_int_equal(voxset_init(&h_two, vox, &e), 0);
     prep_params p0, p2;
     params_defaults(&p0);
     p0.merge_overlap_px = 0;
@@ -467,7 +467,7 @@ static void test_overlap0_is_the_plain_merge(void **st)
         if (k_new.n) assert_memory_equal(k_new.r, k_ref.r, (size_t)k_new.n * sizeof *k_new.r);
         assert_int_equal((long)h_new.n, (long)h_ref.n);
         for (size_t s = 0; s < h_ref.cap; s++)
-            if (h_ref.keys[s]) assert_true(merge_index_find(&h_new, h_ref.keys[s]) >= 0);
+            if (h_ref.keys[s]) assert_true(voxset_find(&h_new, h_ref.keys[s]) >= 0);
         assert_int_equal(ms.px_overlap, 0);
         if (t == 1) {
             assert_true(ms.rects_split > 0); /* the case the overlap is for */
@@ -485,9 +485,9 @@ static void test_overlap0_is_the_plain_merge(void **st)
         rect_list_free(&k_two);
     }
     rect_list_free(&in);
-    merge_index_free(&h_new);
-    merge_index_free(&h_ref);
-    merge_index_free(&h_two);
+    voxset_free(&h_new);
+    voxset_free(&h_ref);
+    voxset_free(&h_two);
 }
 
 /* The parameter: default 2, range 0..8 (one NAME VALUE line in a params file). */
