@@ -8,7 +8,7 @@
 #include <stdint.h>
 
 #include "bench/bench.h"
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "prep/params.h"
 #include "prep/prep.h"
 #include "render/frame.h"

@@ -4,7 +4,7 @@
 #include <math.h>
 
 #include "core/vmath.h"
-#include "prep/store.h"
+#include "data/store.h"
 
 /* Two azimuths closer than this (degrees) are one for tie-breaking. */
 #define SELECT_EPS_AZ 1e-9

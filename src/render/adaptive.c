@@ -12,7 +12,7 @@
 #include "core/lex.h"
 #include "core/log.h"
 #include "core/vmath.h"
-#include "prep/prep.h"
+#include "data/layout.h"
 
 #define ADAPTIVE_IDS_FIRST 1024 /* first capacity of a band's id list (ldir_grow) */
 

@@ -31,7 +31,7 @@
 
 #include <stddef.h>
 
-#include "capture/dataset.h"
+#include "data/dataset.h"
 #include "core/err.h"
 #include "core/log.h"
 #include "render/frame.h"
