@@ -14,7 +14,7 @@ CXX := g++
 endif
 
 # OpenImageIO is linked only into the image plugin (src/image/img_load.c) and the test programs.
-PKGS_BASE := osmesa OpenEXR assimp libcjson
+PKGS_BASE := osmesa OpenEXR assimp libcjson zlib
 PKGS := $(PKGS_BASE) OpenImageIO
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wformat=2

@@ -35,13 +35,13 @@ fi
 # The readers and what they call; nothing else of the library is compiled. prep/store.c joins
 # when it exists (its harness is fuzz_store.c).
 LIBSRC="src/core/alloc.c src/core/camera.c src/core/err.c src/core/frames.c src/core/fsutil.c src/core/interrupt.c
-src/core/lex.c src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
+src/core/checksum.c src/core/lex.c src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
 src/prep/lookup.c src/capture/dataset.c src/capture/rangemap.c src/capture/import.c
 src/capture/turntable.c src/capture/transforms.c src/capture/colmap.c src/image/oiio.cpp src/image/srgb.c src/image/img.c"
 [ -f src/prep/store.c ] && LIBSRC="$LIBSRC src/prep/store.c"
 
-PKG_CFLAGS=$(pkg-config --cflags OpenImageIO OpenEXR libcjson) || exit 2
-PKG_LIBS=$(pkg-config --libs OpenImageIO OpenEXR libcjson) || exit 2
+PKG_CFLAGS=$(pkg-config --cflags OpenImageIO OpenEXR libcjson zlib) || exit 2
+PKG_LIBS=$(pkg-config --libs OpenImageIO OpenEXR libcjson zlib) || exit 2
 SAN="-fsanitize=address,undefined -fno-sanitize-recover=all"
 # No -ffast-math, same C dialect as the Makefile; warnings are shown but do not stop a fuzz run.
 COMMON="-O1 -g -fno-omit-frame-pointer $SAN -Isrc -Itests/fuzz $PKG_CFLAGS"

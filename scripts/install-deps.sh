@@ -3,7 +3,7 @@
 # Checked with dpkg so that a machine that has everything does no network work.
 set -e
 PKGS="pkg-config gcc g++ make libosmesa6-dev libopenimageio-dev openimageio-tools libopenexr-dev
-      libassimp-dev assimp-testmodels libcmocka-dev libcjson-dev colmap clang libclang-rt-14-dev parallel
+      libassimp-dev assimp-testmodels libcmocka-dev libcjson-dev zlib1g-dev colmap clang libclang-rt-14-dev parallel
       slurmctld slurmd slurm-client munge"
 missing=""
 for p in $PKGS; do

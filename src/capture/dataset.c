@@ -11,7 +11,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "capture/dsint.h"
 #include "core/alloc.h"
+#include "core/checksum.h"
 #include "core/fsutil.h"
 #include "core/lex.h"
 
@@ -20,7 +22,7 @@ static const char *const dataset_channels[] = {"R", "G", "B", "A", "Z", "P.X", "
                                                "N.X", "N.Y", "N.Z"};
 #define DATASET_BASE_CH 8
 #define DATASET_ALL_CH 11
-/* A "view" line: view ID SET CIRCLE AZ W H FX FY CX CY M00..M33 FILE */
+/* A "view" line: view ID SET CIRCLE AZ W H FX FY CX CY M00..M33 FILE, then CRC in version 2 */
 #define DATASET_VIEW_TOKENS 28
 /* Last row of a rigid 4x4 must be 0 0 0 1 exactly up to this (text is %.17g). */
 #define DATASET_ROW3_EPS 1e-12
@@ -90,7 +92,7 @@ void dataset_close(dataset *ds)
     ds->nviews = 0;
 }
 
-static int dataset_parse_header(lex *L, const char *magic, ldir_err *e)
+static int dataset_parse_header(lex *L, const char *magic, int *version, ldir_err *e)
 {
     if (!lex_next(L)) return lex_err(L, e, LDIR_EFORMAT, "empty file (expected '%s %d')", magic,
                                      DATASET_VERSION);
@@ -99,9 +101,10 @@ static int dataset_parse_header(lex *L, const char *magic, ldir_err *e)
                        magic, DATASET_VERSION);
     long ver;
     if (lex_want(L, 2, magic, e) || lex_int(L, 1, "version", 0, 1000000, &ver, e)) return e->code;
-    if (ver != DATASET_VERSION)
-        return lex_err(L, e, LDIR_EFORMAT, "unsupported version %ld (this ldir reads %d)", ver,
-                       DATASET_VERSION);
+    if (ver < DATASET_VERSION_MIN || ver > DATASET_VERSION)
+        return lex_err(L, e, LDIR_EFORMAT, "unsupported version %ld (this ldir reads %d to %d)", ver,
+                       DATASET_VERSION_MIN, DATASET_VERSION);
+    *version = (int)ver;
     return 0;
 }
 
@@ -125,7 +128,8 @@ static int dataset_parse_view(lex *L, int idx, const dataset *ds, const char *di
 {
     long id, circle, w, h;
     if (!lex_is(L, 0, "view")) return lex_err(L, e, LDIR_ESYNTAX, "expected 'view' line %d", idx);
-    if (lex_want(L, DATASET_VIEW_TOKENS, "view", e) || lex_int(L, 1, "view id", 0, LONG_MAX, &id, e))
+    if (lex_want(L, DATASET_VIEW_TOKENS + ds->has_sums, "view", e) ||
+        lex_int(L, 1, "view id", 0, LONG_MAX, &id, e))
         return e->code;
     if (id != idx) return lex_err(L, e, LDIR_ERANGE, "view id %ld out of order (expected %d)", id, idx);
     v->id = idx;
@@ -154,6 +158,10 @@ static int dataset_parse_view(lex *L, int idx, const dataset *ds, const char *di
         return lex_err(L, e, LDIR_EDEGENERATE,
                        "world-to-camera matrix is not rigid (rotation + translation)");
     cam_set_pose(&v->cam, m);
+    if (!ds->views_only && dsint_check_azimuth(L, v, &ds->circles[v->circle], e)) return e->code;
+    if (ds->has_sums && cksum_parse(L->tok[28], &v->crc))
+        return lex_err(L, e, LDIR_ESYNTAX, "expected the file's checksum (%d hex digits), got '%s'",
+                       CKSUM_HEX_LEN, L->tok[28]);
     const char *file = L->tok[27];
     if (!dataset_safe_relpath(file))
         return lex_err(L, e, LDIR_ERANGE, "file '%s' must be a relative path inside the folder", file);
@@ -191,10 +199,15 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
     dataset_dirname(file, ds->dir, sizeof ds->dir);
     lex L;
     if (lex_open(&L, file, LEX_MAX_FILE, e)) return e->code;
-    int rc = dataset_parse_header(&L, magic, e);
+    /* the index's own checksum covers its bytes up to its last line, taken before lexing cuts them */
+    size_t sum_at = 0;
+    const uint32_t sum_have = dsint_index_sum(L.buf, L.len, &sum_at);
+    int version = 0;
+    int rc = dataset_parse_header(&L, magic, &version, e);
     long n;
     int views_line = 0;
     if (rc) goto cleanup;
+    ds->has_sums = version >= 2;
     int have = lex_next(&L);
     if (have && lex_is(&L, 0, "source")) {
         if ((rc = lex_want(&L, 17, "source", e))) goto cleanup;
@@ -250,7 +263,7 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
     ds->nviews = (int)n;
     int per_circle[SCENE_MAX_RIGS] = {0};
     for (int i = 0; i < ds->nviews; i++) {
-        if (!lex_next(&L)) {
+        if (!lex_next(&L) || (ds->has_sums && lex_is(&L, 0, "checksum"))) {
             rc = err_set(e, LDIR_EFORMAT, file, views_line, "%d views declared, file ends after %d",
                          ds->nviews, i);
             goto cleanup;
@@ -265,10 +278,13 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
         }
         ds->nsparse += v->sparse;
     }
-    if (lex_next(&L)) {
+    const int more = lex_next(&L);
+    if (more && !(ds->has_sums && lex_is(&L, 0, "checksum"))) {
         rc = lex_err(&L, e, LDIR_EFORMAT, "more view lines than 'views %d' says", ds->nviews);
         goto cleanup;
     }
+    uint32_t sum_want = 0;
+    if (ds->has_sums && (rc = dsint_parse_index_sum(&L, more, sum_at, &sum_want, e))) goto cleanup;
     for (int c = 0; c < ds->ncircles; c++)
         if (per_circle[c] != ds->circles[c].dense) {
             rc = err_set(e, LDIR_ERANGE, file, views_line, "circle %d has %d views, its line says %d",
@@ -276,6 +292,10 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
             goto cleanup;
         }
     rc = dataset_unique_files(ds, file, e);
+    /* last: an edit that breaks a rule is named at its line, one that keeps them all fails here */
+    if (!rc && ds->has_sums && sum_want != sum_have)
+        rc = err_set(e, LDIR_EFORMAT, file, 0, "checksum mismatch (index says %08x, file has %08x)",
+                     (unsigned)sum_want, (unsigned)sum_have);
 cleanup:
     lex_close(&L);
     if (rc) dataset_close(ds);
@@ -345,11 +365,16 @@ int dataset_write_index(const char *file, const char *magic, const dataset *ds, 
         return err_set(e, LDIR_ERANGE, file, 0, "too many circles");
     for (int i = 0; i < ds->nviews; i++) cap += 27 * 25 + 32 + strlen(ds->views[i].file);
     cap += 16 * 25 + 96; /* the source line */
+    const int sums = strcmp(magic, DATASET_MAGIC) == 0; /* views.txt: version 2, with checksums */
+    cap += (size_t)ds->nviews * (CKSUM_HEX_LEN + 1) + 64;
+    char dir[DATASET_PATH_MAX], view[DATASET_PATH_MAX];
+    dataset_dirname(file, dir, sizeof dir);
     char *buf = ldir_malloc(cap);
     if (!buf) return err_set(e, LDIR_ENOMEM, file, 0, "out of memory");
     size_t n = 0;
+    int rc = 0;
 #define DS_PUT(...) n += (size_t)snprintf(buf + n, cap - n, __VA_ARGS__)
-    DS_PUT("%s %d\n", magic, DATASET_VERSION);
+    DS_PUT("%s %d\n", magic, sums ? DATASET_VERSION : DATASET_POSES_VERSION);
     if (ds->has_source) {
         DS_PUT("# source M(16, row-major): the source's world -> ldir's, p_ldir = M p_source\nsource");
         for (int k = 0; k < 16; k++) DS_PUT(" %.17g", ds->source.m[k / 4][k % 4]);
@@ -362,19 +387,26 @@ int dataset_write_index(const char *file, const char *magic, const dataset *ds, 
     for (int c = 0; c < ds->ncircles; c++)
         DS_PUT("circle %d %.17g %.17g %d %d\n", c, ds->circles[c].radius, ds->circles[c].height,
                ds->circles[c].dense, ds->circles[c].sparse_every);
-    DS_PUT("# view ID SET CIRCLE AZIMUTH W H FX FY CX CY W2C(16, row-major) FILE\n");
+    DS_PUT("# view ID SET CIRCLE AZIMUTH W H FX FY CX CY W2C(16, row-major) FILE%s\n",
+           sums ? " CRC32(FILE)" : "");
     DS_PUT("views %d\n", ds->nviews);
-    for (int i = 0; i < ds->nviews && n < cap; i++) {
+    for (int i = 0; i < ds->nviews && n < cap && !rc; i++) {
         const dataset_view *v = &ds->views[i];
         DS_PUT("view %d %s %d %.17g %d %d %.17g %.17g %.17g %.17g", v->id,
                v->sparse ? "sparse" : "dense", v->circle, v->azimuth, v->cam.w, v->cam.h, v->cam.fx,
                v->cam.fy, v->cam.cx, v->cam.cy);
         for (int k = 0; k < 16; k++) DS_PUT(" %.17g", v->cam.w2c.m[k / 4][k % 4]);
-        DS_PUT(" %s\n", v->file);
+        DS_PUT(" %s", v->file);
+        uint32_t crc = 0;
+        if (sums && !(rc = fs_join(view, sizeof view, dir, v->file, e)) &&
+            !(rc = cksum_file(view, &crc, NULL, e)))
+            DS_PUT(" %08x", (unsigned)crc);
+        DS_PUT("\n");
     }
+    if (sums && !rc) DS_PUT("checksum %08x\n", (unsigned)cksum_update(0, buf, n));
 #undef DS_PUT
     LDIR_ASSERT(n < cap);
-    int rc = fs_write_atomic(file, buf, n, e);
+    if (!rc) rc = fs_write_atomic(file, buf, n, e);
     ldir_free(buf);
     return rc;
 }
@@ -415,6 +447,7 @@ int dataset_write_view(const char *path, const dataset_pixels *p, const img_writ
 {
     img im;
     int nch = p->nrm ? DATASET_ALL_CH : DATASET_BASE_CH;
+    if (dsint_check_pixels(p, path, e)) return e->code;
     if (img_alloc(&im, p->w, p->h, nch, dataset_channels, e)) return e->code;
     size_t npx = (size_t)p->w * (size_t)p->h;
     for (size_t k = 0; k < npx; k++) {
@@ -443,6 +476,11 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
     const dataset_view *v = &ds->views[i];
     const char *path = v->path;
     img im = {0};
+    if (ds->has_sums && cksum_verify(path, v->crc, e)) {
+        ldir_err e2 = {0}; /* a file of another dataset swapped in: say that instead */
+        if (dataset_unchanged(ds, &e2)) *e = e2;
+        return e->code;
+    }
     int rc = img_read(path, &im, (size_t)v->cam.w * (size_t)v->cam.h, e);
     if (rc == LDIR_ERANGE) {
         img hdr = {0};
@@ -585,6 +623,13 @@ int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e)
     for (int i = 0; i < ds->nviews; i++) {
         const dataset_view *v = &ds->views[i];
         if (sparse_only && !v->sparse) continue;
+        if (!ds->has_sums) { /* nothing to verify the file against: read it whole */
+            dataset_pixels px;
+            if (dataset_load_view(ds, i, &px, e)) return e->code;
+            dataset_pixels_free(&px);
+            continue;
+        }
+        if (cksum_verify(v->path, v->crc, e)) return e->code;
         img hdr = {0};
         int rc = img_probe(v->path, &hdr, e);
         if (rc) return rc;

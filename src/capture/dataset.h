@@ -33,9 +33,14 @@
 #include "image/image.h"
 #include "scene/scene.h"
 
-#define DATASET_MAGIC "ldir-views" /* first line: "ldir-views 1" */
+#define DATASET_MAGIC "ldir-views" /* first line: "ldir-views 2" */
 #define DATASET_POSES_MAGIC "ldir-poses" /* poses.txt of a range-map folder, same grammar */
-#define DATASET_VERSION 1
+/* Version 2: every view line ends with its file's CRC-32 and the index ends with the CRC-32 of
+ * its own bytes (line `checksum HEX`). Version 1 (no checksums: datasets of an older ldir) is
+ * still read; poses.txt is written as version 1 (its FILE is a stem, not one file). */
+#define DATASET_VERSION 2
+#define DATASET_VERSION_MIN 1
+#define DATASET_POSES_VERSION 1
 #define DATASET_INDEX "views.txt"
 #define DATASET_SCENE "scene.scene"
 #define DATASET_MAX_VIEWS ((long)SCENE_MAX_RIGS * SCENE_MAX_DENSE)
@@ -63,6 +68,7 @@ typedef struct dataset_view {
     cam cam;               /* nominal camera: intrinsics + w2c as stored, c2w derived */
     char file[DATASET_PATH_MAX]; /* as written in the index (relative to its folder) */
     char path[DATASET_PATH_MAX]; /* folder/file */
+    uint32_t crc;          /* CRC-32 of the file (core/checksum.h), when the dataset has_sums */
 } dataset_view;
 
 /* What the folder and its index were when dataset_open read them: a dataset replaced while in
@@ -82,6 +88,9 @@ typedef struct dataset {
     /* Imports with --views-only: views off their circles (line `views-only`); prep refuses, the
      * view-based render modes take the nominal azimuths as measured. */
     int views_only;
+    /* 1: the index is version 2, every view's crc is known and the index's own checksum held;
+     * 0: a version 1 index (an older ldir's), nothing to verify the files against. */
+    int has_sums;
     int ncircles;
     dataset_circle circles[SCENE_MAX_RIGS];
     int nviews, nsparse;
@@ -101,7 +110,9 @@ typedef struct dataset_pixels {
 } dataset_pixels;
 
 /* Read and validate DIR/views.txt; every view file must exist. Records the folder's and the
- * index's identity (dataset_ident). */
+ * index's identity (dataset_ident). A version 2 index must hold its own checksum ("views.txt:
+ * checksum mismatch (index says X, file has Y)": an edit that still parses); the views' checksums
+ * are verified when they are read (dataset_load_view, dataset_check_views). */
 int dataset_open(const char *dir, dataset *ds, ldir_err *e);
 /* LDIR_EIO "DATASET: changed while in use ..." if the folder or its views.txt is no longer the
  * one dataset_open read (another capture, import or edit replaced it); 0 if it is, or if ds was
@@ -114,13 +125,17 @@ int dataset_read_index(const char *file, const char *magic, dataset *ds, ldir_er
 void dataset_close(dataset *ds);
 /* Allocate an empty dataset of n views (zeroed) for a writer. */
 int dataset_alloc(dataset *ds, int nviews, ldir_err *e);
-/* Write an index atomically (%.17g numbers: reading it back gives the same doubles). */
+/* Write an index atomically (%.17g numbers: reading it back gives the same doubles). With
+ * DATASET_MAGIC it is version 2: each view file, relative to the index's folder, is read back to
+ * sum it (the views are written first), and the index's own checksum ends it; poses.txt
+ * (DATASET_POSES_MAGIC) is version 1, without checksums. */
 int dataset_write_index(const char *file, const char *magic, const dataset *ds, ldir_err *e);
 
 int dataset_pixels_alloc(dataset_pixels *p, int w, int h, int with_normals, ldir_err *e);
 void dataset_pixels_free(dataset_pixels *p);
-/* Load view i, validating: resolution equals the index, channels present by name, A in {0, 1},
- * finite values and depth > 0 where valid. Messages name the EXR file. The file is opened once
+/* Load view i, validating: the file's checksum against the index (has_sums), resolution equals
+ * the index, channels present by name, A in {0, 1}, finite values and the physical ranges where
+ * valid. Messages name the EXR file. The file is opened once
  * (img_read, capped at the index's resolution before any pixel is allocated); only a file larger
  * than the index says is probed again, to name its size. Several threads may load at once.
  * Then dataset_unchanged: a view read after the dataset was replaced is an error, not data. */
@@ -130,12 +145,17 @@ int dataset_load_view(const dataset *ds, int i, dataset_pixels *out, ldir_err *e
  * A copy of the folder keeps it; another scene on the same rig, a re-import or an edited index
  * changes it. Reads the two text files (at most LEX_MAX_FILE each), stats the views. */
 int dataset_fingerprint(const dataset *ds, uint64_t *out, ldir_err *e);
-/* Before a job that will read them: every view file (sparse_only: of the sparse set) opens as an
- * image with the index's resolution and the channels a view needs, R G B A Z P.X P.Y P.Z
- * (headers only, no pixel is read). The first that does not fails, named; so a render stops
- * before its first frame instead of after the frames whose views happened to be good. */
+/* Before a job that will read them: every view file (sparse_only: of the sparse set) has the
+ * checksum the index gives and opens as an image with the index's resolution and the channels a
+ * view needs, R G B A Z P.X P.Y P.Z (headers only). A view whose checksum holds is the file ldir
+ * wrote, and ldir writes only views inside the physical ranges (dataset_write_view), so it will
+ * load. Without checksums (has_sums = 0) every view is loaded and checked whole instead. The
+ * first bad view fails, named; so a render stops before its first frame instead of after the
+ * frames whose views happened to be good. */
 int dataset_check_views(const dataset *ds, int sparse_only, ldir_err *e);
-/* Write one view EXR atomically (N.* only if p->nrm). opts as img_write (NULL = float, zip). */
+/* Write one view EXR atomically (N.* only if p->nrm). opts as img_write (NULL = float, zip).
+ * Refuses (LDIR_ERANGE, nothing written) pixels that dataset_load_view would refuse: a valid pixel
+ * outside the physical ranges, A not 0 or 1. */
 int dataset_write_view(const char *path, const dataset_pixels *p, const img_write_opts *opts,
                        ldir_err *e);
 

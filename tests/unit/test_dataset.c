@@ -14,6 +14,7 @@
 
 #include "capture/dataset.h"
 #include "core/alloc.h"
+#include "core/checksum.h"
 #include "core/fsutil.h"
 #include "synth_dataset.h"
 
@@ -110,6 +111,51 @@ static int line_of(const char *text, const char *prefix)
     }
     fail_msg("no line starts with '%s'", prefix);
     return 0;
+}
+
+/* Write dsdir's views.txt again, summing the view files as they are now: a test that replaces a
+ * view on purpose reaches the checks behind the checksum. */
+static void restamp(void)
+{
+    ldir_err e = {0};
+    dataset ds;
+    char path[1024];
+    snprintf(path, sizeof path, "%s/views.txt", dsdir);
+    assert_int_equal(dataset_read_index(path, DATASET_MAGIC, &ds, &e), 0);
+    assert_int_equal(dataset_write_index(path, DATASET_MAGIC, &ds, &e), 0);
+    dataset_close(&ds);
+}
+
+/* Turn dsdir's views.txt into a version 1 index (an older ldir's): no CRC after the file names,
+ * no checksum line. */
+static void strip_sums(void)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/views.txt", dsdir);
+    char *text = read_text(path), *out = malloc(strlen(text) + 1), *o = out;
+    for (char *line = text; *line;) {
+        char *nl = strchr(line, '\n');
+        size_t n = nl ? (size_t)(nl - line) : strlen(line);
+        if (strncmp(line, "ldir-views 2", 12) == 0) {
+            o += sprintf(o, "ldir-views 1");
+        } else if (strncmp(line, "checksum ", 9) == 0) {
+            n = 0;
+        } else {
+            size_t keep = n;
+            if (strncmp(line, "view ", 5) == 0)
+                while (keep > 0 && line[keep - 1] != ' ') keep--; /* drop " CRC" */
+            if (strncmp(line, "view ", 5) == 0) keep--;
+            memcpy(o, line, keep);
+            o += keep;
+        }
+        if (n || strncmp(line, "checksum ", 9) != 0) *o++ = '\n';
+        if (!nl) break;
+        line = nl + 1;
+    }
+    *o = 0;
+    write_text(path, out);
+    free(text);
+    free(out);
 }
 
 static void test_roundtrip_exact(void **st)
@@ -209,8 +255,10 @@ static void expect_index_error(const char *from, const char *to, int code, const
 static void test_corrupt_index(void **st)
 {
     (void)st;
-    expect_index_error("ldir-views 1", "ldir-views 2", LDIR_EFORMAT, "ldir-views");
-    expect_index_error("ldir-views 1", "lidr-views 1", LDIR_EFORMAT, "lidr-views");
+    expect_index_error("ldir-views 2", "ldir-views 3", LDIR_EFORMAT, "ldir-views");
+    expect_index_error("ldir-views 2", "lidr-views 2", LDIR_EFORMAT, "lidr-views");
+    /* version 1 has no checksum column: a version 2 view line is one token too long for it */
+    expect_index_error("ldir-views 2", "ldir-views 1", LDIR_ESYNTAX, "view 0 ");
     /* counts: the views line disagrees with the circles; a view line is missing */
     expect_index_error("views 3", "views 4", LDIR_ERANGE, "views 4");
     expect_index_error("\nview 2 ", "\n# view 2 ", LDIR_EFORMAT, "views 3");
@@ -293,6 +341,7 @@ static void write_img(const char *path, int w, int h, const char *const *names, 
 
 static void expect_view_error(int code, const char *what)
 {
+    restamp(); /* the view was replaced on purpose: its new checksum, to reach the check behind */
     ldir_err e = {0};
     dataset ds;
     assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
@@ -392,6 +441,155 @@ static void test_redundant_fields(void **st)
     expect_index_error(from, to, LDIR_ERANGE, "view 2 ");
 }
 
+/* edit_token edits: the number plus one; a comment line in front of the line. */
+static const char *edit_plus1(const char *tok)
+{
+    static char out[64];
+    snprintf(out, sizeof out, "%.17g", atof(tok) + 1.0);
+    return out;
+}
+
+static const char *edit_comment(const char *tok)
+{
+    static char out[300];
+    snprintf(out, sizeof out, "# a comment\n%s", tok);
+    return out;
+}
+
+/* Flip one bit of byte k of the file. */
+static void flip_byte(const char *path, long k)
+{
+    FILE *f = fopen(path, "r+b");
+    assert_non_null(f);
+    assert_int_equal(fseek(f, k, SEEK_SET), 0);
+    int c = fgetc(f);
+    assert_true(c >= 0);
+    assert_int_equal(fseek(f, k, SEEK_SET), 0);
+    fputc(c ^ 0x10, f);
+    fclose(f);
+}
+
+/* The integrity layer (issue 21 item 7): every view's CRC-32 in views.txt, verified when it is read
+ * and by dataset_check_views; the index's own checksum catches an edit that still parses. */
+static void test_checksums(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    dataset ds;
+    char exr[1024], path[1024];
+    make_dataset(dsdir, 0);
+    snprintf(exr, sizeof exr, "%s/dense/0001.exr", dsdir);
+    snprintf(path, sizeof path, "%s/views.txt", dsdir);
+    assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
+    assert_int_equal(ds.has_sums, 1);
+    uint32_t crc = 0;
+    assert_int_equal(cksum_file(exr, &crc, NULL, &e), 0);
+    assert_true(ds.views[1].crc == crc);
+    assert_int_equal(dataset_check_views(&ds, 0, &e), 0);
+    dataset_close(&ds);
+    /* one bit of a view (inside its compressed pixels, where the EXR still decodes) */
+    struct stat sb;
+    assert_int_equal(stat(exr, &sb), 0);
+    flip_byte(exr, (long)sb.st_size - 20);
+    assert_int_equal(dataset_open(dsdir, &ds, &e), 0); /* open reads no view */
+    dataset_pixels px;
+    assert_int_equal(dataset_load_view(&ds, 1, &px, &e), LDIR_EFORMAT);
+    char want[1400];
+    snprintf(want, sizeof want, "%s: checksum mismatch (index says %08x, file has ", exr, (unsigned)crc);
+    if (strncmp(e.msg, want, strlen(want)) != 0) fail_msg("'%s' does not start with '%s'", e.msg, want);
+    assert_null(px.rgb);
+    /* before a job: the dense set holds view 1, the sparse set (views 0, 2) does not */
+    assert_int_equal(dataset_check_views(&ds, 0, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "0001.exr: checksum mismatch"));
+    assert_int_equal(dataset_check_views(&ds, 1, &e), 0);
+    dataset_close(&ds);
+    /* edits of views.txt that keep every rule: a focal length, an azimuth by a degree, the
+     * circle's radius, a comment line */
+    static const struct { const char *prefix; int tok; const char *(*edit)(const char *); } edits[] = {
+        {"\nview 1 ", 7, edit_plus1}, {"\nview 1 ", 4, edit_plus1}, {"\ncircle 0 ", 2, edit_plus1},
+        {"circles ", 0, edit_comment}};
+    for (size_t k = 0; k < sizeof edits / sizeof edits[0]; k++) {
+        char from[2048], to[2048];
+        edit_token(edits[k].prefix, edits[k].tok, edits[k].edit, from, to, sizeof from);
+        char *text = read_text(path), *hit = strstr(text, from);
+        assert_non_null(hit);
+        char *mod = malloc(strlen(text) + strlen(to) + 1);
+        sprintf(mod, "%.*s%s%s", (int)(hit - text), text, to, hit + strlen(from));
+        write_text(path, mod);
+        free(mod);
+        free(text);
+        assert_int_equal(dataset_open(dsdir, &ds, &e), LDIR_EFORMAT);
+        snprintf(want, sizeof want, "%s: checksum mismatch (index says ", path);
+        if (strncmp(e.msg, want, strlen(want)) != 0) fail_msg("'%s' does not start with '%s'", e.msg, want);
+    }
+    /* the checksum line: cut off, not last, not hex */
+    make_dataset(dsdir, 0);
+    char *text = read_text(path);
+    *strstr(text, "\nchecksum ") = 0; /* cut before its last line */
+    write_text(path, text);
+    free(text);
+    assert_int_equal(dataset_open(dsdir, &ds, &e), LDIR_EFORMAT);
+    assert_non_null(strstr(e.msg, "views.txt: file ends before its 'checksum' line"));
+    expect_index_error("\nchecksum ", "\nchecksum zz", LDIR_ESYNTAX, "checksum");
+    expect_index_error("\nview 2 ", "\nchecksum 00000000\nview 2 ", LDIR_EFORMAT, "views 3");
+}
+
+/* A version 1 index (no checksums) still opens; dataset_check_views then reads every view whole,
+ * so damage inside the physical ranges' reach is found before a job starts. */
+static void test_without_checksums(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    dataset ds;
+    make_dataset(dsdir, 0);
+    strip_sums();
+    assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
+    assert_int_equal(ds.has_sums, 0);
+    assert_int_equal(dataset_check_views(&ds, 0, &e), 0);
+    dataset_close(&ds);
+    /* R = 2.9e38 on a valid pixel of view 1 (a dense view): found by the check of the dense set */
+    char exr[1024];
+    snprintf(exr, sizeof exr, "%s/dense/0001.exr", dsdir);
+    img im;
+    assert_int_equal(img_read(exr, &im, 0, &e), 0);
+    im.px[(1 * W + 2) * im.nch + img_channel(&im, "R")] = 2.9e38f;
+    assert_int_equal(img_write(exr, &im, NULL, &e), 0);
+    img_free(&im);
+    assert_int_equal(dataset_open(dsdir, &ds, &e), 0);
+    assert_int_equal(dataset_check_views(&ds, 1, &e), 0);
+    assert_int_equal(dataset_check_views(&ds, 0, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "0001.exr: pixel (2, 1): R = 2.9e+38"));
+    dataset_close(&ds);
+    /* the azimuth against the matrix, which a version 1 index has no checksum to protect:
+     * 3 views a circle, so half a spacing is 60 degrees; view 1 sits at 360/7 + 1/3 */
+    make_dataset(dsdir, 0);
+    strip_sums();
+    expect_index_error("\nview 1 dense 0 ", "\nview 1 dense 0 1", LDIR_ERANGE, "view 1 ");
+    assert_non_null(strstr(dataset_open(dsdir, &ds, &e) ? e.msg : "", "disagrees with the matrix"));
+}
+
+/* A writer refuses pixels a reader would refuse: a view whose checksum holds then always loads. */
+static void test_write_refuses_unphysical(void **st)
+{
+    (void)st;
+    ldir_err e = {0};
+    dataset_pixels px;
+    assert_int_equal(dataset_pixels_alloc(&px, W, H, 0, &e), 0);
+    fill_pixels(&px, 1);
+    char exr[1024];
+    snprintf(exr, sizeof exr, "%s/unphysical.exr", tmpdir);
+    px.rgb[3 * (1 * W + 2)] = 2.9e38f;
+    assert_int_equal(dataset_write_view(exr, &px, NULL, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "pixel (2, 1): R = 2.9e+38 is not in [0, 1]"));
+    assert_false(fs_exists(exr));
+    px.rgb[3 * (1 * W + 2)] = 0.5f;
+    px.depth[3] = -1.0f;
+    assert_int_equal(dataset_write_view(exr, &px, NULL, &e), LDIR_ERANGE);
+    assert_non_null(strstr(e.msg, "pixel (3, 0): depth -1"));
+    assert_false(fs_exists(exr));
+    dataset_pixels_free(&px);
+}
+
 static void test_commit_protocol(void **st)
 {
     (void)st;
@@ -477,6 +675,9 @@ int main(void)
         cmocka_unit_test(test_commit_protocol),
         cmocka_unit_test(test_changed_under_reader),
         cmocka_unit_test(test_redundant_fields),
+        cmocka_unit_test(test_checksums),
+        cmocka_unit_test(test_without_checksums),
+        cmocka_unit_test(test_write_refuses_unphysical),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -404,6 +404,14 @@ static int op_write_index(ldir_err *e)
     snprintf(path, sizeof path, "%s/views.txt", w_dir);
     dataset ds;
     if (dataset_open(f_ds, &ds, e)) return e->code;
+    /* the writer sums each view file, named relative to the index's folder: w_dir's sibling ds */
+    for (int i = 0; i < ds.nviews; i++) {
+        char rel[sizeof ds.views[i].file];
+        memcpy(rel, ds.views[i].file, sizeof rel);
+        assert_true(strlen(rel) + 6 < sizeof rel);
+        memcpy(ds.views[i].file, "../ds/", 6);
+        memcpy(ds.views[i].file + 6, rel, strlen(rel) + 1);
+    }
     int rc = dataset_write_index(path, DATASET_MAGIC, &ds, e);
     dataset_close(&ds);
     return rc;
