@@ -4,6 +4,7 @@
 #include "prep/prep.h"
 
 #include "prep/prep_int.h"
+#include "prep/prep_source.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -719,15 +720,7 @@ int prep_run_ex(const char *dataset_dir, const prep_params *p, const char *debug
     if ((rc = fs_join(path, sizeof path, tmp, PREP_REPORT, e)) ||
         (rc = fs_write_atomic(path, json, strlen(json), e)))
         goto done;
-    {
-        uint64_t fp;
-        char src[64];
-        if ((rc = dataset_fingerprint(&c.ds, &fp, e))) goto done;
-        const int ns = snprintf(src, sizeof src, "%s 1 %016llx\n", PREP_SOURCE_MAGIC, (unsigned long long)fp);
-        if ((rc = fs_join(path, sizeof path, tmp, PREP_SOURCE, e)) ||
-            (rc = fs_write_atomic(path, src, (size_t)ns, e)))
-            goto done;
-    }
+    if ((rc = prep_source_write(tmp, &c.ds, e))) goto done;
     if ((rc = prep_checkpoint(o, "commit", dataset_dir, e)) || (rc = prep_swap(tmp, dst, e))) goto done;
     tmp[0] = 0;
 done:

@@ -49,8 +49,8 @@
 #define PREP_DIR "adaptive"
 #define PREP_REPORT "report.json"
 #define PREP_LOOKUP "lookup.bin"
-/* "ldir-source 1 HEX": dataset_fingerprint of the dataset adaptive/ was made from; the renderer
- * refuses an adaptive/ whose fingerprint is not its dataset's (one prepped from another scene). */
+/* prep's index of adaptive/ (prep_source.h): what it was made from (the fingerprint, each view's
+ * set and CRC) and each file's CRC; the renderer refuses an adaptive/ made from other views. */
 #define PREP_SOURCE "source.txt"
 #define PREP_SOURCE_MAGIC "ldir-source"
 /* At most this many sample points per axis represent a kept patch (re-finding, visibility). */

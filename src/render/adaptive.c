@@ -12,6 +12,7 @@
 #include "core/lex.h"
 #include "core/log.h"
 #include "prep/prep.h"
+#include "prep/prep_source.h"
 
 #define ADAPTIVE_PI 3.14159265358979323846
 
@@ -123,35 +124,6 @@ static int adaptive_boxes(adaptive_set *a, ldir_err *e)
     return 0;
 }
 
-/* adaptive/ must have been made from this dataset (PREP_SOURCE). One without the file was made
- * by an older ldir: a warning, not an error, so that it still renders. */
-static int adaptive_check_source(const char *dir, const dataset *ds, ldir_err *e)
-{
-    char file[DATASET_PATH_MAX + 32];
-    snprintf(file, sizeof file, "%s/%s", dir, PREP_SOURCE);
-    if (!fs_exists(file)) {
-        log_warn("%s: no %s (prepped by an older ldir): cannot check it was made from this dataset", dir,
-                 PREP_SOURCE);
-        return 0;
-    }
-    lex L;
-    int rc = lex_open(&L, file, 4096, e);
-    if (rc) return rc;
-    uint64_t want = 0, have = 0;
-    char *end = NULL;
-    if (!lex_next(&L) || !lex_is(&L, 0, PREP_SOURCE_MAGIC) || lex_want(&L, 3, PREP_SOURCE_MAGIC, e) ||
-        !lex_is(&L, 1, "1") || (want = strtoull(L.tok[2], &end, 16), !end || *end || strlen(L.tok[2]) != 16))
-        rc = lex_err(&L, e, LDIR_EFORMAT, "expected '%s 1 HEX16'", PREP_SOURCE_MAGIC);
-    lex_close(&L);
-    if (rc) return rc;
-    if ((rc = dataset_fingerprint(ds, &have, e))) return rc;
-    if (have != want)
-        return err_set(e, LDIR_EFORMAT, dir, 0,
-                       "was prepped from other data (source %016llx, this dataset %016llx): run ldir prep again",
-                       (unsigned long long)want, (unsigned long long)have);
-    return 0;
-}
-
 int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e)
 {
     memset(a, 0, sizeof *a);
@@ -160,7 +132,7 @@ int adaptive_open(adaptive_set *a, const dataset *ds, ldir_err *e)
     if (fs_join(dir, sizeof dir, ds->dir, PREP_DIR, e)) return e ? e->code : 1;
     if (!fs_is_dir(dir))
         return err_set(e, LDIR_EMISSING, ds->dir, 0, "no adaptive data: run ldir prep");
-    int rc = adaptive_check_source(dir, ds, e);
+    int rc = prep_source_check(dir, ds, e); /* before a byte of its files is parsed */
     if (rc) return rc;
     if ((rc = store_open(dir, &a->st, e))) return rc;
     if (a->st.nview != (uint32_t)ds->nviews) {

@@ -100,7 +100,7 @@ run 0 "" "$LDIR" --quiet render "$T/ds" "$P" --mode dense -o "$W/s.####.exr" --f
 cp -r "$T/ds" "$T/bad7"
 echo "not an image" > "$T/bad7/dense/0004.exr"   # azimuth 90: frame 0 does not need it
 for m in dense sparse; do
-  run 1 "dense/0004.exr: cannot read as openexr" "$LDIR" --quiet render "$T/bad7" "$P" --mode $m -o "$T/r7$m/f.####.exr"
+  run 1 "dense/0004.exr: checksum mismatch (index says" "$LDIR" --quiet render "$T/bad7" "$P" --mode $m -o "$T/r7$m/f.####.exr"
   [ ! -e "$T/r7$m" ] || fail "$m: frames written before the bad view was found: $(ls "$T/r7$m")"
 done
 
@@ -119,8 +119,15 @@ python3 -c 'import sys
 p = sys.argv[1]; b = bytearray(open(p, "rb").read())
 for k in range(100, 148): b[k] ^= 0xff
 open(p, "wb").write(b)' "$T/flip/adaptive/patches.bin" || fail "could not flip bytes"
-run 1 "patches.bin: checksum .* the file is damaged" "$LDIR" --quiet render "$T/flip" "$P" -o "$T/r7f/f.####.exr"
+run 1 "adaptive/patches.bin: checksum mismatch (index says" "$LDIR" --quiet render "$T/flip" "$P" -o "$T/r7f/f.####.exr"
 [ ! -e "$T/r7f" ] || fail "frames rendered from a damaged patch store"
+# the same dataset captured again after prep (here uncompressed: other bytes, same scene and rig)
+cp -r "$T/ds" "$T/again"
+"$LDIR" --quiet capture "$SCENE" -o "$T/again" --force --compression none || fail "capture again"
+cp -r "$T/ds/adaptive" "$T/again/adaptive"
+run 1 "again/adaptive: view 0 (dense/0000.exr) is not the one prep read (checksum .*): the dataset was captured or imported again after prep" \
+  "$LDIR" --quiet render "$T/again" "$P" -o "$T/r7a/f.####.exr"
+[ ! -e "$T/r7a" ] || fail "frames rendered from an adaptive/ older than its views"
 
 # --- 8. numbers outside physical ranges, non-UTF-8 text, a capture that sees nothing -----------
 rig='rig circle radius 3 height 0.5 fov 30 res 64 48 dense 4 sparse_every 2'
