@@ -313,10 +313,12 @@ int fuzz_views(const uint8_t *data, size_t len)
         LDIR_ASSERT(v->file[0] != '/' && strstr(v->path, v->file) != NULL);
     }
     if (fuzz_strict) {
+        /* the grammar round trip, as version 1 (poses.txt's): writing views.txt sums the view
+         * files, which a fuzzed index only names */
         snprintf(back, sizeof back, "%s/views-back.txt", fuzz_scratch());
         dataset rt;
-        LDIR_ASSERT(dataset_write_index(back, DATASET_MAGIC, &ds, &e) == 0);
-        LDIR_ASSERT(dataset_read_index(back, DATASET_MAGIC, &rt, &e) == 0);
+        LDIR_ASSERT(dataset_write_index(back, DATASET_POSES_MAGIC, &ds, &e) == 0);
+        LDIR_ASSERT(dataset_read_index(back, DATASET_POSES_MAGIC, &rt, &e) == 0);
         fuzz_same_index(&ds, &rt);
         dataset_close(&rt);
     }
@@ -386,7 +388,8 @@ int fuzz_ppm(const uint8_t *data, size_t len)
     return 0;
 }
 
-/* views.txt of the EXR harness: one circle, one FUZZ_EXR_W x FUZZ_EXR_H view at azimuth 0. */
+/* views.txt of the EXR harness: one circle, one FUZZ_EXR_W x FUZZ_EXR_H view at azimuth 0; version
+ * 1, without checksums, so that every input reaches the decoder (a checksum would stop it). */
 static void fuzz_exr_setup(void)
 {
     if (fuzz_exr_ready) return;
@@ -399,7 +402,7 @@ static void fuzz_exr_setup(void)
     snprintf(text, sizeof text,
              "%s %d\ncircles 1\ncircle 0 2 0 1 1\nviews 1\n"
              "view 0 sparse 0 0 %d %d 10 10 %g %g 1 0 0 0 0 -1 0 0 0 0 -1 2 0 0 0 1 dense/0000.exr\n",
-             DATASET_MAGIC, DATASET_VERSION, FUZZ_EXR_W, FUZZ_EXR_H, FUZZ_EXR_W / 2.0,
+             DATASET_MAGIC, DATASET_VERSION_MIN, FUZZ_EXR_W, FUZZ_EXR_H, FUZZ_EXR_W / 2.0,
              FUZZ_EXR_H / 2.0);
     LDIR_ASSERT(fs_write_atomic(path, text, strlen(text), &e) == 0);
     LDIR_ASSERT(dataset_read_index(path, DATASET_MAGIC, &fuzz_exr_ds, &e) == 0);

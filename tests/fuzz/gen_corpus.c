@@ -4,6 +4,7 @@
  *     gen_corpus CORPUS_DIR
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "capture/dataset.h"
@@ -128,8 +129,17 @@ static int gen_views(int ncircles, int dense, const char *name)
             snprintf(v->file, sizeof v->file, "dense/%04d.exr", id);
         }
     }
-    char p[1024];
-    int rc = gen_path(p, sizeof p, "views", name) || dataset_write_index(p, DATASET_MAGIC, &ds, &e);
+    /* views.txt sums the files it names: written beside empty view files in a scratch folder,
+     * then copied into the corpus alone */
+    char p[1024], tmp[] = "/tmp/ldir_gen_views_XXXXXX", idx[1100], f[1100];
+    int rc = !mkdtemp(tmp);
+    for (int i = 0; i < ds.nviews && !rc; i++)
+        rc = snprintf(f, sizeof f, "%s/%s", tmp, ds.views[i].file) >= (int)sizeof f ||
+             fs_mkdirs_for(f, &e) || fs_write_atomic(f, "", 0, &e);
+    snprintf(idx, sizeof idx, "%s/%s", tmp, DATASET_INDEX);
+    rc = rc || dataset_write_index(idx, DATASET_MAGIC, &ds, &e) || gen_path(p, sizeof p, "views", name) ||
+         dataset_copy_file(idx, p, &e);
+    fs_remove_tree(tmp);
     dataset_close(&ds);
     return rc;
 }
