@@ -13,7 +13,7 @@ SCENE="$ROOT/scenes/test_sphere.scene"
 "$LDIR" --quiet capture "$SCENE" -o "$T/ds" --export-rangemap "$T/rm" || fail "capture failed"
 [ -f "$T/ds/views.txt" ] || fail "no views.txt"
 cmp -s "$SCENE" "$T/ds/scene.scene" || fail "scene.scene is not a byte copy"
-[ "$(head -n 1 "$T/ds/views.txt")" = "ldir-views 1" ] || fail "bad views.txt header"
+[ "$(head -n 1 "$T/ds/views.txt")" = "ldir-views 2" ] || fail "bad views.txt header"
 dense=$(sed -n 's/^rig .* dense \([0-9]*\).*/\1/p' "$SCENE")
 every=$(sed -n 's/^rig .* sparse_every \([0-9]*\).*/\1/p' "$SCENE")
 nview=$(grep -c '^view ' "$T/ds/views.txt")
@@ -25,9 +25,17 @@ nexr=$(ls "$T/ds/dense" | grep -c '^[0-9][0-9][0-9][0-9]\.exr$')
 [ "$nexr" -eq "$dense" ] || fail "$nexr EXR files"
 last=$(printf '%04d' $((dense - 1)))
 [ -f "$T/ds/dense/$last.exr" ] || fail "no dense/$last.exr"
-# every view line has 28 tokens and ends with its own file
-awk '/^view /{ if (NF != 28 || $NF != sprintf("dense/%04d.exr", $2)) exit 1 }' "$T/ds/views.txt" \
-  || fail "malformed view line"
+# every view line has 29 tokens and ends with its own file and that file's CRC-32; the last line
+# is the index's own checksum
+awk '/^view /{ if (NF != 29 || $(NF - 1) != sprintf("dense/%04d.exr", $2) || length($NF) != 8 || $NF !~ /^[0-9a-f]+$/) exit 1 }' \
+  "$T/ds/views.txt" || fail "malformed view line"
+tail -n 1 "$T/ds/views.txt" | grep -qE '^checksum [0-9a-f]{8}$' || fail "views.txt does not end with its checksum"
+for k in 0 $((dense - 1)); do  # zlib's CRC-32 of the file (through python; cksum(1)'s CRC is another)
+  f=$(printf 'dense/%04d.exr' $k)
+  want=$(awk -v f="$f" '$1 == "view" && $(NF - 1) == f { print $NF }' "$T/ds/views.txt")
+  have=$(python3 -c 'import sys, zlib; print("%08x" % zlib.crc32(open(sys.argv[1], "rb").read()))' "$T/ds/$f")
+  [ "$want" = "$have" ] || fail "$f: views.txt says $want, the file's CRC-32 is $have"
+done
 [ -f "$T/rm/poses.txt" ] && [ -f "$T/rm/0000.ppm" ] && [ -f "$T/rm/$last.txt" ] || fail "export incomplete"
 [ "$(head -c 2 "$T/rm/0000.ppm")" = "P6" ] || fail "ppm is not P6"
 [ "$(head -n 1 "$T/rm/0000.txt")" = "ldir-rangemap 1" ] || fail "bad range map header"
