@@ -35,8 +35,8 @@ fi
 # The readers and what they call; nothing else of the library is compiled. data/store.c joins
 # when it exists (its harness is fuzz_store.c).
 LIBSRC="src/core/alloc.c src/core/camera.c src/core/err.c src/core/frames.c src/core/fsutil.c src/core/interrupt.c
-src/core/lex.c src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
-src/data/lookup_table.c src/data/dataset.c src/capture/rangemap.c src/capture/import.c
+src/core/checksum.c src/core/lex.c src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
+src/data/lookup_table.c src/data/dataset.c src/data/dsint.c src/capture/rangemap.c src/capture/import.c
 src/capture/turntable.c src/capture/transforms.c src/capture/colmap.c src/image/oiio.cpp src/image/srgb.c src/image/img.c
 src/render/deepexr.c src/render/deepexr_build.c src/render/warp.c"
 [ -f src/data/store.c ] && LIBSRC="$LIBSRC src/data/store.c"

@@ -10,9 +10,10 @@
  *             patches.bin   STORE_FILE: the patch store (data/store.h)
  *             lookup.bin    PREP_LOOKUP: the patch lookup table (data/lookup_table.h)
  *             report.json   PREP_REPORT: prep's counts and times (prep/prep.h prep_report)
- *             source.txt    PREP_SOURCE: "ldir-source 1 HEX16", HEX16 = dataset_fingerprint of
- *                           the dataset adaptive/ was made from (data/dataset.h); the renderer
- *                           refuses an adaptive/ whose fingerprint is not its dataset's
+ *             source.txt    PREP_SOURCE: what adaptive/ was made from (the dataset's
+ *                           fingerprint, each view's set and CRC-32) and each file's CRC-32
+ *                           (data/prep_source.h); the renderer refuses an adaptive/ made from
+ *                           other views or holding other files
  *
  * The names carry the prefix of the stage that writes the file; the files' formats are in the
  * headers named beside them.
