@@ -37,7 +37,8 @@ fi
 LIBSRC="src/core/alloc.c src/core/camera.c src/core/err.c src/core/frames.c src/core/fsutil.c src/core/interrupt.c
 src/core/lex.c src/core/log.c src/core/vmath.c src/scene/scene.c src/scene/path.c src/prep/params.c
 src/prep/lookup.c src/capture/dataset.c src/capture/rangemap.c src/capture/import.c
-src/capture/turntable.c src/capture/transforms.c src/capture/colmap.c src/image/oiio.cpp src/image/srgb.c src/image/img.c"
+src/capture/turntable.c src/capture/transforms.c src/capture/colmap.c src/image/oiio.cpp src/image/srgb.c src/image/img.c
+src/image/img_io.c src/image/exr_read.c src/image/exr_write.c"
 [ -f src/prep/store.c ] && LIBSRC="$LIBSRC src/prep/store.c"
 
 PKG_CFLAGS=$(pkg-config --cflags OpenImageIO OpenEXR libcjson) || exit 2

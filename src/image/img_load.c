@@ -1,4 +1,5 @@
-/* img_load.c: the image library, loaded when a command first reads or writes an image.
+/* img_load.c: the image library (oiio.h), loaded when a command first reads or writes an image
+ * that the OpenEXRCore path (img_io.c) leaves to OpenImageIO: PNG, other formats, unusual EXRs.
  *
  * OpenImageIO as Debian builds it pulls in about 250 shared libraries (GDAL, OpenCV, DCMTK,
  * ffmpeg, libheif): linked into ldir, every invocation paid half a second of dynamic linking
@@ -6,12 +7,12 @@
  * oiio.cpp is built as LDIR_IMG_PLUGIN (ldir-oiio.so, beside the executable) and these functions
  * forward to it, loading it on first use. The executable exports its own symbols (-rdynamic) for
  * the plugin's calls back into ldir (errors, allocation, files); the plugin binds its internal
- * calls to itself (-Bsymbolic-functions), so its img_* never reach these forwarders. Unit tests
+ * calls to itself (-Bsymbolic-functions), so its oiio_* never reach these forwarders. Unit tests
  * and the fuzz harnesses link oiio.cpp directly instead of this file (Makefile).
  *
  * The plugin is looked for in $LDIR_LIBDIR if set, else in the executable's own folder. A
  * missing or broken plugin is LDIR_EIO naming the file and dlerror()'s reason. */
-#include "image/image.h"
+#include "image/oiio.h"
 
 #include <dlfcn.h>
 #include <limits.h>
@@ -66,12 +67,12 @@ static void img_lib_load(void)
         }                                                                                           \
         memcpy(&img_lib.field, &p_, sizeof p_);                                                     \
     } while (0)
-    IMG_SYM(versions, "img_library_versions");
-    IMG_SYM(write, "img_write");
-    IMG_SYM(read, "img_read");
-    IMG_SYM(read_linear, "img_read_linear");
-    IMG_SYM(read_matrix, "img_read_matrix");
-    IMG_SYM(probe, "img_probe");
+    IMG_SYM(versions, "oiio_library_versions");
+    IMG_SYM(write, "oiio_write");
+    IMG_SYM(read, "oiio_read");
+    IMG_SYM(read_linear, "oiio_read_linear");
+    IMG_SYM(read_matrix, "oiio_read_matrix");
+    IMG_SYM(probe, "oiio_probe");
 #undef IMG_SYM
     img_lib.ok = 1;
 }
@@ -84,7 +85,7 @@ static int img_lib_open(const char *path, ldir_err *e)
     return err_set(e, LDIR_EIO, path, 0, "%s", img_lib.why);
 }
 
-void img_library_versions(char *out, size_t n)
+void oiio_library_versions(char *out, size_t n)
 {
     if (img_lib_open(NULL, NULL)) {
         snprintf(out, n, "OpenImageIO not loaded (%s)", img_lib.why);
@@ -93,12 +94,12 @@ void img_library_versions(char *out, size_t n)
     img_lib.versions(out, n);
 }
 
-int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
+int oiio_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
 {
     return img_lib_open(path, e) ? LDIR_EIO : img_lib.write(path, im, opts, e);
 }
 
-int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
+int oiio_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
 {
     if (img_lib_open(path, e)) {
         memset(out, 0, sizeof *out);
@@ -107,7 +108,7 @@ int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
     return img_lib.read(path, out, max_pixels, e);
 }
 
-int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
+int oiio_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
 {
     if (img_lib_open(path, e)) {
         memset(out, 0, sizeof *out);
@@ -116,12 +117,12 @@ int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
     return img_lib.read_linear(path, out, max_pixels, e);
 }
 
-int img_read_matrix(const char *path, const char *name, double m[16], ldir_err *e)
+int oiio_read_matrix(const char *path, const char *name, double m[16], ldir_err *e)
 {
     return img_lib_open(path, e) ? LDIR_EIO : img_lib.read_matrix(path, name, m, e);
 }
 
-int img_probe(const char *path, img *out, ldir_err *e)
+int oiio_probe(const char *path, img *out, ldir_err *e)
 {
     if (img_lib_open(path, e)) {
         memset(out, 0, sizeof *out);

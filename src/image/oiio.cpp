@@ -1,6 +1,6 @@
 // oiio.cpp: the one C++ file: OpenImageIO behind the C interface of image.h.
 // Every exception or OIIO error becomes an ldir_err; nothing throws across the C boundary.
-#include "image/image.h"
+#include "image/oiio.h"
 
 #include <OpenEXR/OpenEXRConfig.h>
 #include <OpenImageIO/filesystem.h>
@@ -18,6 +18,7 @@
 extern "C" {
 #include "core/alloc.h"
 #include "core/fsutil.h"
+#include "image/exr_core.h"
 }
 
 using namespace OIIO;
@@ -28,7 +29,7 @@ static bool ends_with_ci(const char *s, const char *suf)
     return n >= m && strcasecmp(s + n - m, suf) == 0;
 }
 
-extern "C" void img_library_versions(char *out, size_t n)
+extern "C" void oiio_library_versions(char *out, size_t n)
 {
     int v = openimageio_version(); // 10000 * major + 100 * minor + patch
     std::snprintf(out, n, "OpenImageIO %d.%d.%d, OpenEXR %s", v / 10000, v / 100 % 100, v % 100,
@@ -122,7 +123,7 @@ static int write_exr(const char *path, const img *im, const img_write_opts *o, l
 }
 
 
-extern "C" int img_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
+extern "C" int oiio_write(const char *path, const img *im, const img_write_opts *opts, ldir_err *e)
 {
     if (!fs_is_stdout(path))
         if (int bad = fs_check_writable(path, e)) return bad;
@@ -136,102 +137,8 @@ extern "C" int img_write(const char *path, const img *im, const img_write_opts *
     }
 }
 
-// OpenEXR 3.1 allocates an attribute's declared size before checking it against the file (a
-// 15-byte file made it ask for 1.9 GB: tests/fuzz/regress/exr/). Walk the header(s) ourselves
-// first and refuse any attribute larger than what is left of the file.
-// It also sizes its line buffers from the data window when it opens a file, before any pixel is
-// read: an 840-byte file claiming a 1048584 x 4 window of 11 channels made it reserve gigabytes,
-// which the sanitizers' allocator then filled on close (47 s: tests/fuzz/regress/exr/). So the
-// walk also reads each dataWindow and refuses a side above EXR_MAX_SIDE (no camera of ldir is
-// wider, camera.h CAM_MAX_RES) or more than max_pixels pixels (0: no such limit) before OpenEXR
-// sees the file.
-#define EXR_MAX_ATTRS 4096   // far more than any real header carries
-#define EXR_MAX_NAME 256     // long-name files allow 255 characters
-#define EXR_MAX_SIDE 16384
-static int32_t exr_i32(const unsigned char *b)
-{
-    return (int32_t)((uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24));
-}
-
-static int exr_header_sane(const char *path, FILE *f, size_t max_pixels, ldir_err *e)
-{
-    int rc = 0;
-    unsigned char hdr[8];
-    long size = -1;
-    if (std::fseek(f, 0, SEEK_END) == 0) size = std::ftell(f);
-    std::rewind(f);
-    if (size < 8 || std::fread(hdr, 1, 8, f) != 8) goto done; // too short to be EXR: OIIO decides
-    if (!(hdr[0] == 0x76 && hdr[1] == 0x2f && hdr[2] == 0x31 && hdr[3] == 0x01)) goto done;
-    {
-        int multipart = (hdr[5] & 0x10) != 0; // version flags bit 12
-        int nattr = 0;
-        for (;;) {
-            char name[EXR_MAX_NAME + 1], type[EXR_MAX_NAME + 1];
-            char *fields[2] = {name, type};
-            int empty_name = 0;
-            for (int k = 0; k < 2; k++) {
-                int n = 0, c;
-                while ((c = std::fgetc(f)) > 0 && n < EXR_MAX_NAME)
-                    fields[k][n++] = (c >= 32 && c < 127) ? (char)c : '?'; // printable in messages
-                if (c < 0 || n >= EXR_MAX_NAME) {
-                    rc = err_set(e, LDIR_EFORMAT, path, 0, "truncated or malformed EXR header");
-                    goto done;
-                }
-                fields[k][n] = 0;
-                if (k == 0 && n == 0) { empty_name = 1; break; }
-            }
-            if (empty_name) {
-                // end of one header; a multi-part file ends its header list with a second empty name
-                if (!multipart) break;
-                int c = std::fgetc(f);
-                if (c == 0 || c < 0) break;
-                std::ungetc(c, f);
-                continue;
-            }
-            unsigned char sz[4];
-            if (std::fread(sz, 1, 4, f) != 4) {
-                rc = err_set(e, LDIR_EFORMAT, path, 0, "truncated EXR header");
-                goto done;
-            }
-            uint32_t asize = (uint32_t)sz[0] | ((uint32_t)sz[1] << 8) | ((uint32_t)sz[2] << 16) |
-                             ((uint32_t)sz[3] << 24);
-            long left = size - std::ftell(f);
-            if ((int32_t)asize < 0 || (long)asize > left) {
-                rc = err_set(e, LDIR_EFORMAT, path, 0,
-                             "EXR attribute '%s' claims %u bytes, more than the file holds", name,
-                             asize);
-                goto done;
-            }
-            if (++nattr > EXR_MAX_ATTRS) {
-                rc = err_set(e, LDIR_EFORMAT, path, 0, "malformed EXR header");
-                goto done;
-            }
-            if (asize == 16 && std::strcmp(name, "dataWindow") == 0 && std::strcmp(type, "box2i") == 0) {
-                unsigned char b[16];
-                if (std::fread(b, 1, 16, f) != 16) {
-                    rc = err_set(e, LDIR_EFORMAT, path, 0, "truncated EXR header");
-                    goto done;
-                }
-                const int64_t w = (int64_t)exr_i32(b + 8) - exr_i32(b) + 1;
-                const int64_t h = (int64_t)exr_i32(b + 12) - exr_i32(b + 4) + 1;
-                // an empty or inverted window is OpenImageIO's to refuse
-                if (w > 0 && h > 0 &&
-                    (w > EXR_MAX_SIDE || h > EXR_MAX_SIDE || (max_pixels && (uint64_t)(w * h) > max_pixels))) {
-                    rc = err_set(e, LDIR_ERANGE, path, 0, "%lldx%lld image is larger than allowed", (long long)w,
-                                 (long long)h);
-                    goto done;
-                }
-                continue;
-            }
-            if (std::fseek(f, (long)asize, SEEK_CUR) != 0) {
-                rc = err_set(e, LDIR_EFORMAT, path, 0, "malformed EXR header");
-                goto done;
-            }
-        }
-    }
-done:
-    return rc;
-}
+// The header walk (exr_header_sane, exr_read.c) runs before OpenImageIO opens a file: OpenEXR 3.1
+// allocates what a header declares before checking it against the file.
 
 // Only a regular file reaches OpenImageIO (fs_open_regular: a symlink to /dev/zero made its IFF
 // reader seek forever, a FIFO blocked in open()), and only the reader its extension names: a file
@@ -285,7 +192,7 @@ static int fill_header(const char *path, const ImageSpec &spec, img *out, ldir_e
     return 0;
 }
 
-extern "C" int img_read_matrix(const char *path, const char *name, double m[16], ldir_err *e)
+extern "C" int oiio_read_matrix(const char *path, const char *name, double m[16], ldir_err *e)
 {
     try {
         std::unique_ptr<ImageInput> in;
@@ -307,7 +214,7 @@ extern "C" int img_read_matrix(const char *path, const char *name, double m[16],
     }
 }
 
-extern "C" int img_probe(const char *path, img *out, ldir_err *e)
+extern "C" int oiio_probe(const char *path, img *out, ldir_err *e)
 {
     try {
         std::unique_ptr<ImageInput> in;
@@ -392,12 +299,12 @@ static int read_image(const char *path, img *out, size_t max_pixels, bool linear
     }
 }
 
-extern "C" int img_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
+extern "C" int oiio_read(const char *path, img *out, size_t max_pixels, ldir_err *e)
 {
     return read_image(path, out, max_pixels, false, e);
 }
 
-extern "C" int img_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
+extern "C" int oiio_read_linear(const char *path, img *out, size_t max_pixels, ldir_err *e)
 {
     return read_image(path, out, max_pixels, true, e);
 }

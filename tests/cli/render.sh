@@ -181,12 +181,27 @@ grep -q "no adaptive data: run ldir prep" "$T/err" || fail "adaptive: message"
 [ "$(code "$D" "$P" -o "$T/x.exr" --dump-ldi "$T/l.png")" -eq 2 ] || fail "--dump-ldi .png: want 2"
 [ "$(code "$D" "$P" -o "$T/x.exr" --mode mesh --dump-ldi "$T/l.exr")" -eq 2 ] || fail "mesh --dump-ldi: want 2"
 
-# the image library is a plugin loaded on first use (src/image/img_load.c): without it a command
-# that needs no image still runs, and one that does fails with exit 1, naming the plugin, no frame
+# the image library is a plugin loaded on first use (src/image/img_load.c), and EXR goes through
+# OpenEXRCore without it (src/image/img_io.c): without the plugin a command that needs no image
+# still runs, an EXR render in every mode (views read, frames written) gives the same pixels as
+# with it, and a PNG render fails with exit 1, naming the plugin, and writes no frame
 LDIR_LIBDIR="$T/nolib" "$LDIR" --help > /dev/null || fail "--help needs the image plugin"
+for m in adaptive dense mesh; do
+  LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/nolib$m/f.####.exr" 2> "$T/nolib.err" ||
+    fail "$m: an EXR render needs the image plugin: $(cat "$T/nolib.err")"
+  for k in 0000 0003; do
+    oiiotool "$T/nolib$m/f.$k.exr" --diff "$T/$m/f.$k.exr" > "$T/diff.txt" 2>&1 ||
+      fail "$m: frame $k without the plugin differs: $(cat "$T/diff.txt")"
+  done
+done
 rc=0
-LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode sparse -o "$T/nolib/f.####.exr" 2> "$T/nolib.err" || rc=$?
-[ "$rc" -eq 1 ] || fail "render without the image plugin: exit $rc, want 1"
+LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode sparse -o "$T/nolib/f.####.png" 2> "$T/nolib.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "png render without the image plugin: exit $rc, want 1"
 grep -q "cannot load the image library: .*nolib/ldir-oiio.so" "$T/nolib.err" || fail "no plugin: message: $(cat "$T/nolib.err")"
 [ -z "$(ls "$T/nolib" 2>/dev/null)" ] || fail "no plugin: a frame was written"
+# and a render of EXR frames does not even map it (the loader's own record of what it opened)
+LD_DEBUG=files LD_DEBUG_OUTPUT="$T/ld" "$LDIR" --quiet render "$D" "$P" --mode dense --frames 1 -o "$T/ldout/f.####.exr" ||
+  fail "render under LD_DEBUG failed"
+cat "$T"/ld.* | grep -q "file=.*libOpenEXRCore" || fail "LD_DEBUG=files records nothing (the check below would be void)"
+! cat "$T"/ld.* | grep -q "ldir-oiio.so" || fail "an EXR render loaded the image plugin"
 exit 0
