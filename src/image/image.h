@@ -1,5 +1,6 @@
-/* image.h: float images with named channels, read and written through OpenImageIO (oiio.cpp is the
- * only C++ in ldir). Pixels are interleaved, row 0 at the top, px[(y * w + x) * nch + c].
+/* image.h: float images with named channels, read and written through OpenEXRCore (.exr files:
+ * exr_core.h) and OpenImageIO (everything else: oiio.h, oiio.cpp is the only C++ in ldir; img_io.c
+ * decides by file). Pixels are interleaved, row 0 at the top, px[(y * w + x) * nch + c].
  *
  *     img im = {0};
  *     const char *names[] = {"R", "G", "B", "A", "Z"};
@@ -15,7 +16,9 @@
  * encoding, so frames written by img_write read back as they were (to quantisation).
  * img_read and img_probe accept any format OpenImageIO has a reader for, but only the one the
  * extension names (a PNG named .exr fails as "cannot read as openexr"), and only a regular file or
- * a symlink to one (a FIFO or a device fails with LDIR_EIO, see fs_open_regular).
+ * a symlink to one (a FIFO or a device fails with LDIR_EIO, see fs_open_regular). EXR channels come
+ * back in the order OpenImageIO presents them (R, G, B, A, Z, then layers: exrc_channel_order),
+ * whichever path reads the file.
  */
 #ifndef LDIR_IMAGE_H
 #define LDIR_IMAGE_H
@@ -67,7 +70,7 @@ int img_read_matrix(const char *path, const char *name, double m[16], ldir_err *
 /* Resolution and channel names only (no pixel allocation). */
 int img_probe(const char *path, img *out, ldir_err *e);
 
-/* "OpenImageIO A.B.C, OpenEXR X.Y.Z" (the OpenImageIO library loaded at run time) into out[n]. */
+/* "OpenImageIO A.B.C, OpenEXR X.Y.Z" (the OpenImageIO library, loaded for this) into out[n]. */
 void img_library_versions(char *out, size_t n);
 /* The sRGB transfer function (IEC 61966-2-1), clamped to [0, 1] (NaN -> 0). */
 float img_srgb_encode(float linear);

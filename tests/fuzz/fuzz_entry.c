@@ -18,6 +18,7 @@
 #include "core/err.h"
 #include "core/frames.h"
 #include "core/fsutil.h"
+#include "image/exr_core.h"
 #include "prep/lookup.h"
 #include "prep/params.h"
 #include "prep/store.h"
@@ -439,6 +440,72 @@ int fuzz_exr(const uint8_t *data, size_t len)
     return 0;
 }
 
+/* An image the core EXR reader accepted keeps exr_core.h's promises: a size within the limit,
+ * 1..IMG_MAX_CH distinct non-empty channel names; the probe agrees with the read. */
+static void fuzz_exrcore_accepted(const img *im, const img *probe, size_t max_pixels)
+{
+    LDIR_ASSERT(im->w >= 1 && im->h >= 1 && im->w <= EXRC_MAX_SIDE && im->h <= EXRC_MAX_SIDE);
+    LDIR_ASSERT((size_t)im->w * (size_t)im->h <= max_pixels && im->px != NULL);
+    LDIR_ASSERT(im->nch >= 1 && im->nch <= IMG_MAX_CH);
+    LDIR_ASSERT(probe->w == im->w && probe->h == im->h && probe->nch == im->nch && probe->px == NULL);
+    for (int c = 0; c < im->nch; c++) {
+        LDIR_ASSERT(im->ch[c][0] != 0 && memchr(im->ch[c], 0, IMG_CHNAME) != NULL);
+        LDIR_ASSERT(strcmp(im->ch[c], probe->ch[c]) == 0);
+        for (int d = 0; d < c; d++) LDIR_ASSERT(strcmp(im->ch[c], im->ch[d]) != 0);
+    }
+}
+
+/* Written back as float and read again: the same names in the same order, the same bits. */
+static void fuzz_exrcore_round_trip(const img *im)
+{
+    char path[600];
+    snprintf(path, sizeof path, "%s/exrcore/back.exr", fuzz_scratch());
+    ldir_err e = {0};
+    LDIR_ASSERT(exrc_write(path, im, NULL, &e) == 0);
+    img back;
+    LDIR_ASSERT(exrc_read(path, &back, 0, &e) == 0);
+    LDIR_ASSERT(back.w == im->w && back.h == im->h && back.nch == im->nch);
+    for (int c = 0; c < im->nch; c++) LDIR_ASSERT(strcmp(back.ch[c], im->ch[c]) == 0);
+    LDIR_ASSERT(memcmp(back.px, im->px, (size_t)im->w * (size_t)im->h * (size_t)im->nch * sizeof(float)) == 0);
+    img_free(&back);
+}
+
+#define FUZZ_EXRCORE_MAX_PIXELS 4096
+
+int fuzz_exrcore(const uint8_t *data, size_t len)
+{
+    char path[600], dir[600];
+    snprintf(dir, sizeof dir, "%s/exrcore", fuzz_scratch());
+    ldir_err e = {0};
+    LDIR_ASSERT(fs_mkdirs(dir, &e) == 0);
+    fuzz_put("exrcore/in.exr", data, len, path, sizeof path);
+    img probe, im;
+    int rp = exrc_probe(path, &probe, &e);
+    if (rp > 0) fuzz_check_refusal(rp, &e, path);
+    LDIR_ASSERT(rp > 0 || rp == 0 || rp == EXRC_OTHER);
+    if (rp) LDIR_ASSERT(probe.px == NULL && probe.nch == 0);
+    memset(&e, 0, sizeof e);
+    double m[16];
+    int rm = exrc_read_matrix(path, "worldToCamera", m, &e);
+    if (rm > 0) fuzz_check_refusal(rm, &e, path);
+    memset(&e, 0, sizeof e);
+    int rc = exrc_read(path, &im, FUZZ_EXRCORE_MAX_PIXELS, &e);
+    if (rc == EXRC_OTHER) { /* left to OpenImageIO, as the probe said */
+        LDIR_ASSERT(im.px == NULL && rp == EXRC_OTHER);
+        return 0;
+    }
+    if (rc) {
+        fuzz_check_refusal(rc, &e, path);
+        LDIR_ASSERT(im.px == NULL);
+        return rc;
+    }
+    LDIR_ASSERT(rp == 0);
+    fuzz_exrcore_accepted(&im, &probe, FUZZ_EXRCORE_MAX_PIXELS);
+    if (fuzz_strict) fuzz_exrcore_round_trip(&im);
+    img_free(&im);
+    return 0;
+}
+
 #define FUZZ_UNIT_TOL 1e-5 /* |n| - 1 of a decoded store normal (float), and a re-encoded one's drift */
 
 /* Every patch of an accepted store loads or is refused cleanly; what loads keeps store.h's
@@ -710,7 +777,7 @@ static const fuzz_reader fuzz_table[] = {
     {"lookup", fuzz_lookup},     {"views", fuzz_views},       {"rangemap", fuzz_rangemap},
     {"ppm", fuzz_ppm},           {"exr", fuzz_exr},           {"store", fuzz_store},
     {"transforms", fuzz_transforms}, {"colmap", fuzz_colmap},
-    {"frames", fuzz_frames},
+    {"frames", fuzz_frames},     {"exrcore", fuzz_exrcore},
 };
 
 const fuzz_reader *fuzz_readers(int *n)

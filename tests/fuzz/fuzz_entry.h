@@ -51,6 +51,7 @@ int fuzz_views(const uint8_t *data, size_t len);    /* dataset_read_index (views
 int fuzz_rangemap(const uint8_t *data, size_t len); /* rangemap_read */
 int fuzz_ppm(const uint8_t *data, size_t len);      /* rangemap_ppm_read */
 int fuzz_exr(const uint8_t *data, size_t len);      /* dataset_load_view -> img_probe, img_read */
+int fuzz_exrcore(const uint8_t *data, size_t len);  /* exrc_probe, exrc_read_matrix, exrc_read */
 int fuzz_store(const uint8_t *data, size_t len);    /* store_open_file, store_load_patch */
 int fuzz_transforms(const uint8_t *data, size_t len); /* transforms_parse */
 int fuzz_colmap(const uint8_t *data, size_t len);   /* colmap_parse (cameras.txt "=" images.txt) */
