@@ -197,13 +197,24 @@ static int64_t in_size(exr_const_context_t ctxt, void *ud)
     return ((exrc_in *)ud)->size;
 }
 
-static void *core_alloc(size_t n) { return ldir_malloc(n); }
+/* OpenEXRCore allocates through ldir_malloc (fault injection reaches it). It does not always say
+ * that an allocation failed (a header attribute it could not allocate is reported as missing), so
+ * a failure is recorded here, per thread, and wins over whatever the library reports. */
+static _Thread_local int core_oom;
+
+static void *core_alloc(size_t n)
+{
+    void *p = ldir_malloc(n);
+    if (!p) core_oom = 1;
+    return p;
+}
 static void core_free(void *p) { ldir_free(p); }
 
 /* An OpenEXRCore failure as an ldir error: running out of memory is LDIR_ENOMEM, the rest a bad file. */
 static int in_fail(exrc_in *in, exr_result_t rv, const char *what, ldir_err *e)
 {
-    if (rv == EXR_ERR_OUT_OF_MEMORY) return err_set(e, LDIR_ENOMEM, in->path, 0, "out of memory reading the image");
+    if (rv == EXR_ERR_OUT_OF_MEMORY || core_oom)
+        return err_set(e, LDIR_ENOMEM, in->path, 0, "out of memory reading the image");
     return err_set(e, LDIR_EFORMAT, in->path, 0, "%s: %s", what, in->why[0] ? in->why : exr_get_default_error_message(rv));
 }
 
@@ -297,8 +308,10 @@ static int in_open(exrc_in *in, const char *path, size_t max_pixels, ldir_err *e
         init.read_fn = in_read;
         init.size_fn = in_size;
         init.max_image_width = init.max_image_height = EXRC_MAX_SIDE;
+        core_oom = 0;
         exr_result_t rv = exr_start_read(&in->ctxt, path, &init);
         rc = rv ? in_fail(in, rv, "cannot read as openexr", e) : in_check(in, max_pixels, e);
+        if (core_oom && rc != LDIR_ENOMEM) rc = err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
     }
     if (rc) in_close(in);
     return rc;
@@ -388,7 +401,7 @@ static int in_pixels(exrc_in *in, float *px, ldir_err *e)
     exr_result_t rv = exr_get_storage(in->ctxt, 0, &st);
     if (!rv) rv = st == EXR_STORAGE_TILED ? in_tiles(in, &dec, &ready, px) : in_scanlines(in, &dec, &ready, px);
     exr_decoding_destroy(in->ctxt, &dec);
-    return rv ? in_fail(in, rv, "cannot read pixels", e) : 0;
+    return rv || core_oom ? in_fail(in, rv, "cannot read pixels", e) : 0;
 }
 
 int exrc_probe(const char *path, img *out, ldir_err *e)

@@ -59,7 +59,16 @@ static int64_t out_write(exr_const_context_t ctxt, void *ud, const void *data, u
     return (int64_t)sz;
 }
 
-static void *core_alloc(size_t n) { return ldir_malloc(n); }
+/* OpenEXRCore allocates through ldir_malloc; a failed allocation is recorded (per thread) since
+ * the library does not always report it as such. */
+static _Thread_local int core_oom;
+
+static void *core_alloc(size_t n)
+{
+    void *p = ldir_malloc(n);
+    if (!p) core_oom = 1;
+    return p;
+}
 static void core_free(void *p) { ldir_free(p); }
 
 static int is_colour(const char *name)
@@ -162,6 +171,7 @@ int exrc_write(const char *path, const img *im, const img_write_opts *opts, ldir
     init.write_fn = out_write;
     init.zip_level = EXRC_ZIP_LEVEL;
     exr_context_t ctxt = NULL;
+    core_oom = 0;
     exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (!rv) rv = out_header(ctxt, im, opts);
     if (!rv) rv = out_pixels(ctxt, im);
@@ -169,7 +179,7 @@ int exrc_write(const char *path, const img *im, const img_write_opts *opts, ldir
         exr_result_t fin = exr_finish(&ctxt); /* writes the chunk table */
         if (!rv) rv = fin;
     }
-    if (rv == EXR_ERR_OUT_OF_MEMORY || (rv && o.nomem))
+    if (rv == EXR_ERR_OUT_OF_MEMORY || o.nomem || core_oom)
         rc = err_set(e, LDIR_ENOMEM, path, 0, "out of memory encoding the image");
     else if (rv)
         rc = err_set(e, LDIR_EIO, path, 0, "cannot encode openexr: %s", o.why[0] ? o.why : exr_get_default_error_message(rv));
