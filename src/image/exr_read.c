@@ -164,18 +164,20 @@ typedef struct exrc_in {
     const char *path;
     FILE *f;
     int64_t size;
-    char why[256];      /* OpenEXRCore's last message */
     exr_context_t ctxt;
     int order[IMG_MAX_CH]; /* file channel of each presented channel */
     int w, h, nch, x0, y0;
 } exrc_in;
 
+/* OpenEXRCore's last message on this thread. The library calls its error handler with the
+ * context locked, so the handler must not ask the context for anything (exr_get_user_data). */
+static _Thread_local char core_why[256];
+
 static void in_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
 {
-    void *ud = NULL;
+    (void)ctxt;
     (void)code;
-    if (exr_get_user_data(ctxt, &ud) == EXR_ERR_SUCCESS && ud)
-        snprintf(((exrc_in *)ud)->why, sizeof ((exrc_in *)ud)->why, "%s", msg ? msg : "");
+    snprintf(core_why, sizeof core_why, "%s", msg ? msg : "");
 }
 
 static int64_t in_read(exr_const_context_t ctxt, void *ud, void *buf, uint64_t sz, uint64_t off,
@@ -215,7 +217,7 @@ static int in_fail(exrc_in *in, exr_result_t rv, const char *what, ldir_err *e)
 {
     if (rv == EXR_ERR_OUT_OF_MEMORY || core_oom)
         return err_set(e, LDIR_ENOMEM, in->path, 0, "out of memory reading the image");
-    return err_set(e, LDIR_EFORMAT, in->path, 0, "%s: %s", what, in->why[0] ? in->why : exr_get_default_error_message(rv));
+    return err_set(e, LDIR_EFORMAT, in->path, 0, "%s: %s", what, core_why[0] ? core_why : exr_get_default_error_message(rv));
 }
 
 static void in_close(exrc_in *in)
@@ -309,6 +311,7 @@ static int in_open(exrc_in *in, const char *path, size_t max_pixels, ldir_err *e
         init.size_fn = in_size;
         init.max_image_width = init.max_image_height = EXRC_MAX_SIDE;
         core_oom = 0;
+        core_why[0] = 0;
         exr_result_t rv = exr_start_read(&in->ctxt, path, &init);
         rc = rv ? in_fail(in, rv, "cannot read as openexr", e) : in_check(in, max_pixels, e);
         if (core_oom && rc != LDIR_ENOMEM) rc = err_set(e, LDIR_ENOMEM, path, 0, "out of memory reading the image");
@@ -340,7 +343,7 @@ static exr_result_t in_chunk(exrc_in *in, exr_decode_pipeline_t *dec, int *ready
                              int64_t x, int64_t y, float *px)
 {
     if (!chunk_inside(in, ci, x, y)) {
-        snprintf(in->why, sizeof in->why, "chunk %d lies outside the data window", ci->idx);
+        snprintf(core_why, sizeof core_why, "chunk %d lies outside the data window", ci->idx);
         return EXR_ERR_CORRUPT_CHUNK;
     }
     exr_result_t rv = *ready ? exr_decoding_update(in->ctxt, 0, ci, dec) : exr_decoding_initialize(in->ctxt, 0, ci, dec);
