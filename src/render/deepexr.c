@@ -1,8 +1,8 @@
 /* deepexr.c: deep images (deepexr.h) as deep scanline OpenEXR files through OpenEXR's C API
  * (OpenEXRCore), and the validating reader. One scanline per chunk; a chunk = a cumulative sample
  * count table (int32 per pixel) + the sample data, channel by channel in the file's (alphabetical)
- * channel order, each channel's samples pixel by pixel. Everything on disk is little-endian; the
- * byte helpers below make that explicit.
+ * channel order, each channel's samples pixel by pixel. Everything on disk is little-endian
+ * (core/le.h).
  *
  * Writing ZIPS: OpenEXRCore 3.1 (Debian 12) has no deep packing in its encode pipeline (its
  * default_pack_deep refuses, and nothing there compresses a count table), so the writer codes each
@@ -19,6 +19,7 @@
 #include <zlib.h>
 
 #include "core/alloc.h"
+#include "core/le.h"
 #include "core/fsutil.h"
 
 #define DEEPEXR_NCH 5            /* R G B A Z */
@@ -46,34 +47,6 @@ static void deepexr_on_error(exr_const_context_t ctxt, exr_result_t code, const 
 static const char *deepexr_why(const deepexr_msg *m, exr_result_t rv)
 {
     return m->text[0] ? m->text : exr_get_default_error_message(rv);
-}
-
-static void deepexr_put_u32(unsigned char *p, uint32_t v)
-{
-    p[0] = (unsigned char)v;
-    p[1] = (unsigned char)(v >> 8);
-    p[2] = (unsigned char)(v >> 16);
-    p[3] = (unsigned char)(v >> 24);
-}
-
-static uint32_t deepexr_get_u32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static void deepexr_put_f32(unsigned char *p, float f)
-{
-    uint32_t v;
-    memcpy(&v, &f, sizeof v);
-    deepexr_put_u32(p, v);
-}
-
-static float deepexr_get_f32(const unsigned char *p)
-{
-    uint32_t v = deepexr_get_u32(p);
-    float f;
-    memcpy(&f, &v, sizeof f);
-    return f;
 }
 
 /* IEEE half -> float (subnormals, infinities and NaN included). */
@@ -105,14 +78,14 @@ static size_t deepexr_pack_line(const deepexr_image *d, int y, unsigned char *ta
 {
     size_t p0 = (size_t)y * (size_t)d->w;
     uint32_t k0 = d->off[p0], k1 = d->off[p0 + (size_t)d->w], ns = k1 - k0;
-    for (int x = 0; x < d->w; x++) deepexr_put_u32(tab + 4 * (size_t)x, d->off[p0 + (size_t)x + 1] - k0);
+    for (int x = 0; x < d->w; x++) le_put_u32(tab + 4 * (size_t)x, d->off[p0 + (size_t)x + 1] - k0);
     for (uint32_t s = 0; s < ns; s++) {
         uint32_t k = k0 + s;
-        deepexr_put_f32(buf + 4 * ((size_t)0 * ns + s), d->a[k]);
-        deepexr_put_f32(buf + 4 * ((size_t)1 * ns + s), d->rgb[3 * (size_t)k + 2]);
-        deepexr_put_f32(buf + 4 * ((size_t)2 * ns + s), d->rgb[3 * (size_t)k + 1]);
-        deepexr_put_f32(buf + 4 * ((size_t)3 * ns + s), d->rgb[3 * (size_t)k]);
-        deepexr_put_f32(buf + 4 * ((size_t)4 * ns + s), d->z[k]);
+        le_put_f32(buf + 4 * ((size_t)0 * ns + s), d->a[k]);
+        le_put_f32(buf + 4 * ((size_t)1 * ns + s), d->rgb[3 * (size_t)k + 2]);
+        le_put_f32(buf + 4 * ((size_t)2 * ns + s), d->rgb[3 * (size_t)k + 1]);
+        le_put_f32(buf + 4 * ((size_t)3 * ns + s), d->rgb[3 * (size_t)k]);
+        le_put_f32(buf + 4 * ((size_t)4 * ns + s), d->z[k]);
     }
     return (size_t)ns * DEEPEXR_NCH * 4;
 }
@@ -499,7 +472,7 @@ static int deepexr_read_samples(exr_const_context_t ctx, const char *path, deepe
             /* a channel's block starts after the blocks of the channels before it */
             const unsigned char *src = buf + ch[c].order * ns;
             for (uint32_t s = 0; s < ns; s++) {
-                float v = ch[c].half ? deepexr_get_f16(src + 2 * (size_t)s) : deepexr_get_f32(src + 4 * (size_t)s);
+                float v = ch[c].half ? deepexr_get_f16(src + 2 * (size_t)s) : le_get_f32(src + 4 * (size_t)s);
                 dst[c][stride[c] * (k0 + s) + first[c]] = v;
             }
         }
