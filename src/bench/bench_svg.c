@@ -49,15 +49,10 @@ static void bench_svg_put(bench_svg_buf *b, const char *fmt, ...)
             b->len += (size_t)n;
             return;
         }
-        size_t nc = b->cap ? 2 * b->cap : 4096;
-        while (nc < b->len + (size_t)n + 1) nc *= 2;
-        char *np = ldir_realloc(b->p, nc);
-        if (!np) {
+        if (ldir_grow((void **)&b->p, &b->cap, b->len + (size_t)n + 1, 1, 4096)) {
             b->fail = 1;
             return;
         }
-        b->p = np;
-        b->cap = nc;
     }
 }
 

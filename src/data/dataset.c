@@ -705,14 +705,10 @@ int dataset_copy_file(const char *from, const char *to, ldir_err *e)
                 rc = err_set(e, LDIR_ERANGE, from, 0, "file is larger than %zu bytes", LEX_MAX_FILE);
                 goto cleanup;
             }
-            size_t ncap = cap ? cap * 2 : 65536;
-            char *nb = ldir_realloc(buf, ncap);
-            if (!nb) {
+            if (ldir_grow((void **)&buf, &cap, cap + 1, 1, 65536)) {
                 rc = err_set(e, LDIR_ENOMEM, from, 0, "out of memory");
                 goto cleanup;
             }
-            buf = nb;
-            cap = ncap;
         }
         size_t got = fread(buf + len, 1, cap - len, f);
         len += got;

@@ -182,14 +182,9 @@ typedef struct lookup_out {
 static uint8_t *lookup_out_reserve(lookup_out *o, size_t k)
 {
     if (o->bad) return NULL;
-    if (o->n + k > o->cap) {
-        size_t nc = o->cap ? o->cap : 4096;
-        while (nc < o->n + k) nc *= 2;
-        if (nc > LDIR_ALLOC_MAX) { o->bad = 1; return NULL; }
-        uint8_t *q = ldir_realloc(o->p, nc);
-        if (!q) { o->bad = 1; return NULL; }
-        o->p = q;
-        o->cap = nc;
+    if (ldir_grow((void **)&o->p, &o->cap, o->n + k, 1, 4096)) {
+        o->bad = 1;
+        return NULL;
     }
     uint8_t *r = o->p + o->n;
     o->n += k;

@@ -406,13 +406,8 @@ int store_writer_add(store_writer *w, const store_meta *m, const float *rgb, con
                 (uint32_t)m->x1 <= w->view_w[m->view] && (uint32_t)m->y1 <= w->view_h[m->view]);
     if (w->npatch >= STORE_MAX_PATCHES)
         return err_set(e, LDIR_ERANGE, w->path, 0, "more than %u patches", STORE_MAX_PATCHES);
-    if (w->npatch == w->cap) {
-        uint32_t nc = w->cap ? 2 * w->cap : 256;
-        store_entry *ni = ldir_realloc(w->index, nc * sizeof *ni);
-        if (!ni) return err_set(e, LDIR_ENOMEM, w->path, 0, "out of memory");
-        w->index = ni;
-        w->cap = nc;
-    }
+    if (ldir_grow((void **)&w->index, &w->cap, (size_t)w->npatch + 1, sizeof *w->index, 256))
+        return err_set(e, LDIR_ENOMEM, w->path, 0, "out of memory");
     const size_t n = (size_t)(m->x1 - m->x0) * (size_t)(m->y1 - m->y0);
     const size_t bytes = (8 + STORE_NORMAL_BYTES) * n; /* n <= 16384^2: no overflow */
     if (bytes > w->buf_cap) {

@@ -131,7 +131,8 @@ void store_close(store *s);
 typedef struct store_writer {
     char path[1024];
     FILE *f;
-    uint32_t nview, npatch, cap;
+    uint32_t nview, npatch;
+    size_t cap;              /* entries index holds */
     uint32_t *view_w, *view_h;
     store_entry *index;
     uint64_t pos;

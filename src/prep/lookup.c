@@ -50,17 +50,10 @@ static uint64_t lookup_hash(const uint32_t *ids, size_t n)
     return h;
 }
 
+/* ldir_grow from 64 items: nonzero (out of memory or range) is the caller's out of memory. */
 static int lookup_grow(void **p, size_t *cap, size_t need, size_t elem)
 {
-    if (need <= *cap) return 0;
-    size_t ncap = *cap ? *cap : 64, bytes;
-    while (ncap < need) ncap *= 2;
-    if (alloc_size3(ncap, elem, 1, &bytes)) return -1;
-    void *q = ldir_realloc(*p, bytes);
-    if (!q) return -1;
-    *p = q;
-    *cap = ncap;
-    return 0;
+    return ldir_grow(p, cap, need, elem, 64);
 }
 
 static int lookup_rehash(lookup_builder *B, size_t nslot)
