@@ -338,9 +338,8 @@ static void bench_report_warp(FILE *f, const bench_results *r)
                "resolve of empty pixels). `warp_frame` is two passes: the scatter "
                "(`warp_frame_scatter`: per sample, the bare loop the reference describes) and the "
                "resolve (per output pixel: the winners' colours gathered, Z finished); loop alone = "
-               "scatter − its fixed cost, resolve = total − fixed − loop alone. Until session 7 "
-               "\"loop alone\" was total − fixed, the resolve of the covered pixels included "
-               "(the last row).\n\n",
+               "scatter − its fixed cost, resolve = total − fixed − loop alone. The last row, total − "
+               "fixed, is loop and resolve together.\n\n",
             w->views, w->w, w->h, w->samples, w->w, w->h, w->move_deg, w->reps);
     fprintf(f, "| kernel | ms/frame: median (mean) | M samples/s: median (mean) |\n|---|---|---|\n");
     const struct {
@@ -354,7 +353,7 @@ static void bench_report_warp(FILE *f, const bench_results *r)
         {"scatter fixed cost (empty LDI)", w->ms_scatter_fixed, w->mean_scatter_fixed, 0},
         {"**loop alone** (scatter − its fixed cost)", w->ms_loop, w->mean_loop, 1},
         {"resolve of the covered pixels (total − fixed − loop alone)", w->ms_resolve, w->mean_resolve, 0},
-        {"total − fixed (loop and resolve: the measure until session 7)", w->ms_total - w->ms_fixed,
+        {"total − fixed (loop and resolve)", w->ms_total - w->ms_fixed,
          w->mean_total - w->mean_fixed, 1},
         {"`warp_frame_recon`, RECON_FOOT, total", w->ms_recon, w->mean_recon, 1},
         {"recon fixed cost (empty LDI)", w->ms_recon_fixed, w->mean_recon_fixed, 0},

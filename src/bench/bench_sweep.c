@@ -138,11 +138,11 @@ static int bench_sweep_adaptive(bench_ctx *c, ldir_err *e)
             p = bench_point_new(s, 1, "coverage_pass 0 (thesis)");
             snprintf(name, sizeof name, "prep_nocover");
         } else if (k == 1) {
-            pp.merge_voxel_scale = 1.0; /* the default until session 2: one sample per footprint */
+            pp.merge_voxel_scale = 1.0; /* one sample per pixel footprint: less data, more holes */
             p = bench_point_new(s, 2, "merge_voxel_scale 1");
             snprintf(name, sizeof name, "prep_voxel1");
         } else {
-            pp.merge_voxel_scale = 0.5; /* session 2's default: fewer holes, slower builds */
+            pp.merge_voxel_scale = 0.5; /* fewer holes, more data and LDI work */
             p = bench_point_new(s, 3, "merge_voxel_scale 0.5");
             snprintf(name, sizeof name, "prep_voxel05");
         }

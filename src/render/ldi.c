@@ -29,16 +29,19 @@ void ldi_free(ldi *L)
     ldir_free(L->rgb);
     ldir_free(L->nrm);
     ldir_free(L->foot);
-    ldir_free(L->cnt);
     ldir_free(L->span);
-    ldir_free(L->raw);
-    ldir_free(L->geo);
-    ldir_free(L->mref);
-    ldir_free(L->keys);
-    ldir_free(L->colx);
-    ldir_free(L->cg_buf);
-    ldir_free(L->srcmap);
-    ldir_free(L->seen);
+    if (L->s) {
+        ldir_free(L->s->cnt);
+        ldir_free(L->s->raw);
+        ldir_free(L->s->geo);
+        ldir_free(L->s->mref);
+        ldir_free(L->s->keys);
+        ldir_free(L->s->colx);
+        ldir_free(L->s->cg_buf);
+        ldir_free(L->s->srcmap);
+        ldir_free(L->s->seen);
+        ldir_free(L->s);
+    }
     memset(L, 0, sizeof *L);
 }
 
@@ -108,7 +111,7 @@ static int ldi_count_inputs(const ldi_view *views, int n, size_t *total, ldir_er
     return 0;
 }
 
-/* One bitmap per distinct src_id of the views, cleared: their slots in L->srcmap. Views of one
+/* One bitmap per distinct src_id of the views, cleared: their slots in L->s->srcmap. Views of one
  * src_id must agree on its size and lie inside it. */
 static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
 {
@@ -127,14 +130,14 @@ static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
         if (v->src_id > top) top = v->src_id;
     }
     if (!top) return 0;
-    const size_t cap0 = L->cap_srcmap;
-    if (ldi_grow(&L->srcmap, &L->cap_srcmap, (size_t)top + 1, sizeof(ldi_src_slot)))
+    const size_t cap0 = L->s->cap_srcmap;
+    if (ldi_grow(&L->s->srcmap, &L->s->cap_srcmap, (size_t)top + 1, sizeof(ldi_src_slot)))
         return err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %u source images", top);
-    ldi_src_slot *map = L->srcmap;
+    ldi_src_slot *map = L->s->srcmap;
     /* fresh memory (the first build, or a grown map: ldi_grow does not keep the contents) holds
      * no stamp: clear it, so that no slot matches a build's stamp by chance */
-    if (L->src_stamp == 0 || L->cap_srcmap != cap0) memset(map, 0, L->cap_srcmap * sizeof *map);
-    const uint64_t stamp = ++L->src_stamp;
+    if (L->s->src_stamp == 0 || L->s->cap_srcmap != cap0) memset(map, 0, L->s->cap_srcmap * sizeof *map);
+    const uint64_t stamp = ++L->s->src_stamp;
     size_t words = 0;
     for (int vi = 0; vi < n; vi++) {
         const ldi_view *v = &views[vi];
@@ -148,9 +151,9 @@ static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
                            vi, v->src_id, v->src_w, v->src_h, sl->w, sl->h);
         }
     }
-    if (ldi_grow((void **)&L->seen, &L->cap_seen, words, sizeof(uint64_t)))
+    if (ldi_grow((void **)&L->s->seen, &L->s->cap_seen, words, sizeof(uint64_t)))
         return err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu shared-pixel words", words);
-    memset(L->seen, 0, words * sizeof(uint64_t));
+    memset(L->s->seen, 0, words * sizeof(uint64_t));
     return 0;
 }
 
@@ -158,9 +161,9 @@ static int ldi_seen_prepare(ldi *L, const ldi_view *views, int n, ldir_err *e)
  * cnt[q] holds q's start on entry and its end on exit. */
 static void ldi_scatter(ldi *L, size_t nin)
 {
-    const ldi_raw *raw = L->raw;
-    uint32_t *cnt = L->cnt;
-    ldi_key *keys = L->keys;
+    const ldi_raw *raw = L->s->raw;
+    uint32_t *cnt = L->s->cnt;
+    ldi_key *keys = L->s->keys;
     for (size_t t = 0; t < nin; t++) {
         uint32_t slot = cnt[raw[t].q]++;
         keys[slot] = ldi_key_make(raw[t].d, (uint32_t)t);
@@ -194,6 +197,10 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         goto cleanup;
     }
     if ((rc = ldi_count_inputs(views, n, &nin_max, e))) goto cleanup;
+    if (!L->s && !(L->s = ldir_calloc(1, sizeof *L->s))) {
+        rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory");
+        goto cleanup;
+    }
     if ((rc = ldi_seen_prepare(L, views, n, e))) goto cleanup;
     L->c = *lcam;
     L->w = lcam->w;
@@ -201,41 +208,41 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     np = (size_t)L->w * (size_t)L->h;
     {
         size_t cap_cnt = L->cap_px;
-        void *off = L->off, *cnt = L->cnt;
+        void *off = L->off, *cnt = L->s->cnt;
         int bad = ldi_grow(&off, &L->cap_px, np + 1, sizeof(uint32_t));
         L->off = off;
         if (!bad) bad = ldi_grow(&cnt, &cap_cnt, L->cap_px, sizeof(uint32_t)); /* same capacity */
-        L->cnt = cnt;
+        L->s->cnt = cnt;
         if (bad || cap_cnt != L->cap_px) {
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %dx%d offsets", L->w, L->h);
             goto cleanup;
         }
         /* the raw samples (at most one per input pixel) and the per-view geometry, which the
          * landing pass writes */
-        if (ldi_grow(&L->raw, &L->cap_raw, nin_max, sizeof(ldi_raw)) ||
-            ldi_grow(&L->geo, &L->cap_geo, (size_t)n, sizeof(ldi_geo))) {
+        if (ldi_grow(&L->s->raw, &L->s->cap_raw, nin_max, sizeof(ldi_raw)) ||
+            ldi_grow(&L->s->geo, &L->s->cap_geo, (size_t)n, sizeof(ldi_geo))) {
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu input pixels", nin_max);
             goto cleanup;
         }
     }
-    if (ldi_grow((void **)&L->colx, &L->cap_colx, CAM_MAX_RES, sizeof(double))) {
+    if (ldi_grow((void **)&L->s->colx, &L->s->cap_colx, CAM_MAX_RES, sizeof(double))) {
         rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for a row of rays");
         goto cleanup;
     }
-    memset(L->cnt, 0, (np + 1) * sizeof *L->cnt);
+    memset(L->s->cnt, 0, (np + 1) * sizeof *L->s->cnt);
     /* pass 1: land and count */
     if ((rc = ldi_land_all(L, lcam, views, n, o, &nin, e))) goto cleanup;
     size_t total = 0;
     for (size_t p = 0; p < np; p++) {
-        uint32_t c = L->cnt[p];
-        L->cnt[p] = (uint32_t)total; /* cnt becomes the raw start offsets */
+        uint32_t c = L->s->cnt[p];
+        L->s->cnt[p] = (uint32_t)total; /* cnt becomes the raw start offsets */
         total += c;
         if (total >= UINT32_MAX) {
             rc = err_set(e, LDIR_ERANGE, NULL, 0, "ldi_build: more than %u samples", UINT32_MAX - 1);
             goto cleanup;
         }
     }
-    L->cnt[np] = (uint32_t)total;
+    L->s->cnt[np] = (uint32_t)total;
     {
         void *d = L->depth, *di = L->disp, *c3 = L->rgb, *n3 = L->nrm, *fn = L->foot;
         size_t c1 = L->cap_n, c2 = L->cap_n, c3n = L->cap_n, c4 = L->cap_n, c5 = L->cap_n;
@@ -256,8 +263,8 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         L->cap_n = c1;
     }
     /* per-sample input ranges (merge, refine) and keys */
-    if (ldi_grow((void **)&L->mref, &L->cap_mref, 2 * total, sizeof(uint32_t)) ||
-        ldi_grow(&L->keys, &L->cap_keys, total, sizeof(ldi_key))) {
+    if (ldi_grow((void **)&L->s->mref, &L->s->cap_mref, 2 * total, sizeof(uint32_t)) ||
+        ldi_grow(&L->s->keys, &L->s->cap_keys, total, sizeof(ldi_key))) {
         rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu samples' keys", total);
         goto cleanup;
     }
@@ -280,10 +287,10 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
         int32_t lo = L->w, hi = -1; /* the row's first and last non-empty pixel */
         for (int x = 0; x < L->w; x++) {
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
-            uint32_t end = L->cnt[p];
+            uint32_t end = L->s->cnt[p];
             L->off[p] = (uint32_t)L->n;
             if (end > start) {
-                ldi_merge_pixel(L, (ldi_key *)L->keys + start, end - start, merge_rel, max_layers,
+                ldi_merge_pixel(L, (ldi_key *)L->s->keys + start, end - start, merge_rel, max_layers,
                                 o && o->edge_cover ? views : NULL, o && o->centre_colour ? views : NULL, x, y);
                 if (lo > x) lo = x;
                 hi = x;
@@ -296,11 +303,11 @@ int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_o
     L->off[np] = (uint32_t)L->n;
     L->cgrad = NULL;
     if (o && o->color_grad) {
-        if (ldi_grow((void **)&L->cg_buf, &L->cap_cg, L->n, LDI_CGRAD_N * sizeof(float))) {
+        if (ldi_grow((void **)&L->s->cg_buf, &L->s->cap_cg, L->n, LDI_CGRAD_N * sizeof(float))) {
             rc = err_set(e, LDIR_ENOMEM, NULL, 0, "ldi_build: out of memory for %zu colour gradients", L->n);
             goto cleanup;
         }
-        L->cgrad = L->cg_buf;
+        L->cgrad = L->s->cg_buf;
     }
     ldi_foot_refine(L, views, o && o->edge_cover); /* also the colour gradients (cgrad) */
     L->serial = atomic_fetch_add(&ldi_serial_next, 1);

@@ -296,27 +296,11 @@ typedef struct ldi {
                         NULL = unknown, every pixel (an LDI not made by ldi_build). The kernels skip
                         the empty ends of each row (warp.h warp_row_clip). */
     /* Kept across builds (ldi.c; grow only, released by ldi_free): capacities in elements. */
-    size_t cap_px;   /* off and cnt hold cap_px entries */
+    size_t cap_px;   /* off holds cap_px entries */
     size_t cap_n;    /* depth, disp, rgb, nrm, foot hold cap_n samples */
-    size_t cap_raw;  /* unmerged samples (one per input pixel of the views) */
     size_t cap_rows; /* span holds 2 * cap_rows */
-    uint32_t *cnt;   /* per-pixel counts, then cursors */
-    void *raw;       /* unmerged samples (private layout) */
-    size_t cap_geo;  /* per-view geometry records */
-    void *geo;       /* per-view geometry (private layout) */
-    size_t cap_mref; /* entries of mref */
-    uint32_t *mref;  /* per sample: its merged inputs, first key and count */
-    size_t cap_keys; /* sort keys */
-    void *keys;      /* one per unmerged sample (private layout) */
-    size_t cap_cg;   /* samples cgrad holds (kept when a build has no color_grad) */
-    float *cg_buf;   /* cgrad's storage */
-    size_t cap_colx; /* doubles in colx */
-    double *colx;    /* CAM_MAX_RES: the back-face test's rays per column of a view */
-    size_t cap_srcmap; /* entries of srcmap (src_id + 1 at most) */
-    void *srcmap;      /* per src_id: its bitmap in seen, stamped by build (private layout) */
-    size_t cap_seen;   /* words of seen */
-    uint64_t *seen;    /* one bit per pixel of each shared image: offered already */
-    uint64_t src_stamp; /* builds that used srcmap */
+    struct ldi_scratch *s; /* the build's working memory, kept across builds (private: ldi_int.h);
+                              NULL until the first ldi_build */
 } ldi;
 
 /* The largest ldi_view.src_id. */

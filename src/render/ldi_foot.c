@@ -80,9 +80,9 @@ void ldi_foot_refine(ldi *L, const ldi_view *views, int edges)
 {
     double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     double sx = slant / L->c.fx, sy = slant / L->c.fy;
-    const ldi_raw *raw = L->raw;
-    const ldi_geo *geo = L->geo;
-    const ldi_key *keys = L->keys;
+    const ldi_raw *raw = L->s->raw;
+    const ldi_geo *geo = L->s->geo;
+    const ldi_key *keys = L->s->keys;
     for (int y = 0; y < L->h; y++)
         for (int x = L->span[2 * y]; x <= L->span[2 * y + 1]; x++) { /* the row's non-empty span */
             size_t p = (size_t)y * (size_t)L->w + (size_t)x;
@@ -109,7 +109,7 @@ void ldi_foot_refine(ldi *L, const ldi_view *views, int edges)
                 /* sides (xlo, xhi, ylo, yhi): the mean of the first inputs' boxes; a side toward a
                  * farther surface the union of more inputs' cells, below 1/2 where they end */
                 double sd[4] = {0, 0, 0, 0}, un[4] = {0, 0, 0, 0};
-                uint32_t r0 = L->mref[2 * (size_t)k], nin = L->mref[2 * (size_t)k + 1];
+                uint32_t r0 = L->s->mref[2 * (size_t)k], nin = L->s->mref[2 * (size_t)k + 1];
                 uint32_t nr = nin < LDI_BOX_INPUTS ? nin : LDI_BOX_INPUTS;
                 uint32_t nu = anyfar ? (nin < LDI_EDGE_INPUTS ? nin : LDI_EDGE_INPUTS) : 0;
                 for (uint32_t t = r0; t < r0 + (nr > nu ? nr : nu); t++) {

@@ -12,6 +12,29 @@
 #include "core/vmath.h"
 #include "render/ldi.h"
 
+/* The build's working memory (ldi.s): kept across builds, grown only, released by ldi_free. Capacities
+ * in elements. */
+struct ldi_scratch {
+    size_t cap_raw;  /* unmerged samples (one per input pixel of the views) */
+    uint32_t *cnt;   /* per-pixel counts, then cursors (L->cap_px entries) */
+    void *raw;       /* unmerged samples (private layout) */
+    size_t cap_geo;  /* per-view geometry records */
+    void *geo;       /* per-view geometry (private layout) */
+    size_t cap_mref; /* entries of mref */
+    uint32_t *mref;  /* per sample: its merged inputs, first key and count */
+    size_t cap_keys; /* sort keys */
+    void *keys;      /* one per unmerged sample (private layout) */
+    size_t cap_cg;   /* samples cgrad holds (kept when a build has no color_grad) */
+    float *cg_buf;   /* cgrad's storage */
+    size_t cap_colx; /* doubles in colx */
+    double *colx;    /* CAM_MAX_RES: the back-face test's rays per column of a view */
+    size_t cap_srcmap; /* entries of srcmap (src_id + 1 at most) */
+    void *srcmap;      /* per src_id: its bitmap in seen, stamped by build (private layout) */
+    size_t cap_seen;   /* words of seen */
+    uint64_t *seen;    /* one bit per pixel of each shared image: offered already */
+    uint64_t src_stamp; /* builds that used srcmap */
+};
+
 /* ldi_raw.exact: the input's point lies on its LDI pixel's centre ray (it landed on the centre),
  * and its own ray is that ray (its view is co-centred with the LDI camera: ldi_cocentred). */
 enum { LDI_RAW_POINT = 1, LDI_RAW_RAY = 2 };
@@ -64,8 +87,8 @@ static inline ldi_key ldi_key_make(float d, uint32_t i)
 
 static inline uint32_t ldi_key_i(ldi_key k) { return (uint32_t)k; }
 
-/* Where a shared image's bits start in L->seen (ldi.h, "Shared pixels"), valid in the build whose
- * L->src_stamp it carries. */
+/* Where a shared image's bits start in L->s->seen (ldi.h, "Shared pixels"), valid in the build whose
+ * L->s->src_stamp it carries. */
 typedef struct ldi_src_slot {
     uint64_t stamp;
     size_t base; /* first word */
@@ -153,7 +176,7 @@ static inline double ldi_fmax(double a, double b) { return b > a || a != a ? b :
 /* The view's pixel rectangle, resolved and checked (ldi.c). */
 int ldi_view_rect(const ldi_view *v, int idx, int r[4], ldir_err *e);
 /* The landing pass (ldi_land.c): every valid input pixel of the views warped into the LDI, its raw
- * sample written to L->raw in input order and counted in L->cnt; *nin of them. */
+ * sample written to L->s->raw in input order and counted in L->s->cnt; *nin of them. */
 int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o, size_t *nin,
                  ldir_err *e);
 /* Source-pixel surface data (ldi_surf.c): the full record in double, the stored cell, a sample's

@@ -75,7 +75,7 @@ static void ldi_warp_matrix(const cam *lc, const cam *c, const m4 *M, m4 *T)
     }
 }
 
-/* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->cnt, one raw
+/* Landing pass (eq. 3.4) over every valid input pixel: counts per LDI pixel in L->s->cnt, one raw
  * sample per landed pixel in input order (*nin of them: depth, colour, normal, where from and to),
  * geo[view] for every view not dropped whole, drop statistics. Validation happens here, once. The
  * normal is the view's own, made unit as ldi_surface_src makes it, read from the 12-byte normal
@@ -96,9 +96,9 @@ static int ldi_cocentred(const cam *a, const cam *b)
 int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o,
                         size_t *nin, ldir_err *e)
 {
-    ldi_raw *raw = L->raw;
-    ldi_geo *geo = L->geo;
-    uint32_t *cnt = L->cnt;
+    ldi_raw *raw = L->s->raw;
+    ldi_geo *geo = L->s->geo;
+    uint32_t *cnt = L->s->cnt;
     const double slant = tan(LDI_FOOT_MAX_SLANT_DEG * LDIR_PI / 180.0);
     size_t m = 0;
     for (int vi = 0; vi < n; vi++) {
@@ -125,8 +125,8 @@ int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ld
         uint64_t *seen = NULL;
         size_t sw = 0, s0 = 0;
         if (v->src_id) {
-            const ldi_src_slot *sl = &((const ldi_src_slot *)L->srcmap)[v->src_id];
-            seen = L->seen + sl->base;
+            const ldi_src_slot *sl = &((const ldi_src_slot *)L->s->srcmap)[v->src_id];
+            seen = L->s->seen + sl->base;
             sw = (size_t)sl->w;
             s0 = (size_t)v->src_y0 * sw + (size_t)v->src_x0;
         }
@@ -136,7 +136,7 @@ int ldi_land_all(ldi *L, const cam *lcam, const ldi_view *views, int n, const ld
                                                     o ? o->eye[2] : 0));
         /* the cull's rays per column and row, so no pixel divides (the same doubles as dividing
          * per pixel) */
-        double *rx = L->colx - r[0];
+        double *rx = L->s->colx - r[0];
         for (int i = r[0]; cull && i < r[2]; i++) rx[i] = (i + 0.5 - v->c->cx) / v->c->fx;
         for (int j = r[1]; j < r[3]; j++) {
             const double ry = (j + 0.5 - v->c->cy) / v->c->fy;

@@ -93,7 +93,7 @@ static int ldi_centre_src(const ldi *L, const ldi_view *views, const ldi_raw *r,
                           double *us, double *vs)
 {
     const ldi_view *v = &views[r->view];
-    const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
+    const ldi_geo *G = &((const ldi_geo *)L->s->geo)[r->view];
     const cam *lc = G->lc, *c = v->c;
     /* only the point of its surface data (ldi_src_surface.P, in float as stored there): the
      * neighbours and corners are needed only for kept boxes (ldi_foot.c) */
@@ -148,7 +148,7 @@ static int ldi_centre_colour(const ldi *L, const ldi_view *views, const ldi_raw 
     double us, vs;
     if (!ldi_centre_src(L, views, r, qx, qy, &us, &vs)) return 0;
     const ldi_view *v = &views[r->view];
-    const ldi_geo *G = &((const ldi_geo *)L->geo)[r->view];
+    const ldi_geo *G = &((const ldi_geo *)L->s->geo)[r->view];
     const int w = v->c->w;
     const int i = (int)(r->pix % (uint32_t)w), j = (int)(r->pix / (uint32_t)w);
     double fx = us - 0.5, fy = vs - 0.5; /* in pixel-index units */
@@ -182,7 +182,7 @@ static int ldi_centre_colour(const ldi *L, const ldi_view *views, const ldi_raw 
 /* Does one of the raw samples ks[a .. b - 1] of LDI pixel (qx, qy) cover its centre? */
 static int ldi_any_covers(const ldi *L, const ldi_view *views, const ldi_key *ks, size_t a, size_t b, int qx, int qy)
 {
-    const ldi_raw *raw = L->raw;
+    const ldi_raw *raw = L->s->raw;
     for (size_t t = a; t < b; t++)
         if (ldi_covers_centre(L, views, &raw[ldi_key_i(ks[t])], qx, qy)) return 1;
     return 0;
@@ -199,7 +199,7 @@ static int ldi_any_covers(const ldi *L, const ldi_view *views, const ldi_key *ks
 static int ldi_layer_colour(const ldi *L, const ldi_view *views, const ldi_key *ks, size_t i, size_t j,
                             int qx, int qy, double *sr, double *sg, double *sb, double *sw)
 {
-    const ldi_raw *raw = L->raw;
+    const ldi_raw *raw = L->s->raw;
     double ex[3] = {0, 0, 0}, c[3] = {0, 0, 0}, cw = 0;
     int ne = 0;
     for (size_t t = i; t < j; t++) {
@@ -261,7 +261,7 @@ static void ldi_layer_exact(const ldi_raw *raw, const ldi_key *ks, size_t i, siz
 void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_layers,
                             const ldi_view *edge_views, const ldi_view *centre_views, int qx, int qy)
 {
-    const ldi_raw *raw = L->raw;
+    const ldi_raw *raw = L->s->raw;
     const double ifx = 1.0 / L->c.fx, ify = 1.0 / L->c.fy;
     ldi_sort(ks, k, raw);
 #define s(t) raw[ldi_key_i(ks[t])]
@@ -330,8 +330,8 @@ void ldi_merge_pixel(ldi *L, ldi_key *ks, size_t k, double merge_rel, int max_la
         fo[2] = (float)gx;
         fo[3] = (float)gy;
         fo[4] = fo[5] = 0.0f;
-        L->mref[2 * o] = (uint32_t)(ks + i - (ldi_key *)L->keys); /* its inputs (keys), for the box */
-        L->mref[2 * o + 1] = (uint32_t)(j - i);
+        L->s->mref[2 * o] = (uint32_t)(ks + i - (ldi_key *)L->s->keys); /* its inputs (keys), for the box */
+        L->s->mref[2 * o + 1] = (uint32_t)(j - i);
         layers++;
         i = j;
     }
