@@ -116,6 +116,64 @@ int store_open(const char *dir, store *s, ldir_err *e)
     return store_open_file(path, s, e);
 }
 
+/* Every byte after the header against the header's checksum want (0: a file from before it, not
+ * checked): a patch with flipped bytes would otherwise render a different picture. */
+static int store_check_sum(int fd, uint64_t real, uint64_t want, const char *path, ldir_err *e)
+{
+    if (!want) return 0;
+    uint8_t chunk[16384];
+    uint64_t sum = STORE_FNV_OFFSET;
+    for (uint64_t off = STORE_HEADER_BYTES; off < real;) {
+        const size_t n = real - off < sizeof chunk ? (size_t)(real - off) : sizeof chunk;
+        int rc = store_pread(fd, chunk, n, off, path, e);
+        if (rc) return rc;
+        sum = store_fnv(sum, chunk, n);
+        off += n;
+    }
+    if (sum != want && !(sum == 0 && want == 1)) /* the writer stores a 0 sum as 1 */
+        return err_set(e, LDIR_EFORMAT, path, 0, "checksum %016llx, the header says %016llx: the file is "
+                       "damaged (run ldir prep again)", (unsigned long long)sum, (unsigned long long)want);
+    return 0;
+}
+
+/* Index record i (STORE_RECORD_BYTES at rec) into s->index[i], validated against the views' sizes
+ * (s->view_w/h, nview) and the data block [off_data, off_views). */
+static int store_read_record(store *s, const uint8_t *rec, uint32_t i, uint32_t nview, uint64_t per_px,
+                             uint64_t off_data, uint64_t off_views, const char *path, ldir_err *e)
+{
+    store_entry *en = &s->index[i];
+    en->id = le_get_u32(rec);
+    en->view = le_get_u32(rec + 4);
+    en->found_view = le_get_u32(rec + 8);
+    en->x0 = le_get_u32(rec + 12);
+    en->y0 = le_get_u32(rec + 16);
+    en->x1 = le_get_u32(rec + 20);
+    en->y1 = le_get_u32(rec + 24);
+    en->flags = le_get_u32(rec + 28);
+    en->y_min = le_get_f64(rec + 32);
+    en->y_max = le_get_f64(rec + 40);
+    en->offset = le_get_u64(rec + 48);
+    en->size = le_get_u64(rec + 56);
+    if (en->id != i) return err_set(e, LDIR_EFORMAT, path, 0, "patch %u: id field is %u", i, en->id);
+    if (en->view >= nview || en->found_view >= nview)
+        return err_set(e, LDIR_EFORMAT, path, 0, "patch %u: view id %u (found in %u) out of range "
+                       "(%u views)", i, en->view, en->found_view, nview);
+    if (en->x0 >= en->x1 || en->y0 >= en->y1 || en->x1 > s->view_w[en->view] ||
+        en->y1 > s->view_h[en->view])
+        return err_set(e, LDIR_EFORMAT, path, 0, "patch %u: rectangle [%u,%u)x[%u,%u) not inside "
+                       "view %u (%ux%u)", i, en->x0, en->x1, en->y0, en->y1, en->view,
+                       s->view_w[en->view], s->view_h[en->view]);
+    if (!isfinite(en->y_min) || !isfinite(en->y_max) || en->y_min > en->y_max)
+        return err_set(e, LDIR_EFORMAT, path, 0, "patch %u: bad y-range", i);
+    const uint64_t area = (uint64_t)(en->x1 - en->x0) * (en->y1 - en->y0);
+    if (en->size != per_px * area || en->offset < off_data || en->offset > off_views ||
+        en->size > off_views - en->offset)
+        return err_set(e, LDIR_EFORMAT, path, 0, "patch %u: bytes [%llu, +%llu) out of range or "
+                       "size not %u w h", i, (unsigned long long)en->offset,
+                       (unsigned long long)en->size, (unsigned)per_px);
+    return 0;
+}
+
 int store_open_file(const char *path, store *s, ldir_err *e)
 {
     memset(s, 0, sizeof *s);
@@ -174,24 +232,7 @@ int store_open_file(const char *path, store *s, ldir_err *e)
                      (unsigned long long)real);
         goto fail;
     }
-    /* every byte after the header against the checksum (0: a file from before it, not checked):
-     * a patch with flipped bytes would otherwise render a different picture */
-    const uint64_t want_sum = le_get_u64(h + 56);
-    if (want_sum) {
-        uint8_t chunk[16384];
-        uint64_t sum = STORE_FNV_OFFSET;
-        for (uint64_t off = STORE_HEADER_BYTES; off < real;) {
-            const size_t n = real - off < sizeof chunk ? (size_t)(real - off) : sizeof chunk;
-            if ((rc = store_pread(fd, chunk, n, off, path, e))) goto fail;
-            sum = store_fnv(sum, chunk, n);
-            off += n;
-        }
-        if (sum != want_sum && !(sum == 0 && want_sum == 1)) { /* the writer stores a 0 sum as 1 */
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "checksum %016llx, the header says %016llx: the file is "
-                         "damaged (run ldir prep again)", (unsigned long long)sum, (unsigned long long)want_sum);
-            goto fail;
-        }
-    }
+    if ((rc = store_check_sum(fd, real, le_get_u64(h + 56), path, e))) goto fail;
     /* the tables are now known to fit in the file: allocation is bounded by its size */
     const size_t tab_bytes = (size_t)(real - off_views);
     tab = ldir_malloc(tab_bytes ? tab_bytes : 1);
@@ -213,49 +254,8 @@ int store_open_file(const char *path, store *s, ldir_err *e)
         }
     }
     const uint8_t *rec = tab + 8ull * nview;
-    for (uint32_t i = 0; i < npatch; i++, rec += STORE_RECORD_BYTES) {
-        store_entry *en = &s->index[i];
-        en->id = le_get_u32(rec);
-        en->view = le_get_u32(rec + 4);
-        en->found_view = le_get_u32(rec + 8);
-        en->x0 = le_get_u32(rec + 12);
-        en->y0 = le_get_u32(rec + 16);
-        en->x1 = le_get_u32(rec + 20);
-        en->y1 = le_get_u32(rec + 24);
-        en->flags = le_get_u32(rec + 28);
-        en->y_min = le_get_f64(rec + 32);
-        en->y_max = le_get_f64(rec + 40);
-        en->offset = le_get_u64(rec + 48);
-        en->size = le_get_u64(rec + 56);
-        if (en->id != i) {
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: id field is %u", i, en->id);
-            goto fail;
-        }
-        if (en->view >= nview || en->found_view >= nview) {
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: view id %u (found in %u) out of range "
-                         "(%u views)", i, en->view, en->found_view, nview);
-            goto fail;
-        }
-        if (en->x0 >= en->x1 || en->y0 >= en->y1 || en->x1 > s->view_w[en->view] ||
-            en->y1 > s->view_h[en->view]) {
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: rectangle [%u,%u)x[%u,%u) not inside "
-                         "view %u (%ux%u)", i, en->x0, en->x1, en->y0, en->y1, en->view,
-                         s->view_w[en->view], s->view_h[en->view]);
-            goto fail;
-        }
-        if (!isfinite(en->y_min) || !isfinite(en->y_max) || en->y_min > en->y_max) {
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: bad y-range", i);
-            goto fail;
-        }
-        const uint64_t area = (uint64_t)(en->x1 - en->x0) * (en->y1 - en->y0);
-        if (en->size != per_px * area || en->offset < off_data || en->offset > off_views ||
-            en->size > off_views - en->offset) {
-            rc = err_set(e, LDIR_EFORMAT, path, 0, "patch %u: bytes [%llu, +%llu) out of range or "
-                         "size not %u w h", i, (unsigned long long)en->offset,
-                         (unsigned long long)en->size, (unsigned)per_px);
-            goto fail;
-        }
-    }
+    for (uint32_t i = 0; i < npatch; i++, rec += STORE_RECORD_BYTES)
+        if ((rc = store_read_record(s, rec, i, nview, per_px, off_data, off_views, path, e))) goto fail;
     ldir_free(tab);
     s->flags = flags;
     s->nview = nview;

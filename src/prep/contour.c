@@ -98,7 +98,9 @@ static int contour_add_skip(contour_set *c, size_t i, int why)
 
 /* Algorithm 3.1, implemented for its intent (docs/prep-graph.md): the set of patches active after
  * demarcation k holds for [d_k, d_{k+1}); the printed version assigns it to [d_{k-1}, d_k) and
- * starts from a fictitious -1000. */
+ * starts from a fictitious -1000. The sweep stays one function: each demarcation updates the active
+ * set, the edges it opens and closes and the output together, and splitting it would pass all of
+ * them to every part. */
 int contour_form(const contour_patch *p, size_t n, contour_set *out, ldir_err *e)
 {
     memset(out, 0, sizeof *out);

@@ -170,6 +170,9 @@ static void ldi_scatter(ldi *L, size_t nin)
     }
 }
 
+/* The driver (ldi.h, "The build, stage by stage"): the checks, then each stage in order (landing,
+ * counting sort, merge, footprints, spans), every one a function of its own; it stays one function because the
+ * stages share its locals and its one cleanup path (on error L is emptied, its stats kept). */
 int ldi_build(ldi *L, const cam *lcam, const ldi_view *views, int n, const ldi_opts *o, ldir_err *e)
 {
     if (!L || !lcam || (n > 0 && !views) || n < 0)
