@@ -12,9 +12,9 @@
  *     ... warp_frame(&L, &out_cam, &frame, NULL, &e) (render/warp.h) as often as wanted ...
  *     ldi_free(&L);                                       // L owns every array below
  * ldi_build on an already built L replaces its content (L must be zeroed or built). Build after
- * build, L keeps its arrays and the build's working memory (L->s, private) and only grows them, so a renderer rebuilding
- * its LDI every few frames pays no allocation or page faults once warm; ldi_free releases
- * everything. On error L is freed (off = NULL, n = 0).
+ * build, L keeps its arrays and the build's working memory (L->s, private) and only grows them,
+ * so a renderer rebuilding its LDI every few frames pays no allocation or page faults once warm;
+ * ldi_free releases everything. On error L is freed (off = NULL, n = 0).
  *
  * Layout (structure of arrays, no linked lists): the samples of LDI pixel p = y * w + x are
  * k = off[p] .. off[p + 1] - 1, near to far; depth[k] is camera z in the LDI camera (metres, > 0),
