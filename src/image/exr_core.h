@@ -19,6 +19,7 @@
 #ifndef LDIR_IMAGE_EXR_CORE_H
 #define LDIR_IMAGE_EXR_CORE_H
 
+#include <openexr.h>
 #include <stdio.h>
 
 #include "image/image.h"
@@ -26,6 +27,14 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* OpenEXRCore's error handler for every context ldir opens (exr_read.c, exr_write.c,
+ * render/deepexr.c): the library's last message on this thread goes to exrc_why(), "" if none.
+ * OpenEXRCore calls the handler with the context locked, so it asks the context for nothing
+ * (exr_get_user_data would wait on that lock for ever). */
+void exrc_on_error(exr_const_context_t ctxt, exr_result_t code, const char *msg);
+#define EXRC_WHY_BYTES 256
+char *exrc_why(void); /* this thread's message buffer (EXRC_WHY_BYTES); clear with exrc_why()[0] = 0 */
 
 /* Not an error: the file is an EXR this path does not read; ask OpenImageIO (oiio.h). */
 #define EXRC_OTHER (-1)

@@ -169,11 +169,14 @@ typedef struct exrc_in {
     int w, h, nch, x0, y0;
 } exrc_in;
 
-/* OpenEXRCore's last message on this thread. The library calls its error handler with the
- * context locked, so the handler must not ask the context for anything (exr_get_user_data). */
-static _Thread_local char core_why[256];
+static _Thread_local char core_why[EXRC_WHY_BYTES];
 
-static void in_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
+char *exrc_why(void)
+{
+    return core_why;
+}
+
+void exrc_on_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
 {
     (void)ctxt;
     (void)code;
@@ -303,7 +306,7 @@ static int in_open(exrc_in *in, const char *path, size_t max_pixels, ldir_err *e
     }
     if (!rc) {
         exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-        init.error_handler_fn = in_error;
+        init.error_handler_fn = exrc_on_error;
         init.alloc_fn = core_alloc;
         init.free_fn = core_free;
         init.user_data = in;

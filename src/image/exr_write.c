@@ -22,16 +22,6 @@ typedef struct exrc_out {
     int nomem;
 } exrc_out;
 
-/* OpenEXRCore's last message on this thread. The library calls its error handler with the
- * context locked, so the handler must not ask the context for anything (exr_get_user_data). */
-static _Thread_local char core_why[256];
-
-static void out_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
-{
-    (void)ctxt;
-    (void)code;
-    snprintf(core_why, sizeof core_why, "%s", msg ? msg : "");
-}
 
 /* OpenEXRCore writes the header, the chunks, then the chunk table back at its offset. */
 static int64_t out_write(exr_const_context_t ctxt, void *ud, const void *data, uint64_t sz, uint64_t off,
@@ -166,7 +156,7 @@ int exrc_write(const char *path, const img *im, const img_write_opts *opts, ldir
     if (fs_mkdirs_for(path, e)) return e ? e->code : LDIR_EIO;
     exrc_out o = {0};
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
-    init.error_handler_fn = out_error;
+    init.error_handler_fn = exrc_on_error;
     init.alloc_fn = core_alloc;
     init.free_fn = core_free;
     init.user_data = &o;
@@ -174,7 +164,7 @@ int exrc_write(const char *path, const img *im, const img_write_opts *opts, ldir
     init.zip_level = EXRC_ZIP_LEVEL;
     exr_context_t ctxt = NULL;
     core_oom = 0;
-    core_why[0] = 0;
+    exrc_why()[0] = 0;
     exr_result_t rv = exr_start_write(&ctxt, path, EXR_WRITE_FILE_DIRECTLY, &init);
     if (!rv) rv = out_header(ctxt, im, opts);
     if (!rv) rv = out_pixels(ctxt, im);
@@ -185,7 +175,7 @@ int exrc_write(const char *path, const img *im, const img_write_opts *opts, ldir
     if (rv == EXR_ERR_OUT_OF_MEMORY || o.nomem || core_oom)
         rc = err_set(e, LDIR_ENOMEM, path, 0, "out of memory encoding the image");
     else if (rv)
-        rc = err_set(e, LDIR_EIO, path, 0, "cannot encode openexr: %s", core_why[0] ? core_why : exr_get_default_error_message(rv));
+        rc = err_set(e, LDIR_EIO, path, 0, "cannot encode openexr: %s", exrc_why()[0] ? exrc_why() : exr_get_default_error_message(rv));
     else
         rc = fs_write_atomic(path, o.buf, o.len, e);
     ldir_free(o.buf);

@@ -30,17 +30,20 @@
 /* Channel order of the data in a chunk: OpenEXR sorts channels by name. */
 static const char *const deepexr_write_names[DEEPEXR_NCH] = {"A", "B", "G", "R", "Z"};
 
-/* The error callback keeps OpenEXR's own message (it would print to stderr otherwise). */
+/* The error callback keeps OpenEXR's own message (it would print to stderr otherwise) in the
+ * deepexr_msg of the call in progress on this thread (deepexr_cur, set while a context is open).
+ * OpenEXRCore calls it with the context locked, so it asks the context for nothing. */
 typedef struct deepexr_msg {
     char text[512];
 } deepexr_msg;
 
+static _Thread_local deepexr_msg *deepexr_cur;
+
 static void deepexr_on_error(exr_const_context_t ctxt, exr_result_t code, const char *msg)
 {
-    void *ud = NULL;
-    if (exr_get_user_data(ctxt, &ud) != EXR_ERR_SUCCESS || !ud) return;
-    deepexr_msg *m = ud;
-    if (m->text[0]) return; /* the first message is the cause */
+    (void)ctxt;
+    deepexr_msg *m = deepexr_cur;
+    if (!m || m->text[0]) return; /* the first message is the cause */
     snprintf(m->text, sizeof m->text, "%s", msg ? msg : exr_get_default_error_message(code));
 }
 
@@ -231,7 +234,7 @@ int deepexr_write(const char *path, const deepexr_image *d, deepexr_comp comp, l
         goto done;
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = deepexr_on_error;
-    init.user_data = &msg;
+    deepexr_cur = &msg;
     exr_result_t rv = exr_start_write(&ctx, tmp, EXR_WRITE_FILE_DIRECTLY, &init);
     if (rv == EXR_ERR_SUCCESS) rv = deepexr_write_header(ctx, d, zip);
     int level = 4;
@@ -247,6 +250,7 @@ int deepexr_write(const char *path, const deepexr_image *d, deepexr_comp comp, l
     }
     rc = fs_commit(tmp, path, e);
 done:
+    deepexr_cur = NULL;
     deepexr_wbuf_free(&b);
     return rc;
 }
@@ -489,7 +493,7 @@ int deepexr_read(const char *path, deepexr_image *out, ldir_err *e)
     deepexr_msg msg = {{0}};
     exr_context_initializer_t init = EXR_DEFAULT_CONTEXT_INITIALIZER;
     init.error_handler_fn = deepexr_on_error;
-    init.user_data = &msg;
+    deepexr_cur = &msg;
     exr_context_t ctx = NULL;
     exr_decode_pipeline_t dec = EXR_DECODE_PIPELINE_INITIALIZER;
     int started = 0;
@@ -535,6 +539,7 @@ int deepexr_read(const char *path, deepexr_image *out, ldir_err *e)
 done:
     if (started) exr_decoding_destroy(ctx, &dec);
     if (ctx) exr_finish(&ctx);
+    deepexr_cur = NULL;
     deepexr_free(&d);
     return rc;
 }
