@@ -13,9 +13,10 @@ ifeq ($(origin CXX),default)
 CXX := g++
 endif
 
-# OpenImageIO is linked only into the image plugin (src/image/img_load.c) and the test programs.
-PKGS_BASE := osmesa OpenEXR assimp libcjson zlib
-PKGS := $(PKGS_BASE) OpenImageIO
+# OpenImageIO and OSMesa are linked only into their plugins (src/image/img_load.c,
+# src/capture/gl_load.c) and the test programs.
+PKGS_BASE := OpenEXR assimp libcjson zlib
+PKGS := $(PKGS_BASE) OpenImageIO osmesa
 
 WARN := -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Wvla -Wformat=2
 # No -ffast-math anywhere: pixels are compared against goldens and NaN must stay NaN.
@@ -32,7 +33,13 @@ CFLAGS   = -std=c11 -D_XOPEN_SOURCE=700 -D_DEFAULT_SOURCE $(OPT) $(WARN) $(SANFL
 CXXFLAGS = -std=c++17 $(OPT) -Wall -Wextra -Werror $(SANFLAGS) -Isrc $(PKG_CFLAGS) -MMD -MP
 LDLIBS   = $(PKG_LIBS) -lstdc++ -lm -lpthread
 
-LIB_C   := $(filter-out src/cli/main.c src/image/img_load.c,$(shell find src -name '*.c' | sort))
+# The GL code (OSMesa): the executable loads it as a plugin (gl_load.c); the tests link it.
+GL_C    := src/capture/glctx.c src/capture/raster.c src/render/meshmode.c
+GL_OBJ  := $(GL_C:%.c=$(BUILD)/obj/%.o)
+GL_PLUGIN := $(BUILD)/ldir-gl.so
+EXE_C   := src/cli/main.c src/image/img_load.c src/capture/gl_load.c
+EXE_OBJ := $(EXE_C:%.c=$(BUILD)/obj/%.o)
+LIB_C   := $(filter-out $(EXE_C) $(GL_C),$(shell find src -name '*.c' | sort))
 LIB_OBJ := $(LIB_C:%.c=$(BUILD)/obj/%.o)
 LIB     := $(BUILD)/libldir.a
 BIN     := $(BUILD)/ldir
@@ -56,9 +63,9 @@ deps:
 $(BUILD)/deps.mk: scripts/install-deps.sh Makefile
 	@mkdir -p $(BUILD)
 	@sh scripts/install-deps.sh
-	@printf 'PKG_CFLAGS := %s\nPKG_LIBS := %s\nOIIO_LIBS := %s\nCMOCKA_LIBS := %s\n' \
+	@printf 'PKG_CFLAGS := %s\nPKG_LIBS := %s\nOIIO_LIBS := %s\nGL_LIBS := %s\nCMOCKA_LIBS := %s\n' \
 	  "$$(pkg-config --cflags $(PKGS))" "$$(pkg-config --libs $(PKGS_BASE))" \
-	  "$$(pkg-config --libs OpenImageIO)" "$$(pkg-config --libs cmocka)" > $@
+	  "$$(pkg-config --libs OpenImageIO)" "$$(pkg-config --libs osmesa)" "$$(pkg-config --libs cmocka)" > $@
 
 $(BUILD)/obj/%.o: %.c $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
@@ -68,6 +75,10 @@ $(BUILD)/obj/%.o: %.cpp $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -c $< -o $@
 
+$(BUILD)/obj/%.pic.o: %.c $(BUILD)/deps.mk
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+
 $(BUILD)/obj/%.pic.o: %.cpp $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -fPIC -c $< -o $@
@@ -76,21 +87,26 @@ $(LIB): $(LIB_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-# The whole library and its symbols exported: the plugin calls back into it (img_load.c).
-$(BIN): $(BUILD)/obj/src/cli/main.o $(BUILD)/obj/src/image/img_load.o $(LIB) $(PLUGIN)
-	$(CXX) $(SANFLAGS) -rdynamic -o $@ $(BUILD)/obj/src/cli/main.o $(BUILD)/obj/src/image/img_load.o \
-	  -Wl,--whole-archive $(LIB) -Wl,--no-whole-archive $(LDLIBS) -ldl
+# The whole library and its symbols exported: the plugins call back into it (core/plugin.h).
+$(BIN): $(EXE_OBJ) $(LIB) $(PLUGIN) $(GL_PLUGIN)
+	$(CXX) $(SANFLAGS) -rdynamic -o $@ $(EXE_OBJ) -Wl,--whole-archive $(LIB) -Wl,--no-whole-archive $(LDLIBS) -ldl
 
 $(PLUGIN): $(BUILD)/obj/src/image/oiio.pic.o
 	$(CXX) $(SANFLAGS) -shared -Wl,-Bsymbolic-functions -o $@ $< $(OIIO_LIBS)
+
+$(GL_PLUGIN): $(GL_C:%.c=$(BUILD)/obj/%.pic.o)
+	$(CC) $(SANFLAGS) -shared -Wl,-Bsymbolic-functions -o $@ $^ $(GL_LIBS)
 
 $(TEST_HELP): $(TEST_HELP_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/tests/%: tests/unit/%.c $(TEST_HELP) $(LIB) $(IMG_OBJ) $(BUILD)/deps.mk
+$(BUILD)/tests/%: tests/unit/%.c $(TEST_HELP) $(LIB) $(IMG_OBJ) $(GL_OBJ) $(BUILD)/deps.mk
 	@mkdir -p $(dir $@)
-	$(CC) $(CFLAGS) -Itests -o $@ $< $(TEST_HELP) $(IMG_OBJ) $(LIB) $(CMOCKA_LIBS) $(LDLIBS) $(OIIO_LIBS) -lstdc++
+	$(CC) $(CFLAGS) -Itests -o $@ $< $(TEST_HELP) $(IMG_OBJ) $(GL_OBJ) $(LIB) $(CMOCKA_LIBS) $(LDLIBS) $(OIIO_LIBS) $(GL_LIBS) -lstdc++
+
+# Objects the tests link directly: kept, not removed as intermediates.
+.SECONDARY: $(GL_OBJ) $(IMG_OBJ)
 
 unit: $(TEST_BIN)
 

@@ -61,39 +61,6 @@ struct raster {
     struct { GLint clip, zrow, off, scl, id, inv_far; } um;
 };
 
-int gbuf_alloc(gbuf *g, int w, int h, ldir_err *e)
-{
-    memset(g, 0, sizeof *g);
-    size_t n3, n1;
-    if (w < 1 || h < 1 || w > CAM_MAX_RES || h > CAM_MAX_RES ||
-        alloc_size3((size_t)w, (size_t)h, 3 * sizeof(float), &n3) ||
-        alloc_size3((size_t)w, (size_t)h, sizeof(float), &n1))
-        return err_set(e, LDIR_ERANGE, NULL, 0, "G-buffer size %dx%d is not in 1..%d", w, h, CAM_MAX_RES);
-    g->w = w;
-    g->h = h;
-    g->rgb = ldir_calloc(1, n3);
-    g->pos = ldir_calloc(1, n3);
-    g->nrm = ldir_calloc(1, n3);
-    g->depth = ldir_calloc(1, n1);
-    g->mask = ldir_calloc((size_t)w * (size_t)h, 1);
-    if (!g->rgb || !g->pos || !g->nrm || !g->depth || !g->mask) {
-        gbuf_free(g);
-        return err_set(e, LDIR_ENOMEM, NULL, 0, "out of memory for a %dx%d G-buffer", w, h);
-    }
-    return 0;
-}
-
-void gbuf_free(gbuf *g)
-{
-    if (!g) return;
-    ldir_free(g->rgb);
-    ldir_free(g->pos);
-    ldir_free(g->nrm);
-    ldir_free(g->depth);
-    ldir_free(g->mask);
-    memset(g, 0, sizeof *g);
-}
-
 static void raster_grow(v3 *lo, v3 *hi, v3 a, v3 b)
 {
     *lo = v3_make(fmin(lo->x, a.x), fmin(lo->y, a.y), fmin(lo->z, a.z));

@@ -5,22 +5,19 @@
  * ffmpeg, libheif): linked into ldir, every invocation paid half a second of dynamic linking
  * before doing anything, `ldir --help` included. So the `ldir` executable does not link it:
  * oiio.cpp is built as LDIR_IMG_PLUGIN (ldir-oiio.so, beside the executable) and these functions
- * forward to it, loading it on first use. The executable exports its own symbols (-rdynamic) for
- * the plugin's calls back into ldir (errors, allocation, files); the plugin binds its internal
- * calls to itself (-Bsymbolic-functions), so its oiio_* never reach these forwarders. Unit tests
- * and the fuzz harnesses link oiio.cpp directly instead of this file (Makefile).
- *
- * The plugin is looked for in $LDIR_LIBDIR if set, else in the executable's own folder. A
- * missing or broken plugin is LDIR_EIO naming the file and dlerror()'s reason. */
+ * forward to it, loading it on first use (core/plugin.h: where it is looked for, how its symbols
+ * bind). Unit tests and the fuzz harnesses link oiio.cpp directly instead of this file (Makefile).
+ * A missing or broken plugin is LDIR_EIO naming the file and dlerror()'s reason. */
 #include "image/oiio.h"
 
-#include <dlfcn.h>
 #include <limits.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include "core/plugin.h"
 
 static struct {
     void (*versions)(char *, size_t);
@@ -30,50 +27,28 @@ static struct {
     int (*read_matrix)(const char *, const char *, double *, ldir_err *);
     int (*probe)(const char *, img *, ldir_err *);
     int ok;
-    char why[PATH_MAX + 512];
+    char why[PLUGIN_WHY_BYTES + 64];
 } img_lib;
 
 static pthread_once_t img_lib_once = PTHREAD_ONCE_INIT;
 
 static void img_lib_load(void)
 {
-    char dir[PATH_MAX], path[PATH_MAX + 32];
-    const char *env = getenv("LDIR_LIBDIR");
-    if (env && *env) {
-        snprintf(dir, sizeof dir, "%s", env);
-    } else {
-        ssize_t n = readlink("/proc/self/exe", dir, sizeof dir - 1);
-        if (n <= 0) {
-            snprintf(img_lib.why, sizeof img_lib.why, "cannot find the executable's folder (/proc/self/exe)");
-            return;
-        }
-        dir[n] = 0;
-        char *slash = strrchr(dir, '/');
-        if (slash) *slash = 0;
-    }
-    snprintf(path, sizeof path, "%s/%s", dir, IMG_PLUGIN_NAME);
-    void *h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    char why[PLUGIN_WHY_BYTES];
+    void *h = plugin_open(IMG_PLUGIN_NAME, why, sizeof why);
     if (!h) {
-        snprintf(img_lib.why, sizeof img_lib.why, "cannot load the image library: %s", dlerror());
+        snprintf(img_lib.why, sizeof img_lib.why, "cannot load the image library: %s", why);
         return;
     }
-    /* POSIX: a data pointer from dlsym converts to a function pointer */
-#define IMG_SYM(field, name)                                                                        \
-    do {                                                                                            \
-        void *p_ = dlsym(h, name);                                                                  \
-        if (!p_) {                                                                                  \
-            snprintf(img_lib.why, sizeof img_lib.why, "%s: no %s", path, name);                     \
-            return;                                                                                 \
-        }                                                                                           \
-        memcpy(&img_lib.field, &p_, sizeof p_);                                                     \
-    } while (0)
-    IMG_SYM(versions, "oiio_library_versions");
-    IMG_SYM(write, "oiio_write");
-    IMG_SYM(read, "oiio_read");
-    IMG_SYM(read_linear, "oiio_read_linear");
-    IMG_SYM(read_matrix, "oiio_read_matrix");
-    IMG_SYM(probe, "oiio_probe");
-#undef IMG_SYM
+    if (plugin_sym(h, IMG_PLUGIN_NAME, "oiio_library_versions", &img_lib.versions, why, sizeof why) ||
+        plugin_sym(h, IMG_PLUGIN_NAME, "oiio_write", &img_lib.write, why, sizeof why) ||
+        plugin_sym(h, IMG_PLUGIN_NAME, "oiio_read", &img_lib.read, why, sizeof why) ||
+        plugin_sym(h, IMG_PLUGIN_NAME, "oiio_read_linear", &img_lib.read_linear, why, sizeof why) ||
+        plugin_sym(h, IMG_PLUGIN_NAME, "oiio_read_matrix", &img_lib.read_matrix, why, sizeof why) ||
+        plugin_sym(h, IMG_PLUGIN_NAME, "oiio_probe", &img_lib.probe, why, sizeof why)) {
+        snprintf(img_lib.why, sizeof img_lib.why, "%s", why);
+        return;
+    }
     img_lib.ok = 1;
 }
 

@@ -198,10 +198,12 @@ grep -q "no adaptive data: run ldir prep" "$T/err" || fail "adaptive: message"
 # the image library is a plugin loaded on first use (src/image/img_load.c), and EXR goes through
 # OpenEXRCore without it (src/image/img_io.c): without the plugin a command that needs no image
 # still runs, an EXR render in every mode (views read, frames written) gives the same pixels as
-# with it, and a PNG render fails with exit 1, naming the plugin, and writes no frame
+# with it, and a PNG render fails with exit 1, naming the plugin, and writes no frame. The GL code
+# is a plugin too (src/capture/gl_load.c): $T/glonly holds it alone, for mesh mode.
 LDIR_LIBDIR="$T/nolib" "$LDIR" --help > /dev/null || fail "--help needs the image plugin"
+mkdir -p "$T/glonly" && ln -s "$(cd "$(dirname "$LDIR")" && pwd)/ldir-gl.so" "$T/glonly/ldir-gl.so"
 for m in adaptive dense mesh; do
-  LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/nolib$m/f.####.exr" 2> "$T/nolib.err" ||
+  LDIR_LIBDIR="$T/glonly" "$LDIR" --quiet render "$D" "$P" --mode $m -o "$T/nolib$m/f.####.exr" 2> "$T/nolib.err" ||
     fail "$m: an EXR render needs the image plugin: $(cat "$T/nolib.err")"
   for k in 0000 0003; do
     oiiotool "$T/nolib$m/f.$k.exr" --diff "$T/$m/f.$k.exr" > "$T/diff.txt" 2>&1 ||
@@ -218,4 +220,11 @@ LD_DEBUG=files LD_DEBUG_OUTPUT="$T/ld" "$LDIR" --quiet render "$D" "$P" --mode d
   fail "render under LD_DEBUG failed"
 cat "$T"/ld.* | grep -q "file=.*libOpenEXRCore" || fail "LD_DEBUG=files records nothing (the check below would be void)"
 ! cat "$T"/ld.* | grep -q "ldir-oiio.so" || fail "an EXR render loaded the image plugin"
+! cat "$T"/ld.* | grep -q "ldir-gl.so\|libOSMesa" || fail "a dense render loaded the GL plugin"
+# without the GL plugin, mesh mode fails with exit 1 naming it and writes no frame
+rc=0
+LDIR_LIBDIR="$T/nolib" "$LDIR" --quiet render "$D" "$P" --mode mesh -o "$T/nogl/f.####.exr" 2> "$T/nogl.err" || rc=$?
+[ "$rc" -eq 1 ] || fail "mesh render without the GL plugin: exit $rc, want 1"
+grep -q "cannot load the GL scanner: .*nolib/ldir-gl.so" "$T/nogl.err" || fail "no GL plugin: message: $(cat "$T/nogl.err")"
+[ -z "$(ls "$T/nogl" 2>/dev/null)" ] || fail "no GL plugin: a frame was written"
 exit 0
