@@ -79,8 +79,7 @@ void lookup_query_in(const lookup_set *L, uint32_t circle, double y_lo, double y
     if (r > t->r_out) { r = t->r_out; q->flags |= LOOKUP_F_R_CLAMPED; }
     double fi = (r - t->r_in) / (t->r_out - t->r_in) * t->nr;
     q->ir = fi >= t->nr ? t->nr - 1 : (uint32_t)fi;
-    double a = isfinite(az_rad) ? fmod(az_rad, LOOKUP_TWO_PI) : 0.0;
-    if (a < 0) a += LOOKUP_TWO_PI;
+    const double a = isfinite(az_rad) ? ang_wrap(az_rad, LOOKUP_TWO_PI) : 0.0;
     double fj = a / LOOKUP_TWO_PI * t->nth;
     q->ith = fj >= t->nth ? t->nth - 1 : (uint32_t)fj;
     ops += 2;

@@ -22,8 +22,7 @@ int lookup_sector_sees(double r0, double r1, double t0, double t1, double ax, do
     double phi = atan2(nx, nz);
     double g0 = cos(t0 - phi), g1 = cos(t1 - phi);
     double g = g0 > g1 ? g0 : g1;
-    double dphi = fmod(phi - t0, LOOKUP_TWO_PI);
-    if (dphi < 0) dphi += LOOKUP_TWO_PI;
+    const double dphi = ang_wrap(phi - t0, LOOKUP_TWO_PI);
     if (dphi <= t1 - t0) g = 1.0; /* the outer arc's extreme point in n's direction */
     double best = g >= 0 ? r1 * g : r0 * g;
     return best >= nx * ax + nz * az - LOOKUP_EPS_FRONT;
